@@ -1,0 +1,14 @@
+# Google Benchmark programs: every bench/bench_<name>.cpp becomes an
+# executable of that name. Built by default, never run by CI (timing does not
+# belong in tests); docs/ quote their numbers next to the command that made them.
+find_package(benchmark CONFIG QUIET)
+if(NOT TARGET benchmark::benchmark)
+  message(FATAL_ERROR "Google Benchmark not found: apt-get install libbenchmark-dev (or run scripts/bootstrap)")
+endif()
+file(GLOB _wandrec_benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${_wandrec_benches})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark_main wandrec_pipeline wandrec_emit wandrec_tracker)
+  target_compile_definitions(${name} PRIVATE WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

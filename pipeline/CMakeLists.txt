@@ -1,0 +1,7 @@
+# wandrec_pipeline: the recording method of method.md as a library.
+# Depends on Eigen (and toml++/nlohmann-json for its file formats) only:
+# no hardware library may ever be linked here.
+add_library(wandrec_pipeline
+  bezier.cpp
+)
+target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen)

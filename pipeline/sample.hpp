@@ -1,0 +1,34 @@
+#pragma once
+// One recorded pose sample (method.md, table 1) and a keyframe.
+// Units: time s since recording start, position mm, velocity mm/s.
+// Orientation is a unit quaternion (Euler angles exist only at file edges).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <vector>
+
+namespace wandrec::pipeline {
+
+struct Sample {
+  double t = 0.0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+};
+
+using Samples = std::vector<Sample>;
+
+// Why a sample became a keyframe.
+enum class KeyframeReason { First, Last, Inflection, Angle, ErrorBound, Break };
+
+const char* to_string(KeyframeReason r);
+
+struct Keyframe {
+  Sample s;                 // position, velocity, orientation at the keyframe
+  std::size_t index = 0;    // index into the optimised samples it came from
+  KeyframeReason reason = KeyframeReason::First;
+};
+
+using Keyframes = std::vector<Keyframe>;
+
+}  // namespace wandrec::pipeline

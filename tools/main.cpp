@@ -1,0 +1,45 @@
+// wandrec: the command-line tool. Subcommands register themselves (command.hpp).
+#include <iostream>
+#include <map>
+
+#include "tools/command.hpp"
+#include "wandrec/version.hpp"
+
+namespace wandrec::tools {
+namespace {
+std::map<std::string, CommandSetup>& registry() {
+  static std::map<std::string, CommandSetup> commands;
+  return commands;
+}
+}  // namespace
+
+bool register_command(const std::string& name, CommandSetup setup) {
+  registry().emplace(name, std::move(setup));
+  return true;
+}
+
+}  // namespace wandrec::tools
+
+int main(int argc, char** argv) {
+  CLI::App app{"wandrec - record, process and publish wand motion as MR animation scripts"};
+  app.set_version_flag("--version", std::string("wandrec ") + wandrec::kVersion);
+  app.require_subcommand(0, 1);
+  for (auto& [name, setup] : wandrec::tools::registry()) {
+    setup(app);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const wandrec::tools::CommandError& e) {
+    std::cerr << "wandrec: " << e.what() << "\n";
+    return e.code;
+  } catch (const std::exception& e) {
+    std::cerr << "wandrec: " << e.what() << "\n";
+    return 1;
+  }
+  if (app.get_subcommands().empty()) {
+    std::cout << app.help();
+  }
+  return 0;
+}
