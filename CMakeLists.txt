@@ -31,6 +31,7 @@ if(WANDREC_BUILD_TESTS)
   include(WandrecTesting)
 endif()
 
+add_subdirectory(common)     # atomic files, number format, strict TOML reading
 add_subdirectory(pipeline)   # the method: samples -> keyframes -> curve (no hardware)
 add_subdirectory(emit)       # keyframes -> framework script, Lua, JS, glTF, JSON, CSV
 add_subdirectory(tracker)    # AprilTag cube tracking, renderer, calibration

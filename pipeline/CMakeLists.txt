@@ -4,4 +4,4 @@
 add_library(wandrec_pipeline
   bezier.cpp
 )
-target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen)
+target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen wandrec_common)

@@ -24,8 +24,8 @@ enum class KeyframeReason { First, Last, Inflection, Angle, ErrorBound, Break };
 const char* to_string(KeyframeReason r);
 
 struct Keyframe {
-  Sample s;                 // position, velocity, orientation at the keyframe
-  std::size_t index = 0;    // index into the optimised samples it came from
+  Sample s;               // position, velocity, orientation at the keyframe
+  std::size_t index = 0;  // index into the optimised samples it came from
   KeyframeReason reason = KeyframeReason::First;
 };
 
