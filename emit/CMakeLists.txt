@@ -1,5 +1,15 @@
-# wandrec_emit: turns a keyframe result into files an MR server runs or loads.
-# Depends on wandrec_pipeline only (plus nlohmann-json); no hardware.
-# Until the emitters land this is an interface target.
-add_library(wandrec_emit INTERFACE)
-target_link_libraries(wandrec_emit INTERFACE wandrec_pipeline)
+# wandrec_emit: turns a keyframe result into files an MR server runs or loads
+# (.mrs framework script with its reference parser/evaluator, Lua, JS, glTF,
+# JSON, CSV). Depends on wandrec_pipeline and nlohmann-json; no hardware.
+add_library(wandrec_emit
+  emit.cpp
+  gltf_writer.cpp
+  js_writer.cpp
+  lua_writer.cpp
+  mrs_parser.cpp
+  mrs_writer.cpp
+  table_writer.cpp
+  text.cpp
+)
+target_link_libraries(wandrec_emit PUBLIC wandrec_pipeline wandrec_common
+                                   PRIVATE nlohmann_json::nlohmann_json)
