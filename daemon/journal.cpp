@@ -1,0 +1,193 @@
+#include "daemon/journal.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/atomic_file.hpp"
+#include "common/number_format.hpp"
+#include "daemon/crc32.hpp"
+
+namespace wandrec::daemon {
+namespace {
+constexpr const char* kMagic = "wandrec-journal";
+
+std::runtime_error sys_error(const std::filesystem::path& path, const char* what) {
+  return std::runtime_error(path.string() + ": " + what + ": " + std::strerror(errno));
+}
+
+std::vector<std::string> split_spaces(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  std::string w;
+  while (in >> w) out.push_back(w);
+  return out;
+}
+
+bool parse_int(const std::string& s, std::int64_t& v) {
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+bool parse_double(const std::string& s, double& v) {
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+}  // namespace
+
+std::string journal_record(const std::string& payload) {
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08x", static_cast<unsigned>(crc32(payload)));
+  return payload + " *" + crc + "\n";
+}
+
+JournalWriter::JournalWriter(const std::filesystem::path& path, const std::string& session_id,
+                             std::int64_t start_ns)
+    : path_(path) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0640);
+  if (fd_ < 0) throw sys_error(path, "cannot create journal");
+  write_record(std::string(kMagic) + " 1 " + session_id + " " + std::to_string(start_ns));
+  sync();
+  fsync_directory(path.parent_path());
+}
+
+JournalWriter::~JournalWriter() {
+  try {
+    close();
+  } catch (...) {
+    // close() already reported nothing we could act on here.
+  }
+}
+
+void JournalWriter::write_record(const std::string& payload) {
+  if (fd_ < 0) throw std::runtime_error(path_.string() + ": journal is closed");
+  const std::string rec = journal_record(payload);
+  std::size_t done = 0;
+  while (done < rec.size()) {
+    const ssize_t n = ::write(fd_, rec.data() + done, rec.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw sys_error(path_, "journal write failed");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  dirty_ = true;
+  ++records_;
+}
+
+void JournalWriter::append(const JournalSample& s) {
+  std::string p = "S " + std::to_string(s.ts_ns);
+  for (int i = 0; i < 3; ++i) p += " " + format_double(s.p[i]);
+  p += " " + format_double(s.q.w()) + " " + format_double(s.q.x()) + " " + format_double(s.q.y()) +
+       " " + format_double(s.q.z());
+  write_record(p);
+}
+
+void JournalWriter::append(const JournalMark& m) {
+  write_record("M " + std::to_string(m.ts_ns) + (m.open ? " open" : " close"));
+}
+
+void JournalWriter::append(const JournalEnd& e) {
+  write_record("E " + std::to_string(e.ts_ns) + " " + (e.reason.empty() ? "stop" : e.reason));
+}
+
+void JournalWriter::sync() {
+  if (fd_ < 0 || !dirty_) return;
+  if (::fdatasync(fd_) != 0) throw sys_error(path_, "journal fdatasync failed");
+  dirty_ = false;
+}
+
+void JournalWriter::close() {
+  if (fd_ < 0) return;
+  const int fd = fd_;
+  const bool ok = ::fsync(fd) == 0;
+  fd_ = -1;
+  ::close(fd);
+  if (!ok) throw sys_error(path_, "journal fsync failed");
+}
+
+JournalContents read_journal(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open journal");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  const std::string data = buf.str();
+  JournalContents c;
+  c.total_bytes = data.size();
+  std::size_t pos = 0;
+  std::size_t record = 0;
+  auto stop = [&](const std::string& why) {
+    std::ostringstream os;
+    os << path.string() << ": byte " << pos << " (record " << record + 1 << "): " << why
+       << "; kept " << record << " records";
+    c.tail_error = os.str();
+  };
+  while (pos < data.size()) {
+    const std::size_t nl = data.find('\n', pos);
+    if (nl == std::string::npos) {
+      stop("incomplete record (no end of line)");
+      break;
+    }
+    const std::string line = data.substr(pos, nl - pos);
+    const std::size_t star = line.rfind(" *");
+    std::uint32_t want = 0;
+    bool ok = star != std::string::npos && line.size() == star + 10;
+    if (ok) {
+      auto [p, ec] = std::from_chars(line.data() + star + 2, line.data() + line.size(), want, 16);
+      ok = ec == std::errc() && p == line.data() + line.size();
+    }
+    const std::string payload = ok ? line.substr(0, star) : std::string();
+    if (!ok || crc32(payload) != want) {
+      stop("bad checksum");
+      break;
+    }
+    const auto w = split_spaces(payload);
+    bool good = !w.empty();
+    if (record == 0) {
+      good = w.size() == 4 && w[0] == kMagic && w[1] == "1" && parse_int(w[3], c.start_ns);
+      if (!good) throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
+      c.session_id = w[2];
+    } else if (w[0] == "S" && w.size() == 9) {
+      JournalSample s;
+      double v[7];
+      good = parse_int(w[1], s.ts_ns);
+      for (int i = 0; good && i < 7; ++i) good = parse_double(w[2 + i], v[i]);
+      s.p = Eigen::Vector3d(v[0], v[1], v[2]);
+      s.q = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+      if (good) c.samples.push_back(s);
+    } else if (w[0] == "M" && w.size() == 3) {
+      JournalMark m;
+      good = parse_int(w[1], m.ts_ns) && (w[2] == "open" || w[2] == "close");
+      m.open = w[2] == "open";
+      if (good) c.marks.push_back(m);
+    } else if (w[0] == "E" && w.size() == 3) {
+      JournalEnd e;
+      good = parse_int(w[1], e.ts_ns);
+      e.reason = w[2];
+      if (good) c.end = e;
+    } else {
+      good = false;
+    }
+    if (!good) {
+      stop("malformed record \"" + payload.substr(0, 40) + "\"");
+      break;
+    }
+    ++record;
+    pos = nl + 1;
+    c.good_bytes = pos;
+  }
+  if (record == 0 && c.session_id.empty()) {
+    throw std::runtime_error(path.string() + ": not a wandrec journal (no intact header)" +
+                             (c.tail_error.empty() ? "" : ": " + c.tail_error));
+  }
+  return c;
+}
+
+}  // namespace wandrec::daemon

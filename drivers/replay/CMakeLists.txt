@@ -1,0 +1,10 @@
+# wandrec_replay: frame and button sources that read recorded files
+# (frames.csv + images, events.csv). The only hardware-free back end; used by
+# the demo, CI and every integration test.
+add_library(wandrec_replay
+  csv_fields.cpp
+  replay_clock.cpp
+  replay_event_source.cpp
+  replay_frame_source.cpp
+)
+target_link_libraries(wandrec_replay PUBLIC wandrec_drivers PRIVATE OpenCV::imgcodecs OpenCV::core)

@@ -1,0 +1,116 @@
+#include "drivers/replay/replay_frame_source.hpp"
+
+#include <chrono>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "drivers/replay/csv_fields.hpp"
+
+namespace wandrec::drivers {
+
+ReplayFrameSource::ReplayFrameSource(ReplayFrameOptions options, std::shared_ptr<ReplayClock> clock)
+    : options_(std::move(options)), clock_(std::move(clock)) {
+  const auto csv = options_.dir / "frames.csv";
+  const auto rows = read_csv_rows(csv);
+  csv_expect_header(csv, rows, {"t", "file"});
+  double last = -1.0;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const CsvRow& row = rows[r];
+    const double t = csv_double(csv, row, row.fields[0], "t");
+    if (t < 0.0) csv_fail(csv, row.line, row.fields[0].column, "t: must be >= 0");
+    if (t <= last) {
+      csv_fail(
+          csv, row.line, row.fields[0].column,
+          "t: must be strictly increasing (previous row has t = " + std::to_string(last) + ")");
+    }
+    last = t;
+    const CsvField& f = row.fields[1];
+    if (f.text.empty()) csv_fail(csv, row.line, f.column, "file: empty");
+    const std::filesystem::path file = options_.dir / f.text;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec)) {
+      csv_fail(csv, row.line, f.column, "file: " + file.string() + " does not exist");
+    }
+    entries_.push_back(Entry{t, file});
+  }
+  if (entries_.empty()) throw ReplayError(csv.string() + ": no frames");
+  clock_->attach_frames();
+}
+
+ReplayFrameSource::~ReplayFrameSource() {
+  stop();
+}
+
+void ReplayFrameSource::start(FrameSink& sink) {
+  stop();
+  stop_ = false;
+  thread_ = std::thread([this, &sink] { run(sink); });
+}
+
+void ReplayFrameSource::stop() {
+  stop_ = true;
+  clock_->wake();
+  if (thread_.joinable()) thread_.join();
+}
+
+SourceStats ReplayFrameSource::stats() const {
+  SourceStats s;
+  s.frames = frames_.load();
+  s.errors = errors_.load();
+  return s;
+}
+
+std::string ReplayFrameSource::describe() const {
+  return "replay " + options_.dir.string() + " (" + std::to_string(entries_.size()) + " frames, " +
+         (clock_->pace() == ReplayPace::Fast ? "fast" : "real time") + ")";
+}
+
+std::string ReplayFrameSource::last_error() const {
+  std::lock_guard lock(error_mu_);
+  return last_error_;
+}
+
+void ReplayFrameSource::run(FrameSink& sink) {
+  std::uint64_t sequence = 0;
+  for (const Entry& e : entries_) {
+    if (stop_) break;
+    const std::int64_t ts = clock_->to_ns(e.t);
+    if (clock_->pace() == ReplayPace::Realtime) {
+      // Sleep in short steps so that stop() is honoured promptly.
+      while (!stop_) {
+        const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::steady_clock::now().time_since_epoch())
+                             .count();
+        if (now >= ts) break;
+        std::this_thread::sleep_for(
+            std::chrono::nanoseconds(std::min<std::int64_t>(ts - now, 50'000'000)));
+      }
+      if (stop_) break;
+    }
+    auto image = std::make_shared<cv::Mat>(cv::imread(e.file.string(), cv::IMREAD_GRAYSCALE));
+    if (image->empty() || image->type() != CV_8UC1) {
+      ++errors_;
+      std::lock_guard lock(error_mu_);
+      last_error_ = e.file.string() + ": cannot decode image";
+      ++sequence;
+      continue;
+    }
+    clock_->frame_before(ReplayClock::rel_ns(e.t), stop_);
+    if (stop_) break;
+    Frame f;
+    f.width = image->cols;
+    f.height = image->rows;
+    f.stride = static_cast<int>(image->step[0]);
+    f.format = PixelFormat::Gray8;
+    f.data = std::span<const std::uint8_t>(image->data, image->step[0] * image->rows);
+    f.timestamp_ns = ts;
+    f.sequence = sequence++;
+    f.keepalive = image;
+    sink.push_frame(f);
+    ++frames_;
+  }
+  clock_->frames_done();
+  if (!stop_) sink.end_of_stream("end of replay " + options_.dir.string());
+}
+
+}  // namespace wandrec::drivers

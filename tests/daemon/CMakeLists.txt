@@ -1,0 +1,4 @@
+wandrec_add_test(NAME test_daemon_core SOURCES test_journal.cpp test_take_machine.cpp
+                 LIBS wandrec_daemon_core LABELS unit)
+wandrec_add_test(NAME test_replay SOURCES test_replay_sources.cpp
+                 LIBS wandrec_replay OpenCV::imgcodecs OpenCV::core LABELS unit)

@@ -1,0 +1,164 @@
+// Session journal: exact round trip, recovery after a truncated or corrupted
+// tail, and the CRC-32 against its published check value.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "daemon/crc32.hpp"
+#include "daemon/journal.hpp"
+
+namespace fs = std::filesystem;
+using namespace wandrec::daemon;
+
+namespace {
+fs::path fresh_dir(const std::string& name) {
+  fs::path d = fs::path(WANDREC_BINARY_DIR) / "test-tmp" /
+               ("journal-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<JournalSample> make_samples(int n) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-500.0, 500.0);
+  std::vector<JournalSample> out;
+  for (int i = 0; i < n; ++i) {
+    JournalSample s;
+    s.ts_ns = 1'000'000'000'000 + i * 33'333'333LL;
+    s.p = Eigen::Vector3d(u(rng), u(rng), u(rng)) / 3.0;  // not exactly representable in decimal
+    s.q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+void spit(const fs::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << s;
+}
+}  // namespace
+
+TEST(Crc32, CheckValue) {
+  EXPECT_EQ(crc32("123456789"), 0xCBF43926u);
+  EXPECT_EQ(crc32(""), 0u);
+}
+
+TEST(Journal, RoundTripIsExact) {
+  const auto dir = fresh_dir("roundtrip");
+  const auto samples = make_samples(50);
+  {
+    JournalWriter w(dir / "journal.wjl", "s-1", 999);
+    for (int i = 0; i < 50; ++i) {
+      w.append(samples[i]);
+      if (i == 10) w.append(JournalMark{samples[i].ts_ns, true});
+      if (i == 30) w.append(JournalMark{samples[i].ts_ns, false});
+      if (i % 3 == 0) w.sync();
+    }
+    w.append(JournalEnd{samples.back().ts_ns + 1, "stop"});
+    EXPECT_EQ(w.records(), 1u + 50u + 2u + 1u);
+  }
+  const auto c = read_journal(dir / "journal.wjl");
+  EXPECT_EQ(c.session_id, "s-1");
+  EXPECT_EQ(c.start_ns, 999);
+  ASSERT_EQ(c.samples.size(), 50u);
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(c.samples[i].ts_ns, samples[i].ts_ns);
+    EXPECT_EQ(c.samples[i].p, samples[i].p) << i;  // bit-exact
+    EXPECT_EQ(c.samples[i].q.coeffs(), samples[i].q.coeffs()) << i;
+  }
+  ASSERT_EQ(c.marks.size(), 2u);
+  EXPECT_TRUE(c.marks[0].open);
+  EXPECT_FALSE(c.marks[1].open);
+  EXPECT_EQ(c.marks[1].ts_ns, samples[30].ts_ns);
+  ASSERT_TRUE(c.end.has_value());
+  EXPECT_EQ(c.end->reason, "stop");
+  EXPECT_TRUE(c.tail_error.empty());
+  EXPECT_EQ(c.good_bytes, c.total_bytes);
+}
+
+TEST(Journal, RefusesToOverwrite) {
+  const auto dir = fresh_dir("exists");
+  spit(dir / "journal.wjl", "x");
+  EXPECT_THROW(JournalWriter(dir / "journal.wjl", "s", 0), std::runtime_error);
+  EXPECT_EQ(slurp(dir / "journal.wjl"), "x");
+}
+
+TEST(Journal, TruncatedTailKeepsEveryCompleteRecord) {
+  const auto dir = fresh_dir("truncated");
+  const auto samples = make_samples(20);
+  {
+    JournalWriter w(dir / "journal.wjl", "s-2", 5);
+    for (const auto& s : samples) w.append(s);
+  }
+  const std::string full = slurp(dir / "journal.wjl");
+  // Cut the last record in the middle: 19 samples survive.
+  const std::size_t last_start = full.rfind('\n', full.size() - 2) + 1;
+  for (std::size_t cut : {last_start + 1, last_start + 20, full.size() - 1}) {
+    spit(dir / "journal.wjl", full.substr(0, cut));
+    const auto c = read_journal(dir / "journal.wjl");
+    ASSERT_EQ(c.samples.size(), 19u) << cut;
+    EXPECT_EQ(c.samples.back().p, samples[18].p);
+    EXPECT_EQ(c.good_bytes, last_start);
+    EXPECT_EQ(c.total_bytes, cut);
+    EXPECT_NE(c.tail_error.find("byte " + std::to_string(last_start)), std::string::npos)
+        << c.tail_error;
+    EXPECT_NE(c.tail_error.find("incomplete"), std::string::npos) << c.tail_error;
+    EXPECT_FALSE(c.end.has_value());
+  }
+}
+
+TEST(Journal, CorruptRecordStopsRecoveryThere) {
+  const auto dir = fresh_dir("corrupt");
+  const auto samples = make_samples(10);
+  {
+    JournalWriter w(dir / "journal.wjl", "s-3", 5);
+    for (const auto& s : samples) w.append(s);
+    w.append(JournalEnd{1, "stop"});
+  }
+  std::string data = slurp(dir / "journal.wjl");
+  // Record 0 is the header; flip one digit inside sample 6 (record 7).
+  std::size_t pos = 0;
+  for (int i = 0; i < 7; ++i) pos = data.find('\n', pos) + 1;
+  const std::size_t victim = pos + 4;
+  data[victim] = data[victim] == '1' ? '2' : '1';
+  spit(dir / "journal.wjl", data);
+  const auto c = read_journal(dir / "journal.wjl");
+  EXPECT_EQ(c.samples.size(), 6u);
+  EXPECT_EQ(c.good_bytes, pos);
+  EXPECT_NE(c.tail_error.find("bad checksum"), std::string::npos) << c.tail_error;
+  EXPECT_NE(c.tail_error.find("record 8"), std::string::npos) << c.tail_error;
+  EXPECT_FALSE(c.end.has_value());  // after the bad record: not trusted
+}
+
+TEST(Journal, BadHeaderIsAnError) {
+  const auto dir = fresh_dir("header");
+  spit(dir / "a.wjl", journal_record("something else 1 x 0"));
+  EXPECT_THROW(read_journal(dir / "a.wjl"), std::runtime_error);
+  spit(dir / "b.wjl", "");
+  EXPECT_THROW(read_journal(dir / "b.wjl"), std::runtime_error);
+  EXPECT_THROW(read_journal(dir / "missing.wjl"), std::runtime_error);
+}
+
+TEST(Journal, MalformedRecordWithGoodChecksumStops) {
+  const auto dir = fresh_dir("malformed");
+  std::string data = journal_record("wandrec-journal 1 s-4 0") +
+                     journal_record("S 10 1 2 3 1 0 0 0") + journal_record("S 20 1 2 x 1 0 0 0") +
+                     journal_record("S 30 1 2 3 1 0 0 0");
+  spit(dir / "j.wjl", data);
+  const auto c = read_journal(dir / "j.wjl");
+  ASSERT_EQ(c.samples.size(), 1u);
+  EXPECT_EQ(c.samples[0].p, Eigen::Vector3d(1, 2, 3));
+  EXPECT_NE(c.tail_error.find("malformed"), std::string::npos);
+}
