@@ -1,0 +1,38 @@
+# Cross-compiling wandrec for a 64-bit Raspberry Pi class board running
+# Debian 12 / Raspberry Pi OS (bookworm, arm64) on a Debian 12 x86_64 host.
+#
+# Needs Debian's cross toolchain and the :arm64 -dev packages installed
+# multiarch next to the host's (scripts/cross-build-arm64 installs them):
+# headers in /usr/include and /usr/include/aarch64-linux-gnu, libraries and
+# .pc files in /usr/lib/aarch64-linux-gnu. Debian's aarch64-linux-gnu-gcc
+# searches those multiarch directories by itself, so no sysroot is set.
+#
+#   cmake -S . -B build/arm64 -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/toolchain-arm64.cmake
+set(CMAKE_SYSTEM_NAME Linux)
+set(CMAKE_SYSTEM_PROCESSOR aarch64)
+set(WANDREC_CROSS_TRIPLE aarch64-linux-gnu)
+
+set(CMAKE_C_COMPILER ${WANDREC_CROSS_TRIPLE}-gcc)
+set(CMAKE_CXX_COMPILER ${WANDREC_CROSS_TRIPLE}-g++)
+
+# Only the target's libraries and headers; programs (pkg-config, ninja) from the host.
+set(CMAKE_LIBRARY_ARCHITECTURE ${WANDREC_CROSS_TRIPLE})
+set(CMAKE_FIND_ROOT_PATH /usr/${WANDREC_CROSS_TRIPLE})
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY BOTH)
+set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
+set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
+# CMake packages (GTest, spdlog, fmt, ...) of the target architecture first.
+list(PREPEND CMAKE_PREFIX_PATH /usr/lib/${WANDREC_CROSS_TRIPLE}/cmake)
+
+# pkg-config must read the arm64 .pc files only, never the host's.
+set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/${WANDREC_CROSS_TRIPLE}/pkgconfig:/usr/share/pkgconfig)
+set(ENV{PKG_CONFIG_PATH} "")
+
+# Test executables cannot run on the build host: list their tests when
+# ctest runs (on the board or under qemu-user), not right after linking.
+set(CMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE PRE_TEST)
+find_program(WANDREC_QEMU_AARCH64 qemu-aarch64-static)
+if(WANDREC_QEMU_AARCH64)
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${WANDREC_QEMU_AARCH64} -L /usr/${WANDREC_CROSS_TRIPLE})
+endif()
