@@ -3,5 +3,5 @@
 wandrec_add_test(NAME test_net_unit
                  SOURCES test_protocol.cpp test_outbox.cpp test_file_store.cpp test_backoff.cpp
                  LIBS wandrec_net wandrec_asio LABELS unit TIMEOUT 60)
-wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp
+wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)

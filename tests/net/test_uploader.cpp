@@ -1,0 +1,289 @@
+// The uploader against the reference receiver over loopback: everything
+// arrives byte-identical and once, across a receiver that is down at start,
+// dies mid-transfer, or stores and drops the connection before acking.
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+
+#include "daemon/net/uploader.hpp"
+#include "net_test_util.hpp"
+
+namespace wandrec::net {
+namespace {
+using asio::ip::tcp;
+using std::chrono::milliseconds;
+using test::read_file;
+using test::ReceiverThread;
+using test::TempDir;
+using test::wait_until;
+
+// Records what the receiver stored (thread-safe).
+struct StoreLog {
+  std::mutex mutex;
+  std::vector<StoredEvent> events;
+  void add(const StoredEvent& e) {
+    std::lock_guard lock(mutex);
+    events.push_back(e);
+  }
+  std::size_t fresh() {
+    std::lock_guard lock(mutex);
+    std::size_t n = 0;
+    for (const auto& e : events) n += e.duplicate ? 0 : 1;
+    return n;
+  }
+  std::size_t total() {
+    std::lock_guard lock(mutex);
+    return events.size();
+  }
+};
+
+UploaderConfig fast_config(std::uint16_t port) {
+  UploaderConfig c;
+  c.port = port;
+  c.backoff = BackoffParams{milliseconds(10), 2.0, milliseconds(100), 0.5};
+  c.connect_timeout = milliseconds(2000);
+  c.io_timeout = milliseconds(5000);
+  c.poll_interval = milliseconds(50);
+  c.seed = 7;
+  return c;
+}
+
+ReceiverConfig receiver_config(const std::filesystem::path& dir, std::uint16_t port,
+                               StoreLog& log) {
+  ReceiverConfig c;
+  c.port = port;
+  c.dir = dir;
+  c.on_stored = [&log](const StoredEvent& e) { log.add(e); };
+  return c;
+}
+
+TEST(Uploader, SendsEveryJobByteIdenticalAndEmptiesTheOutbox) {
+  TempDir tmp("upload");
+  StoreLog log;
+  ReceiverThread rx(receiver_config(tmp.path / "in", 0, log));
+  Outbox box(tmp.path / "outbox");
+  const std::string big = test::pattern(300000, 5);
+  box.enqueue_content("S1", "take.mrs", "mrs script\n");
+  box.enqueue_content("S1", "take.bin", big);
+  box.enqueue_content("S2", "take.mrs", "another\n");
+
+  std::mutex m;
+  std::uint64_t last_sent = 0, last_total = 0, calls = 0;
+  auto cfg = fast_config(rx.port());
+  cfg.chunk_size = 32 * 1024;
+  cfg.progress = [&](const Job& j, std::uint64_t sent, std::uint64_t total) {
+    if (j.name != "take.bin") return;
+    std::lock_guard lock(m);
+    EXPECT_GT(sent, last_sent);
+    last_sent = sent;
+    last_total = total;
+    ++calls;
+  };
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 3; }));
+  up.stop();
+
+  EXPECT_EQ(box.pending_count(), 0u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S1" / "take.mrs"), "mrs script\n");
+  EXPECT_EQ(read_file(tmp.path / "in" / "S1" / "take.bin"), big);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S2" / "take.mrs"), "another\n");
+  EXPECT_EQ(log.fresh(), 3u);
+  const std::uint64_t frame = kHeaderSize + upload_body_length(2, 8, big.size());
+  EXPECT_EQ(last_total, frame);
+  EXPECT_EQ(last_sent, frame);
+  EXPECT_EQ(calls, (frame + cfg.chunk_size - 1) / cfg.chunk_size);
+  const auto st = up.status();
+  EXPECT_FALSE(st.running);
+  EXPECT_EQ(st.failed, 0u);
+  EXPECT_EQ(st.attempt, 0u);
+}
+
+TEST(Uploader, ReceiverDownAtStartThenUpLater) {
+  TempDir tmp("upload");
+  const std::uint16_t port = test::free_port();
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "script");
+  box.enqueue_content("S", "take.json", "{}");
+  Uploader up(box, fast_config(port));
+  up.start();
+  // Several refused connections, each followed by a backoff; nothing lost.
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 3; }));
+  EXPECT_EQ(box.pending_count(), 2u);
+  EXPECT_NE(up.status().last_error.find("cannot connect"), std::string::npos)
+      << up.status().last_error;
+  EXPECT_FALSE(up.status().connected);
+
+  StoreLog log;
+  ReceiverThread rx(receiver_config(tmp.path / "in", port, log));
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 2; }));
+  up.stop();
+  EXPECT_EQ(box.pending_count(), 0u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "script");
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.json"), "{}");
+  EXPECT_EQ(log.fresh(), 2u);
+  EXPECT_EQ(up.status().attempt, 0u);
+}
+
+TEST(Uploader, ReceiverKilledMidTransferIsResentAndStoredOnce) {
+  TempDir tmp("upload");
+  const std::string content = test::pattern(2 << 20, 11);  // 2 MiB
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.bin", content);
+
+  // A receiver that dies after 100 kB of the frame: socket and listener gone.
+  asio::io_context io;
+  tcp::acceptor acceptor(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+  const std::uint16_t port = acceptor.local_endpoint().port();
+  Uploader up(box, fast_config(port));
+  up.start();
+  {
+    tcp::socket s = acceptor.accept();
+    std::string buf(100000, '\0');
+    asio::read(s, asio::buffer(buf));
+    EXPECT_EQ(buf.substr(0, 4), "WRUP");
+    s.set_option(asio::socket_base::linger(true, 0));  // reset, like a killed process
+    s.close();
+    acceptor.close();
+  }
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 1; }));
+  EXPECT_EQ(box.pending_count(), 1u);
+
+  StoreLog log;
+  ReceiverThread rx(receiver_config(tmp.path / "in", port, log));
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; }));
+  up.stop();
+  EXPECT_EQ(box.pending_count(), 0u);
+  EXPECT_EQ(log.total(), 1u);
+  EXPECT_EQ(test::count_files(tmp.path / "in"), 1u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.bin"), content);
+}
+
+TEST(Uploader, LostAckIsResentAndStoredOnce) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  std::atomic<int> drops{1};
+  rcfg.before_ack = [&](const StoredEvent&) { return drops-- <= 0; };
+  ReceiverThread rx(rcfg);
+  Outbox box(tmp.path / "outbox");
+  const std::string content = test::pattern(50000, 4);
+  box.enqueue_content("S", "take.mrs", content);
+  Uploader up(box, fast_config(rx.port()));
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; }));
+  up.stop();
+  EXPECT_EQ(box.pending_count(), 0u);
+  ASSERT_EQ(log.total(), 2u);  // stored, then the resend found it stored
+  EXPECT_EQ(log.fresh(), 1u);
+  EXPECT_EQ(test::count_files(tmp.path / "in"), 1u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), content);
+  EXPECT_NE(up.status().last_error.find("connection lost"), std::string::npos)
+      << up.status().last_error;
+}
+
+TEST(Uploader, AJobStaysUntilItsAckArrivesEvenAcrossRestarts) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  std::atomic<bool> ack{false};
+  rcfg.before_ack = [&](const StoredEvent&) { return ack.load(); };
+  ReceiverThread rx(rcfg);
+  {
+    Outbox box(tmp.path / "outbox");
+    box.enqueue_content("S", "take.mrs", "script");
+    Uploader up(box, fast_config(rx.port()));
+    up.start();
+    ASSERT_TRUE(wait_until([&] { return log.total() >= 3; }));  // three unacked sends
+    up.stop();
+    EXPECT_EQ(box.pending_count(), 1u);
+  }
+  // A new process (new Outbox and Uploader) finds the job and finishes it.
+  ack = true;
+  Outbox box(tmp.path / "outbox");
+  ASSERT_EQ(box.pending_count(), 1u);
+  Uploader up(box, fast_config(rx.port()));
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; }));
+  up.stop();
+  EXPECT_EQ(box.pending_count(), 0u);
+  EXPECT_EQ(log.fresh(), 1u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "script");
+}
+
+TEST(Uploader, PermanentRejectionMovesTheJobToFailedAndGoesOn) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  rcfg.validator = [](const std::string& name, std::string_view) -> std::optional<std::string> {
+    if (name == "bad.mrs") return "bad.mrs:3:7: unknown statement";
+    return std::nullopt;
+  };
+  ReceiverThread rx(rcfg);
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "bad.mrs", "junk");
+  box.enqueue_content("S", "good.mrs", "fine");
+  std::mutex m;
+  std::vector<ErrorReply> rejected;
+  auto cfg = fast_config(rx.port());
+  cfg.on_failed = [&](const Job&, const ErrorReply& e) {
+    std::lock_guard lock(m);
+    rejected.push_back(e);
+  };
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1 && up.status().failed == 1; }));
+  up.stop();
+  EXPECT_EQ(box.pending_count(), 0u);
+  const auto failed = box.failed();
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].name, "bad.mrs");
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_EQ(rejected[0].code, ErrorCode::ValidationFailed);
+  EXPECT_EQ(rejected[0].message, "bad.mrs:3:7: unknown statement");
+  EXPECT_EQ(
+      read_file(tmp.path / "outbox" / "failed" / ("reason+" + failed[0].path.filename().string())),
+      "validation-failed: bad.mrs:3:7: unknown statement\n");
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "good.mrs"), "fine");
+  EXPECT_FALSE(std::filesystem::exists(tmp.path / "in" / "S" / "bad.mrs"));
+}
+
+TEST(Uploader, ConflictingContentIsNotOverwritten) {
+  TempDir tmp("upload");
+  StoreLog log;
+  ReceiverThread rx(receiver_config(tmp.path / "in", 0, log));
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "first");
+  Uploader up(box, fast_config(rx.port()));
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; }));
+  box.enqueue_content("S", "take.mrs", "second");
+  up.notify();
+  ASSERT_TRUE(wait_until([&] { return up.status().failed == 1; }));
+  up.stop();
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "first");
+  EXPECT_NE(up.status().last_error.find("conflict"), std::string::npos) << up.status().last_error;
+}
+
+TEST(Uploader, StopIsCleanWhileWaitingForAnAck) {
+  TempDir tmp("upload");
+  // A server that accepts and reads but never answers.
+  asio::io_context io;
+  tcp::acceptor acceptor(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "script");
+  auto cfg = fast_config(acceptor.local_endpoint().port());
+  cfg.io_timeout = milliseconds(60000);
+  Uploader up(box, cfg);
+  up.start();
+  tcp::socket s = acceptor.accept();
+  std::string buf(kHeaderSize, '\0');
+  asio::read(s, asio::buffer(buf));
+  ASSERT_TRUE(wait_until([&] { return up.status().connected; }));
+  up.stop();  // returns without waiting for the 60 s timeout
+  EXPECT_FALSE(up.status().running);
+  EXPECT_EQ(box.pending_count(), 1u);
+}
+
+}  // namespace
+}  // namespace wandrec::net
