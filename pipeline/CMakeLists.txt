@@ -3,5 +3,14 @@
 # no hardware library may ever be linked here.
 add_library(wandrec_pipeline
   bezier.cpp
+  csv.cpp
+  keyframes.cpp
+  metrics.cpp
+  orientation.cpp
+  outliers.cpp
+  params.cpp
+  process.cpp
+  smoothing.cpp
+  velocity.cpp
 )
-target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen wandrec_common)
+target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen wandrec_common nlohmann_json::nlohmann_json)

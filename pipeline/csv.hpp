@@ -1,0 +1,44 @@
+#pragma once
+// Sample files (docs/formats.md). Reading: a header naming the columns,
+// required t,x,y,z; optional qw,qx,qy,qz (unit quaternion) or rx,ry,rz
+// (Euler, rad, see orientation.hpp); when both are present the quaternion is
+// used. Other columns (e.g. vx,vy,vz) are ignored; velocity is recomputed by
+// the pipeline. Blank lines and lines starting with '#' are skipped.
+// Any malformed row is a CsvError "file:line:col: message"; time must
+// strictly increase. Writing is atomic and every number is the shortest
+// text that reads back exactly (wandrec::format_double).
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "pipeline/sample.hpp"
+
+namespace wandrec::pipeline {
+
+class CsvError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+Samples read_samples_csv(const std::filesystem::path& path);
+// Same, from text; `source` names it in messages.
+Samples parse_samples_csv(std::string_view text, const std::string& source);
+
+struct CsvWriteOptions {
+  bool quaternion = true;  // qw,qx,qy,qz
+  bool euler = true;       // rx,ry,rz (rad)
+  bool velocity = true;    // vx,vy,vz (mm/s)
+};
+
+std::string format_samples_csv(const Samples& samples, const CsvWriteOptions& opt = {});
+void write_samples_csv(const std::filesystem::path& path, const Samples& samples,
+                       const CsvWriteOptions& opt = {});
+
+// keyframes.csv: index (into the optimised samples), reason, then the
+// sample columns as above.
+std::string format_keyframes_csv(const Keyframes& keyframes, const CsvWriteOptions& opt = {});
+void write_keyframes_csv(const std::filesystem::path& path, const Keyframes& keyframes,
+                         const CsvWriteOptions& opt = {});
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,145 @@
+#include "pipeline/keyframes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "pipeline/bezier.hpp"
+
+namespace wandrec::pipeline {
+namespace {
+
+Keyframe make(const Samples& s, std::size_t i, KeyframeReason r) {
+  return {s[i], i, r};
+}
+
+// Sign-flip detection over a sequence of vectors u_i located at sample i
+// (i = 1..n-2), significant when sig[i] is true.
+std::vector<std::size_t> flips(const std::vector<Eigen::Vector3d>& u,
+                               const std::vector<double>& mag, const std::vector<bool>& sig,
+                               std::size_t n) {
+  std::vector<std::size_t> out;
+  std::size_t last = 0;  // 0 = none yet
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    if (!sig[i]) continue;
+    if (last != 0 && u[i].dot(u[last]) < 0.0) {
+      std::size_t k;
+      if (i - last > 1) {
+        k = (last + i) / 2;  // middle of the near-zero run between them
+        if ((last + i) % 2 == 1 && mag[k + 1] < mag[k]) ++k;
+      } else {
+        k = mag[i] < mag[last] ? i : last;
+      }
+      if (out.empty() || out.back() != k) out.push_back(k);
+    }
+    last = i;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
+                                          double tolerance_deg) {
+  const std::size_t n = s.size();
+  std::vector<std::size_t> out;
+  if (n < 3) return out;
+  if (test == InflectionTest::Literal) {
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      if (s[i - 1].v.dot(s[i].v) * s[i].v.dot(s[i + 1].v) < 0.0) out.push_back(i);
+    }
+    return out;
+  }
+  const double tol = std::sin(tolerance_deg * std::numbers::pi / 180.0);
+  std::vector<Eigen::Vector3d> u(n, Eigen::Vector3d::Zero());
+  std::vector<double> mag(n, 0.0);
+  std::vector<bool> sig(n, false);
+  // The change between V_{i-1} and V_i is located at sample i (with eq. 1
+  // velocities V_i is the chord i -> i+1, so the turn between chords
+  // i-1 -> i and i -> i+1 happens at sample i).
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const Eigen::Vector3d& a = s[i - 1].v;
+    const Eigen::Vector3d& b = s[i].v;
+    const double scale = a.norm() * b.norm();
+    if (test == InflectionTest::Turn) {
+      u[i] = a.cross(b);
+      mag[i] = scale > 0.0 ? u[i].norm() / scale : 0.0;  // |sin(turn)|
+    } else {
+      u[i] = b - a;
+      const double vmax = std::max(a.norm(), b.norm());
+      mag[i] = vmax > 0.0 ? u[i].norm() / vmax : 0.0;
+    }
+    sig[i] = scale > 0.0 && mag[i] > tol;
+  }
+  return flips(u, mag, sig, n);
+}
+
+Keyframes extract_keyframes(const Samples& s, const Params& p) {
+  Keyframes k;
+  if (s.empty()) return k;
+  k.push_back(make(s, 0, KeyframeReason::First));
+  if (s.size() == 1) return k;
+  const std::vector<std::size_t> infl =
+      find_inflections(s, p.inflection, p.inflection_tolerance_deg);
+  const double cos_rk = std::cos(p.rk_deg * std::numbers::pi / 180.0);
+  std::size_t next_infl = 0;
+  std::size_t ref = 0;
+  for (std::size_t i = 1; i + 1 < s.size(); ++i) {
+    while (next_infl < infl.size() && infl[next_infl] < i) ++next_infl;
+    if (next_infl < infl.size() && infl[next_infl] == i) {
+      k.push_back(make(s, i, KeyframeReason::Inflection));
+      ref = i;
+      continue;
+    }
+    const Eigen::Vector3d& a = s[ref].v;
+    const Eigen::Vector3d& b = s[i].v;
+    const double na = a.norm(), nb = b.norm();
+    if (na > 0.0 && nb > 0.0 && a.dot(b) / (na * nb) < cos_rk) {  // angle > R_K
+      k.push_back(make(s, i, KeyframeReason::Angle));
+      ref = i;
+    }
+  }
+  k.push_back(make(s, s.size() - 1, KeyframeReason::Last));
+  refine_keyframes(s, k, p.tolerance_mm);
+  return k;
+}
+
+void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm) {
+  if (!(tolerance_mm > 0.0) || k.size() < 2) return;
+  Keyframes out;
+  out.reserve(k.size());
+  // Depth-first split of each segment at its worst sample.
+  struct Span {
+    Keyframe a, b;
+  };
+  for (std::size_t j = 0; j + 1 < k.size(); ++j) {
+    std::vector<Span> stack{{k[j], k[j + 1]}};
+    std::vector<Keyframe> added;
+    while (!stack.empty()) {
+      const Span sp = stack.back();
+      stack.pop_back();
+      double worst = tolerance_mm;
+      std::size_t at = 0;
+      for (std::size_t i = sp.a.index + 1; i < sp.b.index; ++i) {
+        const double e = (evaluate_segment(sp.a.s, sp.b.s, s[i].t).p - s[i].p).norm();
+        if (e > worst) {
+          worst = e;
+          at = i;
+        }
+      }
+      if (at == 0) continue;
+      const Keyframe mid = make(s, at, KeyframeReason::ErrorBound);
+      added.push_back(mid);
+      stack.push_back({mid, sp.b});
+      stack.push_back({sp.a, mid});
+    }
+    out.push_back(k[j]);
+    std::sort(added.begin(), added.end(),
+              [](const Keyframe& x, const Keyframe& y) { return x.index < y.index; });
+    out.insert(out.end(), added.begin(), added.end());
+  }
+  out.push_back(k.back());
+  k = std::move(out);
+}
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,35 @@
+#pragma once
+// Step 2 of method.md: keyframe extraction from the optimised samples.
+//  - Inflections (eq. 3) by one of three readings (params.hpp):
+//    Turn: the turn w_i = V_{i-1} x V_i flips, w_i . w_prev < 0;
+//    VelocityChange: A_i = V_i - V_{i-1} flips, A_i . A_prev < 0;
+//    Literal: (V_{i-1} . V_i)(V_i . V_{i+1}) < 0 as printed.
+//    For Turn and VelocityChange, "prev" is the last *significant* value
+//    (turn angle above the tolerance), so a zero exactly on a sample or a
+//    straight stretch is looked past; the keyframe goes to the middle of the
+//    near-zero run, or to the smaller of the two values when there is none.
+//  - Angle rule (eq. 4): the direction has turned by more than R_K since the
+//    last keyframe of any kind.
+//  - First and last samples always.
+//  - Optional error bound: keyframes are added (greedily, at the worst
+//    sample) until the Bezier reproduction is within `tolerance_mm` of every
+//    optimised sample.
+#include <vector>
+
+#include "pipeline/params.hpp"
+#include "pipeline/sample.hpp"
+
+namespace wandrec::pipeline {
+
+// Indices of inflection samples (never the first or last sample).
+std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
+                                          double tolerance_deg);
+
+// The whole of step 2 on samples with velocities. Needs >= 1 sample.
+Keyframes extract_keyframes(const Samples& s, const Params& p);
+
+// Adds ErrorBound keyframes until every sample is within tolerance_mm of the
+// reproduction (no-op when tolerance_mm <= 0). `k` must be sorted by index.
+void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm);
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,36 @@
+#pragma once
+// Step "metrics" of issue 3: how far the keyframe curve is from reference
+// samples. Position error is the Euclidean distance in mm between the curve
+// at the sample's time and the sample; orientation error the rotation angle
+// in degrees between the slerped orientation and the sample's. Also a
+// least-squares rigid alignment (rotation + translation, no scale; Umeyama)
+// for comparing trajectories recorded in different frames.
+#include <span>
+
+#include "pipeline/sample.hpp"
+
+namespace wandrec::pipeline {
+
+struct ErrorStats {
+  double rms = 0.0;
+  double max = 0.0;
+  std::size_t count = 0;
+};
+
+struct CurveError {
+  ErrorStats position_mm;
+  ErrorStats orientation_deg;
+};
+
+// Errors of the keyframe curve against `ref` (same coordinates as the keyframes).
+CurveError curve_error(std::span<const Keyframe> keyframes, std::span<const Sample> ref);
+
+// Distances between two position lists of equal length.
+ErrorStats point_error(std::span<const Eigen::Vector3d> a, std::span<const Eigen::Vector3d> b);
+
+// The rigid transform T (rotation then translation) minimising
+// sum |T(src_i) - dst_i|^2. Needs >= 3 non-collinear points.
+Eigen::Isometry3d rigid_fit(std::span<const Eigen::Vector3d> src,
+                            std::span<const Eigen::Vector3d> dst);
+
+}  // namespace wandrec::pipeline

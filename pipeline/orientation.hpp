@@ -1,0 +1,23 @@
+#pragma once
+// Orientation helpers shared by the file edges and the smoothing step.
+// Euler angles (rad, "rotation about each axis", table 1 of the paper) use
+// the fixed-axis x-y-z convention: q = Rz(rz) * Ry(ry) * Rx(rx), i.e. first
+// rx about the world x axis, then ry about world y, then rz about world z.
+// Stateless free functions; safe from any thread.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace wandrec::pipeline {
+
+Eigen::Quaterniond quaternion_from_euler(const Eigen::Vector3d& rxyz);
+// Inverse of quaternion_from_euler; ry in [-pi/2, pi/2], rx, rz in (-pi, pi].
+Eigen::Vector3d euler_from_quaternion(const Eigen::Quaterniond& q);
+
+// Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion and back.
+Eigen::Vector3d quaternion_log(const Eigen::Quaterniond& q);
+Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w);
+
+// Angle between two orientations in radians, in [0, pi] (sign of q ignored).
+double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,192 @@
+#include "pipeline/params.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+
+#include "common/number_format.hpp"
+
+namespace wandrec::pipeline {
+namespace {
+
+double parse_number(std::string_view s, std::string_view what, std::string_view whole) {
+  double v = 0.0;
+  auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(v)) {
+    throw std::invalid_argument("section '" + std::string(whole) + "': " + std::string(what) +
+                                " is not a number");
+  }
+  return v;
+}
+
+std::string check_section(const Section& s) {
+  if (!(s.end > s.start)) return "end must be greater than start";
+  if (s.start < 0.0) return "start must be >= 0";
+  if (s.degree < 0 || s.degree > kMaxDegree) {
+    return "degree must be in 0.." + std::to_string(kMaxDegree);
+  }
+  return {};
+}
+
+}  // namespace
+
+const char* to_string(InflectionTest t) {
+  switch (t) {
+    case InflectionTest::Turn: return "turn";
+    case InflectionTest::VelocityChange: return "velocity_change";
+    case InflectionTest::Literal: return "literal";
+  }
+  return "turn";
+}
+
+InflectionTest inflection_test_from_string(std::string_view s) {
+  if (s == "turn") return InflectionTest::Turn;
+  if (s == "velocity_change" || s == "velocity-change") return InflectionTest::VelocityChange;
+  if (s == "literal") return InflectionTest::Literal;
+  throw std::invalid_argument(
+      "inflection: expected \"turn\", \"velocity_change\" or \"literal\", got \"" + std::string(s) +
+      "\"");
+}
+
+Section parse_section(std::string_view text) {
+  const auto c1 = text.find(':');
+  const auto c2 = c1 == std::string_view::npos ? c1 : text.find(':', c1 + 1);
+  if (c2 == std::string_view::npos || text.find(':', c2 + 1) != std::string_view::npos) {
+    throw std::invalid_argument("section '" + std::string(text) +
+                                "': expected START:END:DEGREE (e.g. 0.0:2.9:15)");
+  }
+  Section s;
+  s.start = parse_number(text.substr(0, c1), "START", text);
+  s.end = parse_number(text.substr(c1 + 1, c2 - c1 - 1), "END", text);
+  const std::string_view d = text.substr(c2 + 1);
+  auto [ptr, ec] = std::from_chars(d.data(), d.data() + d.size(), s.degree);
+  if (d.empty() || ec != std::errc() || ptr != d.data() + d.size()) {
+    throw std::invalid_argument("section '" + std::string(text) + "': DEGREE is not an integer");
+  }
+  if (auto msg = check_section(s); !msg.empty()) {
+    throw std::invalid_argument("section '" + std::string(text) + "': " + msg);
+  }
+  return s;
+}
+
+void validate(const Params& p) {
+  auto bad = [](const std::string& key, const std::string& msg) {
+    throw std::invalid_argument(key + ": " + msg);
+  };
+  if (!(p.rd_mm_s > 0.0)) bad("rd", "must be > 0 (got " + format_double(p.rd_mm_s) + ")");
+  if (!(p.rk_deg > 0.0 && p.rk_deg <= 180.0)) {
+    bad("rk", "must be in (0, 180] degrees (got " + format_double(p.rk_deg) + ")");
+  }
+  for (std::size_t i = 0; i < p.sections.size(); ++i) {
+    if (auto msg = check_section(p.sections[i]); !msg.empty()) {
+      bad("sections[" + std::to_string(i) + "]", msg);
+    }
+  }
+  if (!(p.section_length_s >= 0.0) || !std::isfinite(p.section_length_s)) {
+    bad("section_length", "must be >= 0 seconds");
+  }
+  if (p.section_degree < 0 || p.section_degree > kMaxDegree) {
+    bad("section_degree", "must be in 0.." + std::to_string(kMaxDegree));
+  }
+  if (p.joint_continuity < 0 || p.joint_continuity > 3) bad("joint_continuity", "must be 0..3");
+  if (!(p.inflection_tolerance_deg >= 0.0 && p.inflection_tolerance_deg < 90.0)) {
+    bad("inflection_tolerance", "must be in [0, 90) degrees");
+  }
+  if (!(p.tolerance_mm >= 0.0) || !std::isfinite(p.tolerance_mm)) {
+    bad("tolerance", "must be >= 0 mm (0 = off)");
+  }
+}
+
+Params params_from_toml(wandrec::TomlReader& r) {
+  Params p;
+  auto positive = [&](std::string_view key, double v) {
+    if (!(v > 0.0)) r.fail(key, "must be > 0 (got " + format_double(v) + ")");
+    return v;
+  };
+  p.rd_mm_s = positive("rd", r.get("rd", p.rd_mm_s));
+  p.rk_deg = r.get("rk", p.rk_deg);
+  if (!(p.rk_deg > 0.0 && p.rk_deg <= 180.0)) {
+    r.fail("rk", "must be in (0, 180] degrees (got " + format_double(p.rk_deg) + ")");
+  }
+  if (const toml::array* a = r.array("sections")) {
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& n = *a->get(i);
+      const std::string key = "sections[" + std::to_string(i) + "]";
+      Section s;
+      if (const auto* str = n.as_string()) {
+        try {
+          s = parse_section(str->get());
+        } catch (const std::invalid_argument& e) {
+          r.fail_at(n, key, e.what());
+        }
+      } else if (const auto* t = n.as_table()) {
+        TomlReader st(*t, r.source(), r.full_key(key));
+        auto need = [&](std::string_view k) {
+          auto v = st.get_double(k);
+          if (!v) st.fail("", "missing key '" + std::string(k) + "'");
+          return *v;
+        };
+        s.start = need("start");
+        s.end = need("end");
+        auto d = st.get_int("degree");
+        if (!d) st.fail("", "missing key 'degree'");
+        if (*d < 0 || *d > kMaxDegree) {
+          st.fail("degree", "must be in 0.." + std::to_string(kMaxDegree));
+        }
+        s.degree = static_cast<int>(*d);
+        st.finish();
+      } else {
+        r.fail_at(n, key, "expected \"START:END:DEGREE\" or {start=, end=, degree=}");
+      }
+      if (auto msg = check_section(s); !msg.empty()) r.fail_at(n, key, msg);
+      p.sections.push_back(s);
+    }
+  }
+  p.section_length_s = r.get("section_length", p.section_length_s);
+  if (!(p.section_length_s >= 0.0)) r.fail("section_length", "must be >= 0 seconds");
+  p.section_degree = r.get("section_degree", p.section_degree);
+  if (p.section_degree < 0 || p.section_degree > kMaxDegree) {
+    r.fail("section_degree", "must be in 0.." + std::to_string(kMaxDegree));
+  }
+  p.joint_continuity = r.get("joint_continuity", p.joint_continuity);
+  if (p.joint_continuity < 0 || p.joint_continuity > 3) r.fail("joint_continuity", "must be 0..3");
+  p.smooth_orientation = r.get("smooth_orientation", p.smooth_orientation);
+  if (auto s = r.get_string("inflection")) {
+    try {
+      p.inflection = inflection_test_from_string(*s);
+    } catch (const std::invalid_argument& e) {
+      r.fail("inflection", std::string(e.what()).substr(std::string("inflection: ").size()));
+    }
+  }
+  p.inflection_tolerance_deg = r.get("inflection_tolerance", p.inflection_tolerance_deg);
+  if (!(p.inflection_tolerance_deg >= 0.0 && p.inflection_tolerance_deg < 90.0)) {
+    r.fail("inflection_tolerance", "must be in [0, 90) degrees");
+  }
+  p.tolerance_mm = r.get("tolerance", p.tolerance_mm);
+  if (!(p.tolerance_mm >= 0.0)) r.fail("tolerance", "must be >= 0 mm (0 = off)");
+  p.world = r.get("world", p.world);
+  r.finish();
+  return p;
+}
+
+nlohmann::json params_to_json(const Params& p) {
+  nlohmann::json j;
+  j["rd"] = p.rd_mm_s;
+  j["rk"] = p.rk_deg;
+  nlohmann::json secs = nlohmann::json::array();
+  for (const Section& s : p.sections) {
+    secs.push_back({{"start", s.start}, {"end", s.end}, {"degree", s.degree}});
+  }
+  j["sections"] = secs;
+  j["section_length"] = p.section_length_s;
+  j["section_degree"] = p.section_degree;
+  j["joint_continuity"] = p.joint_continuity;
+  j["smooth_orientation"] = p.smooth_orientation;
+  j["inflection"] = to_string(p.inflection);
+  j["inflection_tolerance"] = p.inflection_tolerance_deg;
+  j["tolerance"] = p.tolerance_mm;
+  j["world"] = p.world;
+  return j;
+}
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,67 @@
+#pragma once
+// Every setting of the motion pipeline with its default (docs/pipeline.md
+// explains each). The same struct is filled from a TOML [pipeline] table
+// (daemon config, `wandrec process --config`) and from command-line flags,
+// and is written back in full into report.json ("parameters"), so a result
+// always names what made it. Plain value type.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/toml_reader.hpp"
+
+namespace wandrec::pipeline {
+
+// A smoothing section: samples with start <= t <= end (seconds since the
+// first sample) are replaced by a least-squares polynomial of `degree`.
+struct Section {
+  double start = 0.0;
+  double end = 0.0;
+  int degree = 3;
+};
+
+// Which reading of eq. 3 decides an inflection (method.md, step 2).
+enum class InflectionTest {
+  Turn,            // (V_{i-1} x V_i) . (V_i x V_{i+1}) < 0: turn direction flips (default)
+  VelocityChange,  // A_i . A_{i+1} < 0 with A_i = V_i - V_{i-1}
+  Literal,         // (V_{i-1} . V_i)(V_i . V_{i+1}) < 0 as printed in the paper
+};
+
+const char* to_string(InflectionTest t);
+// "turn", "velocity_change", "literal" (also "velocity-change"); throws std::invalid_argument.
+InflectionTest inflection_test_from_string(std::string_view s);
+
+struct Params {
+  double rd_mm_s = 50.0;          // outlier speed limit R_D (eq. 2), mm/s
+  double rk_deg = 90.0;           // angle rule R_K (eq. 4), degrees
+  std::vector<Section> sections;  // explicit smoothing sections
+  // Automatic sections when `sections` is empty and this is > 0: the whole
+  // recording is covered by joined sections of about this length (s).
+  double section_length_s = 0.0;
+  int section_degree = 5;          // degree of the automatic sections
+  int joint_continuity = 2;        // C^k continuity where two sections meet (0..3)
+  bool smooth_orientation = true;  // smooth the quaternion in the same sections
+  InflectionTest inflection = InflectionTest::Turn;
+  double inflection_tolerance_deg = 1e-3;  // turns below this are "straight"
+  double tolerance_mm = 0.0;               // error bound; 0 = off (paper's method only)
+  bool world = false;                      // keep world coordinates instead of start-relative
+};
+
+// Largest polynomial degree accepted in a section.
+inline constexpr int kMaxDegree = 40;
+
+// "START:END:DEGREE", e.g. "0.0:2.9:15". Throws std::invalid_argument.
+Section parse_section(std::string_view text);
+
+// Throws std::invalid_argument naming the offending key (same names as TOML).
+void validate(const Params& p);
+
+// Reads the keys of a [pipeline] table; unknown keys and bad values are
+// ConfigErrors with file:line:col and key. Calls table.finish().
+Params params_from_toml(wandrec::TomlReader& table);
+
+// Every parameter, defaults included, under the TOML key names.
+nlohmann::json params_to_json(const Params& p);
+
+}  // namespace wandrec::pipeline

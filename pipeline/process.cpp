@@ -1,0 +1,128 @@
+#include "pipeline/process.hpp"
+
+#include <stdexcept>
+
+#include "common/atomic_file.hpp"
+#include "common/number_format.hpp"
+#include "pipeline/bezier.hpp"
+#include "pipeline/csv.hpp"
+#include "pipeline/keyframes.hpp"
+#include "pipeline/outliers.hpp"
+#include "pipeline/velocity.hpp"
+
+namespace wandrec::pipeline {
+
+Result process(const Samples& in, const Params& params) {
+  validate(params);
+  if (in.size() < 2) {
+    throw std::invalid_argument("process: need at least 2 samples, got " +
+                                std::to_string(in.size()));
+  }
+  Result r;
+  r.start_time_s = in.front().t;
+  r.input = in;
+  for (std::size_t i = 0; i < r.input.size(); ++i) {
+    r.input[i].t -= r.start_time_s;
+    if (i > 0 && !(r.input[i].t > r.input[i - 1].t)) {
+      throw std::invalid_argument("process: time does not increase at sample " + std::to_string(i));
+    }
+  }
+  compute_velocities(r.input);
+
+  OutlierResult o = remove_outliers(r.input, params.rd_mm_s);
+  r.outlier_indices = std::move(o.removed);
+  Samples kept = std::move(o.kept);
+  if (r.outlier_indices.size() * 2 > r.input.size()) {
+    r.warnings.push_back("outlier removal dropped " + std::to_string(r.outlier_indices.size()) +
+                         " of " + std::to_string(r.input.size()) + " samples: is rd (" +
+                         format_double(params.rd_mm_s) + " mm/s) below the motion's speed?");
+  }
+
+  r.optimized = kept;
+  std::vector<Section> sections = params.sections;
+  if (sections.empty() && params.section_length_s > 0.0) {
+    sections = auto_sections(r.optimized, params.section_length_s, params.section_degree);
+  }
+  r.sections = smooth(r.optimized, sections, {params.joint_continuity, params.smooth_orientation});
+
+  r.relative = !params.world;
+  r.origin = r.optimized.front().p;
+  Samples kept_out = kept;  // raw kept samples in output coordinates
+  if (r.relative) {
+    for (Sample& s : r.optimized) s.p -= r.origin;
+    for (Sample& s : kept_out) s.p -= r.origin;
+  }
+
+  r.keyframes = extract_keyframes(r.optimized, params);
+
+  r.reproduced.reserve(r.input.size());
+  for (const Sample& s : r.input) {
+    const CurvePoint c = evaluate(r.keyframes, s.t);
+    r.reproduced.push_back({s.t, c.p, c.q, c.v});
+  }
+
+  Metrics& m = r.metrics;
+  m.input_points = r.input.size();
+  m.outliers_removed = r.outlier_indices.size();
+  m.kept_points = r.optimized.size();
+  m.keyframes = r.keyframes.size();
+  m.compression_ratio = static_cast<double>(m.kept_points) /
+                        static_cast<double>(std::max<std::size_t>(1, m.keyframes));
+  m.vs_optimized = curve_error(r.keyframes, r.optimized);
+  m.vs_input = curve_error(r.keyframes, kept_out);
+  return r;
+}
+
+nlohmann::json report_json(const Result& r, const Params& params) {
+  const Metrics& m = r.metrics;
+  auto stats = [](const ErrorStats& e) { return nlohmann::json{{"rms", e.rms}, {"max", e.max}}; };
+  nlohmann::json j;
+  j["input_points"] = m.input_points;
+  j["outliers_removed"] = m.outliers_removed;
+  j["outlier_indices"] = r.outlier_indices;
+  j["kept_points"] = m.kept_points;
+  j["keyframes"] = m.keyframes;
+  nlohmann::json reasons = nlohmann::json::object();
+  for (KeyframeReason k :
+       {KeyframeReason::First, KeyframeReason::Last, KeyframeReason::Inflection,
+        KeyframeReason::Angle, KeyframeReason::ErrorBound, KeyframeReason::Break}) {
+    reasons[to_string(k)] = 0;
+  }
+  for (const Keyframe& k : r.keyframes)
+    reasons[to_string(k.reason)] = reasons[to_string(k.reason)].get<int>() + 1;
+  j["keyframe_reasons"] = reasons;
+  j["compression_ratio"] = m.compression_ratio;
+  j["error_vs_optimized_mm"] = stats(m.vs_optimized.position_mm);
+  j["error_vs_input_mm"] = stats(m.vs_input.position_mm);
+  j["orientation_error_vs_optimized_deg"] = stats(m.vs_optimized.orientation_deg);
+  j["orientation_error_vs_input_deg"] = stats(m.vs_input.orientation_deg);
+  j["origin_mm"] = {r.origin.x(), r.origin.y(), r.origin.z()};
+  j["relative"] = r.relative;
+  j["start_time_s"] = r.start_time_s;
+  j["duration_s"] = r.input.empty() ? 0.0 : r.input.back().t;
+  nlohmann::json secs = nlohmann::json::array();
+  for (const SectionFit& f : r.sections) {
+    secs.push_back({{"start", f.section.start},
+                    {"end", f.section.end},
+                    {"degree", f.section.degree},
+                    {"samples", f.count},
+                    {"joint_continuity_to_next", f.joined_to_next},
+                    {"rms_residual_mm", f.rms_residual_mm}});
+  }
+  j["sections_fitted"] = secs;
+  j["warnings"] = r.warnings;
+  j["parameters"] = params_to_json(params);
+  return j;
+}
+
+void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
+  write_samples_csv(dir / "optimized.csv", r.optimized);
+  write_keyframes_csv(dir / "keyframes.csv", r.keyframes);
+  write_samples_csv(dir / "reproduced.csv", r.reproduced);
+  write_file_atomic(dir / "report.json", report_json(r, params).dump(2) + "\n");
+}
+
+}  // namespace wandrec::pipeline

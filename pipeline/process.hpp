@@ -1,0 +1,61 @@
+#pragma once
+// The whole method of method.md in one call, and its files:
+//   input -> velocity -> outlier removal -> smoothing -> origin -> keyframes
+//   (-> error bound) -> reproduction -> metrics.
+//
+// Coordinates and times in a Result:
+//  - every time is relative to the first input sample (start_time_s holds
+//    the original first time);
+//  - `input` keeps the positions as given (world, mm);
+//  - `optimized`, `keyframes` and `reproduced` are in output coordinates:
+//    relative to `origin` (the first optimised sample's world position)
+//    unless Params::world, in which case they are world coordinates and
+//    `relative` is false. Orientations are never made relative.
+// A Result owns all its data; process() is a pure function (thread-safe).
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "pipeline/metrics.hpp"
+#include "pipeline/params.hpp"
+#include "pipeline/sample.hpp"
+#include "pipeline/smoothing.hpp"
+
+namespace wandrec::pipeline {
+
+struct Metrics {
+  std::size_t input_points = 0;
+  std::size_t outliers_removed = 0;
+  std::size_t kept_points = 0;
+  std::size_t keyframes = 0;
+  double compression_ratio = 0.0;  // kept_points / keyframes
+  CurveError vs_optimized;         // curve vs optimised samples
+  CurveError vs_input;             // curve vs the kept (raw) input samples
+};
+
+struct Result {
+  Samples input;
+  std::vector<std::size_t> outlier_indices;  // into `input`
+  Samples optimized;
+  Keyframes keyframes;
+  Samples reproduced;  // the curve at every input time (velocity = curve derivative)
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  bool relative = true;
+  double start_time_s = 0.0;
+  std::vector<SectionFit> sections;  // the smoothing sections as fitted
+  Metrics metrics;
+  std::vector<std::string> warnings;
+};
+
+// Throws std::invalid_argument for bad parameters or input (fewer than 2
+// samples, non-increasing time, unusable sections).
+Result process(const Samples& input, const Params& params);
+
+// Writes optimized.csv, keyframes.csv, reproduced.csv and report.json into
+// `dir` (created if needed), each atomically.
+void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir);
+
+nlohmann::json report_json(const Result& r, const Params& params);
+
+}  // namespace wandrec::pipeline

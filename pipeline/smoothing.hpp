@@ -1,0 +1,60 @@
+#pragma once
+// Step 1 (B) of method.md: least-squares smoothing over user sections.
+//
+// Each coordinate in a section is a polynomial of the section's degree in
+// time mapped to x in [-1, 1], written in the Legendre basis and fitted by
+// Householder QR (never the normal equations), so degree 20 and beyond stays
+// accurate. Velocity is the analytic derivative. Samples outside every
+// section keep their positions and get eq. 1 velocities.
+//
+// Sections that touch (one's end equals the next one's start) form a chain
+// fitted as one problem with equality constraints at each joint: value and
+// derivatives up to order k = min(joint_continuity, min(degree) - 1) agree,
+// so a joint never makes a jump or a velocity kink. Each section is first
+// reduced by its own QR to a small triangular system; the chain is then the
+// sparse augmented (KKT) system [I R 0; R' 0 C'; 0 C 0] solved by sparse LU,
+// linear in the number of sections. Overlapping sections are an error.
+//
+// Orientation (when enabled) is fitted in the same sections on the tangent
+// space at the chain's mean orientation: w_i = log(q_mean^-1 q_i) (rotation
+// vectors), a polynomial per component with the same constraints, and
+// q = q_mean exp(w(t)), unit by construction. Valid while the rotation stays
+// within 180 degrees of the chain mean.
+#include <string>
+#include <vector>
+
+#include "pipeline/params.hpp"
+#include "pipeline/sample.hpp"
+
+namespace wandrec::pipeline {
+
+struct SmoothingOptions {
+  int joint_continuity = 2;
+  bool orientation = true;
+};
+
+// What happened in one section (in time order).
+struct SectionFit {
+  Section section;               // as used: clipped to the data's time span
+  std::size_t first = 0;         // first sample index fitted by this section
+  std::size_t count = 0;         // number of samples fitted
+  int joined_to_next = -1;       // continuity order of the joint to the next section, -1 = none
+  double rms_residual_mm = 0.0;  // RMS distance between input and fit in this section
+};
+
+// Smooths `s` in place (positions, orientations, velocities). Section times
+// are in the samples' own time base. Throws std::invalid_argument for
+// overlapping sections or a section with fewer than degree+1 samples, and
+// std::runtime_error if a system is singular.
+std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections,
+                               const SmoothingOptions& opt = {});
+
+// Joined sections of about `length` seconds covering the samples' time
+// span, each holding at least degree+1 samples (short ones are merged).
+std::vector<Section> auto_sections(const Samples& s, double length, int degree);
+
+// Legendre polynomials P_0..P_degree and their `order`-th derivative with
+// respect to x at x (out has degree+1 entries).
+void legendre_basis(double x, int degree, int order, double* out);
+
+}  // namespace wandrec::pipeline

@@ -1,0 +1,3 @@
+wandrec_add_test(NAME test_pipeline
+  SOURCES test_csv.cpp test_params.cpp test_stages.cpp test_smoothing.cpp
+  LIBS wandrec_pipeline LABELS unit)

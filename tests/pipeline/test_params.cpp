@@ -1,0 +1,130 @@
+// Parameters: TOML [pipeline] table, sections syntax, validation, JSON form.
+#include <gtest/gtest.h>
+
+#include "pipeline/params.hpp"
+
+using namespace wandrec::pipeline;
+using namespace std::string_view_literals;
+
+namespace {
+Params from_text(const std::string& text) {
+  const toml::table root = wandrec::parse_toml_text(text, "cfg.toml");
+  wandrec::TomlReader top(root, "cfg.toml");
+  auto t = top.table("pipeline");
+  if (!t) return {};
+  return params_from_toml(*t);
+}
+std::string error_of(const std::string& text) {
+  try {
+    from_text(text);
+  } catch (const wandrec::ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST(Params, DefaultsAreThePapersThresholds) {
+  const Params p;
+  EXPECT_EQ(p.rd_mm_s, 50.0);
+  EXPECT_EQ(p.rk_deg, 90.0);
+  EXPECT_TRUE(p.sections.empty());
+  EXPECT_EQ(p.inflection, InflectionTest::Turn);
+  EXPECT_EQ(p.tolerance_mm, 0.0);
+  EXPECT_FALSE(p.world);
+}
+
+TEST(Params, ReadsEveryKey) {
+  const Params p = from_text(R"(
+[pipeline]
+rd = 400
+rk = 45.5
+sections = ["0:2.9:15", { start = 3.0, end = 5.0, degree = 10 }]
+section_length = 2.0
+section_degree = 7
+joint_continuity = 1
+smooth_orientation = false
+inflection = "literal"
+inflection_tolerance = 0.5
+tolerance = 1.5
+world = true
+)");
+  EXPECT_EQ(p.rd_mm_s, 400.0);
+  EXPECT_EQ(p.rk_deg, 45.5);
+  ASSERT_EQ(p.sections.size(), 2u);
+  EXPECT_EQ(p.sections[0].end, 2.9);
+  EXPECT_EQ(p.sections[0].degree, 15);
+  EXPECT_EQ(p.sections[1].start, 3.0);
+  EXPECT_EQ(p.sections[1].degree, 10);
+  EXPECT_EQ(p.section_length_s, 2.0);
+  EXPECT_EQ(p.section_degree, 7);
+  EXPECT_EQ(p.joint_continuity, 1);
+  EXPECT_FALSE(p.smooth_orientation);
+  EXPECT_EQ(p.inflection, InflectionTest::Literal);
+  EXPECT_EQ(p.inflection_tolerance_deg, 0.5);
+  EXPECT_EQ(p.tolerance_mm, 1.5);
+  EXPECT_TRUE(p.world);
+}
+
+TEST(Params, ErrorsNamePositionAndKey) {
+  EXPECT_EQ(error_of("[pipeline]\nrd = -3\n"), "cfg.toml:2:6: pipeline.rd: must be > 0 (got -3)");
+  EXPECT_EQ(error_of("[pipeline]\nrk = \"x\"\n"),
+            "cfg.toml:2:6: pipeline.rk: expected a number, got a string");
+  EXPECT_NE(error_of("[pipeline]\nrdd = 3\n").find("pipeline.rdd"), std::string::npos);
+  EXPECT_EQ(error_of("[pipeline]\nsections = [\"1:0:3\"]\n"),
+            "cfg.toml:2:13: pipeline.sections[0]: section '1:0:3': end must be greater than start");
+  EXPECT_EQ(error_of("[pipeline]\nsections = [{ start = 0, end = 1 }]\n"),
+            "cfg.toml:2:13: pipeline.sections[0]: missing key 'degree'");
+  EXPECT_NE(error_of("[pipeline]\nsections = [{ start = 0, end = 1, degree = 3, x = 1 }]\n")
+                .find("pipeline.sections[0].x"),
+            std::string::npos);
+  EXPECT_NE(error_of("[pipeline]\ninflection = \"sideways\"\n")
+                .find("cfg.toml:2:14: pipeline.inflection"),
+            std::string::npos);
+  EXPECT_NE(error_of("[pipeline]\nsection_degree = 41\n").find("pipeline.section_degree"),
+            std::string::npos);
+}
+
+TEST(Params, SectionSyntax) {
+  const Section s = parse_section("0.0:2.9:15");
+  EXPECT_EQ(s.start, 0.0);
+  EXPECT_EQ(s.end, 2.9);
+  EXPECT_EQ(s.degree, 15);
+  EXPECT_THROW(parse_section("0:2.9"), std::invalid_argument);
+  EXPECT_THROW(parse_section("0:2.9:1.5"), std::invalid_argument);
+  EXPECT_THROW(parse_section("a:2.9:3"), std::invalid_argument);
+  EXPECT_THROW(parse_section("0:2:3:4"), std::invalid_argument);
+  EXPECT_THROW(parse_section("0:2:41"), std::invalid_argument);
+}
+
+TEST(Params, ValidateNamesTheKey) {
+  Params p;
+  p.rk_deg = 0;
+  try {
+    validate(p);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("rk:", 0), 0u) << e.what();
+  }
+}
+
+TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
+  Params p;
+  p.sections = {{0.5, 1.5, 4}};
+  p.tolerance_mm = 2.0;
+  const nlohmann::json j = params_to_json(p);
+  for (const char* k :
+       {"rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
+        "smooth_orientation", "inflection", "inflection_tolerance", "tolerance", "world"}) {
+    EXPECT_TRUE(j.contains(k)) << k;
+  }
+  // The JSON form is also valid TOML content for the same keys.
+  std::string toml = "[pipeline]\n";
+  for (auto& [k, v] : j.items()) toml += k + " = " + v.dump() + "\n";
+  for (auto& c : toml)
+    if (c == ':') c = '=';
+  const Params back = from_text(toml);
+  EXPECT_EQ(back.tolerance_mm, 2.0);
+  ASSERT_EQ(back.sections.size(), 1u);
+  EXPECT_EQ(back.sections[0].degree, 4);
+}

@@ -1,0 +1,85 @@
+// Velocity (eq. 1), outlier removal (eq. 2), orientation helpers, metrics.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "pipeline/metrics.hpp"
+#include "pipeline/orientation.hpp"
+#include "pipeline/outliers.hpp"
+#include "pipeline/velocity.hpp"
+#include "synth.hpp"
+
+using namespace wandrec::pipeline;
+
+TEST(Velocity, ForwardDifferenceDividedByTimeStep) {
+  Samples s(3);
+  s[0].t = 0.0;
+  s[1].t = 0.5;
+  s[2].t = 0.75;
+  s[1].p = {1, 2, 3};
+  s[2].p = {2, 2, 3};
+  compute_velocities(s);
+  EXPECT_EQ(s[0].v, Eigen::Vector3d(2, 4, 6));
+  EXPECT_EQ(s[1].v, Eigen::Vector3d(4, 0, 0));
+  EXPECT_EQ(s[2].v, s[1].v);  // last takes its predecessor's
+}
+
+TEST(Outliers, SpeedTestAgainstLastKeptSampleScaledByTime) {
+  // 100 mm/s along x at 10 Hz, R_D = 150 mm/s; two spikes and one double spike.
+  Samples s = test::sample_curve([](double t) { return Eigen::Vector3d(100 * t, 0, 0); }, 50, 0.1);
+  s[10].p.y() += 40;  // 40 mm in 0.1 s -> 400 mm/s
+  s[20].p.z() -= 25;
+  s[30].p.y() += 30;
+  s[31].p.y() += 30;  // consecutive outliers: each compared with sample 29
+  const OutlierResult r = remove_outliers(s, 150.0);
+  EXPECT_EQ(r.removed, (std::vector<std::size_t>{10, 20, 30, 31}));
+  EXPECT_EQ(r.kept.size(), 46u);
+  // A sample after a gap is judged against the elapsed time: 3 steps of 10 mm
+  // with R_D = 101 mm/s pass, a single 10.2 mm step would not.
+  Samples g(3);
+  g[1].t = 0.1;
+  g[1].p.x() = 10.2;
+  g[2].t = 0.3;
+  g[2].p.x() = 30;
+  const OutlierResult rg = remove_outliers(g, 101.0);
+  EXPECT_EQ(rg.removed, (std::vector<std::size_t>{1}));
+}
+
+TEST(Orientation, EulerRoundTripAndLogExp) {
+  for (double a : {-3.0, -1.2, 0.0, 0.4, 3.1}) {
+    const Eigen::Vector3d e(a, 0.7 * std::sin(a), -a / 2);
+    EXPECT_TRUE(euler_from_quaternion(quaternion_from_euler(e)).isApprox(e, 1e-12));
+    const Eigen::Vector3d w(0.3 * a, -0.2, 0.9 * std::cos(a));
+    EXPECT_TRUE(quaternion_log(quaternion_exp(w)).isApprox(w, 1e-12));
+  }
+  EXPECT_NEAR(angle_between(Eigen::Quaterniond::Identity(),
+                            Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()))),
+              0.5, 1e-15);
+  // Sign of the quaternion does not matter.
+  Eigen::Quaterniond q(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()));
+  Eigen::Quaterniond mq(-q.w(), -q.x(), -q.y(), -q.z());
+  EXPECT_NEAR(angle_between(q, mq), 0.0, 1e-15);
+}
+
+TEST(Metrics, RigidFitRecoversAKnownTransform) {
+  std::vector<Eigen::Vector3d> a, b;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.rotate(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  T.pretranslate(Eigen::Vector3d(10, -20, 30));
+  for (int i = 0; i < 20; ++i) {
+    a.emplace_back(std::sin(i), std::cos(2 * i), 0.1 * i * i);
+    b.push_back(T * a.back());
+  }
+  const Eigen::Isometry3d F = rigid_fit(a, b);
+  EXPECT_TRUE(F.matrix().isApprox(T.matrix(), 1e-10));
+  std::vector<Eigen::Vector3d> fa;
+  for (auto& x : a) fa.push_back(F * x);
+  EXPECT_LT(point_error(fa, b).max, 1e-9);
+}
+
+TEST(Metrics, ErrorStatsAreRmsAndMax) {
+  std::vector<Eigen::Vector3d> a{{0, 0, 0}, {0, 0, 0}}, b{{3, 4, 0}, {0, 0, 0}};
+  const ErrorStats e = point_error(a, b);
+  EXPECT_DOUBLE_EQ(e.rms, std::sqrt(25.0 / 2));
+  EXPECT_EQ(e.max, 5.0);
+}

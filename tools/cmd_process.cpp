@@ -1,0 +1,131 @@
+// `wandrec process`: runs the motion pipeline (pipeline/process.hpp) on a
+// sample CSV and writes its outputs. Parameters: defaults, then the
+// [pipeline] table of --config FILE, then command-line flags (flags win).
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/number_format.hpp"
+#include "common/toml_reader.hpp"
+#include "pipeline/csv.hpp"
+#include "pipeline/params.hpp"
+#include "pipeline/process.hpp"
+#include "tools/command.hpp"
+
+namespace wandrec::tools {
+namespace {
+
+struct ProcessOptions {
+  std::string in;
+  std::string out;
+  std::string config;
+  std::optional<double> rd, rk, tolerance, section_length, inflection_tolerance;
+  std::optional<int> section_degree, joint_continuity;
+  std::optional<std::string> inflection;
+  std::vector<std::string> sections;
+  bool world = false;
+  bool literal_inflection = false;
+  bool no_orientation_smoothing = false;
+  // Further output options (emitters) go here.
+};
+
+pipeline::Params make_params(const ProcessOptions& o) {
+  pipeline::Params p;
+  if (!o.config.empty()) {
+    const toml::table root = parse_toml_file(o.config);
+    TomlReader top(root, o.config);
+    if (auto t = top.table("pipeline")) p = pipeline::params_from_toml(*t);
+  }
+  try {
+    if (o.rd) p.rd_mm_s = *o.rd;
+    if (o.rk) p.rk_deg = *o.rk;
+    if (o.tolerance) p.tolerance_mm = *o.tolerance;
+    if (o.section_length) p.section_length_s = *o.section_length;
+    if (o.section_degree) p.section_degree = *o.section_degree;
+    if (o.joint_continuity) p.joint_continuity = *o.joint_continuity;
+    if (o.inflection_tolerance) p.inflection_tolerance_deg = *o.inflection_tolerance;
+    if (o.inflection) p.inflection = pipeline::inflection_test_from_string(*o.inflection);
+    if (o.literal_inflection) p.inflection = pipeline::InflectionTest::Literal;
+    if (o.world) p.world = true;
+    if (o.no_orientation_smoothing) p.smooth_orientation = false;
+    if (!o.sections.empty()) {
+      p.sections.clear();
+      for (const std::string& s : o.sections) p.sections.push_back(pipeline::parse_section(s));
+    }
+    pipeline::validate(p);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("process: ") + e.what(), 2);
+  }
+  return p;
+}
+
+void print_summary(const pipeline::Result& r, const std::string& out) {
+  const pipeline::Metrics& m = r.metrics;
+  std::cout << "points " << m.input_points << ", outliers removed " << m.outliers_removed
+            << ", kept " << m.kept_points << ", keyframes " << m.keyframes << " (ratio "
+            << format_double(m.compression_ratio) << ")\n"
+            << "error vs optimized: rms " << format_double(m.vs_optimized.position_mm.rms)
+            << " mm, max " << format_double(m.vs_optimized.position_mm.max) << " mm\n"
+            << "error vs input:     rms " << format_double(m.vs_input.position_mm.rms)
+            << " mm, max " << format_double(m.vs_input.position_mm.max) << " mm\n"
+            << "wrote " << out << "/{optimized.csv,keyframes.csv,reproduced.csv,report.json}\n";
+  for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
+}
+
+void run(const ProcessOptions& o) {
+  const pipeline::Params params = make_params(o);
+  const pipeline::Samples samples = pipeline::read_samples_csv(o.in);
+  pipeline::Result result;
+  try {
+    result = pipeline::process(samples, params);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(o.in + ": " + e.what(), 1);
+  }
+
+  // --- outputs -------------------------------------------------------------
+  pipeline::write_outputs(result, params, o.out);
+  // Further outputs (e.g. emitted scripts) are written here.
+
+  print_summary(result, o.out);
+}
+
+const bool registered = register_command("process", [](CLI::App& app) {
+  auto* sub = app.add_subcommand(
+      "process", "clean a recorded path, reduce it to keyframes and write the results");
+  auto o = std::make_shared<ProcessOptions>();
+  sub->add_option("--in", o->in, "input samples CSV (header t,x,y,z[,qw,qx,qy,qz|rx,ry,rz])")
+      ->required();
+  sub->add_option("--out", o->out, "output directory (created if missing)")->required();
+  sub->add_option("--config", o->config, "TOML file whose [pipeline] table sets parameters");
+  sub->add_option("--rd", o->rd, "outlier speed limit R_D in mm/s (default 50)");
+  sub->add_option("--rk", o->rk, "angle rule R_K in degrees (default 90)");
+  sub->add_option("--section", o->sections,
+                  "smoothing section START:END:DEGREE in seconds since the first sample; "
+                  "repeatable; replaces the config's sections");
+  sub->add_option("--section-length", o->section_length,
+                  "automatic joined sections of about this many seconds when no section is "
+                  "given (default 0 = off)");
+  sub->add_option("--section-degree", o->section_degree,
+                  "degree of the automatic sections (default 5)");
+  sub->add_option("--joint-continuity", o->joint_continuity,
+                  "continuity order where sections meet, 0..3 (default 2)");
+  sub->add_option("--inflection", o->inflection,
+                  "inflection test: turn (default), velocity_change or literal");
+  sub->add_flag("--literal-inflection", o->literal_inflection,
+                "use eq. 3 exactly as printed (same as --inflection literal)");
+  sub->add_option("--inflection-tolerance", o->inflection_tolerance,
+                  "turns below this many degrees count as straight (default 0.001)");
+  sub->add_option("--tolerance", o->tolerance,
+                  "error bound in mm: add keyframes until the curve is this close to every "
+                  "optimised sample (default 0 = off)");
+  sub->add_flag("--world", o->world, "keep world coordinates (default: relative to the start)");
+  sub->add_flag("--no-orientation-smoothing", o->no_orientation_smoothing,
+                "leave orientations unsmoothed");
+  // Further options (emitters) are added here.
+  sub->callback([o] { run(*o); });
+});
+
+}  // namespace
+}  // namespace wandrec::tools
