@@ -1,0 +1,470 @@
+#include "drivers/v4l2/v4l2_source.hpp"
+
+#include <fcntl.h>
+#include <linux/videodev2.h>
+#include <poll.h>
+#include <spdlog/spdlog.h>
+#include <sys/eventfd.h>
+#include <sys/ioctl.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <vector>
+
+#include "drivers/v4l2/pixel_convert.hpp"
+
+namespace wandrec::drivers {
+namespace {
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+int xioctl(int fd, unsigned long request, void* arg) {
+  int r;
+  do {
+    r = ::ioctl(fd, request, arg);
+  } while (r < 0 && errno == EINTR);
+  return r;
+}
+
+[[noreturn]] void fail(const std::string& path, const std::string& what, int e = errno) {
+  throw V4l2Error(path + ": " + what + (e ? std::string(": ") + std::strerror(e) : ""), e);
+}
+
+bool device_lost(int e) {
+  return e == ENODEV || e == EIO || e == ENXIO || e == EBADF;
+}
+
+}  // namespace
+
+// One open device: fd, mmap buffers, streaming state. Shared by the capture
+// thread and the keepalives of zero-copy frames, so buffers stay mapped
+// until the last frame is released; the destructor unmaps and closes.
+struct V4l2FrameSource::Device {
+  struct Buffer {
+    void* start = MAP_FAILED;
+    std::size_t length = 0;
+  };
+  std::string path;
+  int fd = -1;
+  std::vector<Buffer> buffers;
+  V4l2Negotiated neg;
+  std::mutex mutex;  // guards streaming and QBUF from keepalive deleters
+  bool streaming = false;
+
+  ~Device() {
+    if (fd >= 0 && streaming) {
+      v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+      xioctl(fd, VIDIOC_STREAMOFF, &type);
+    }
+    for (auto& b : buffers) {
+      if (b.start != MAP_FAILED) ::munmap(b.start, b.length);
+    }
+    if (fd >= 0) ::close(fd);
+  }
+
+  bool queue(unsigned index) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    b.index = index;
+    return xioctl(fd, VIDIOC_QBUF, &b) == 0;
+  }
+
+  // Called when the last keepalive of a zero-copy frame goes away.
+  void requeue(unsigned index) {
+    std::lock_guard lock(mutex);
+    if (streaming) queue(index);
+  }
+
+  void stream_off() {
+    std::lock_guard lock(mutex);
+    if (!streaming) return;
+    v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    xioctl(fd, VIDIOC_STREAMOFF, &type);
+    streaming = false;
+  }
+};
+
+namespace {
+
+void set_control(int fd, const std::string& path, std::uint32_t id, const char* name, int value) {
+  v4l2_queryctrl q{};
+  q.id = id;
+  if (xioctl(fd, VIDIOC_QUERYCTRL, &q) < 0 || (q.flags & V4L2_CTRL_FLAG_DISABLED)) {
+    spdlog::warn("v4l2: {}: control {} not supported; left as is", path, name);
+    return;
+  }
+  const int v = std::clamp(value, q.minimum, q.maximum);
+  if (v != value) spdlog::warn("v4l2: {}: {} {} clamped to {}", path, name, value, v);
+  v4l2_control c{id, v};
+  if (xioctl(fd, VIDIOC_S_CTRL, &c) < 0) {
+    spdlog::warn("v4l2: {}: setting {} = {}: {}", path, name, v, std::strerror(errno));
+  } else {
+    spdlog::info("v4l2: {}: {} = {}", path, name, v);
+  }
+}
+
+std::shared_ptr<V4l2FrameSource::Device> open_device(const V4l2Options& o) {
+  auto dev = std::make_shared<V4l2FrameSource::Device>();
+  dev->path = o.device_path();
+  const std::string& path = dev->path;
+  dev->fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (dev->fd < 0) fail(path, "cannot open");
+  const int fd = dev->fd;
+
+  v4l2_capability cap{};
+  if (xioctl(fd, VIDIOC_QUERYCAP, &cap) < 0) fail(path, "not a V4L2 device (VIDIOC_QUERYCAP)");
+  const std::uint32_t caps =
+      (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+  if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
+    fail(path,
+         (caps & V4L2_CAP_VIDEO_CAPTURE_MPLANE)
+             ? "multi-planar capture only; this driver needs a single-planar device"
+             : "not a video capture device",
+         0);
+  }
+  if (!(caps & V4L2_CAP_STREAMING)) fail(path, "no streaming I/O", 0);
+  dev->neg.path = path;
+  dev->neg.driver = reinterpret_cast<const char*>(cap.driver);
+  dev->neg.card = reinterpret_cast<const char*>(cap.card);
+
+  // The format must be offered by the device.
+  const std::uint32_t want = fourcc_of(o.format);
+  std::string offered;
+  bool found = false;
+  v4l2_fmtdesc d{};
+  d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  for (; xioctl(fd, VIDIOC_ENUM_FMT, &d) == 0; ++d.index) {
+    offered += (offered.empty() ? "" : " ") + fourcc_to_string(d.pixelformat);
+    found = found || d.pixelformat == want;
+  }
+  if (!found) {
+    fail(path,
+         "pixel format " + fourcc_to_string(want) +
+             " not offered (device offers: " + (offered.empty() ? "none" : offered) + ")",
+         0);
+  }
+
+  v4l2_format fmt{};
+  fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  fmt.fmt.pix.width = static_cast<std::uint32_t>(o.width);
+  fmt.fmt.pix.height = static_cast<std::uint32_t>(o.height);
+  fmt.fmt.pix.pixelformat = want;
+  fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  if (xioctl(fd, VIDIOC_S_FMT, &fmt) < 0) fail(path, "VIDIOC_S_FMT");
+  if (fmt.fmt.pix.pixelformat != want) {
+    fail(path, "driver switched the format to " + fourcc_to_string(fmt.fmt.pix.pixelformat), 0);
+  }
+  dev->neg.format = o.format;
+  dev->neg.width = static_cast<int>(fmt.fmt.pix.width);
+  dev->neg.height = static_cast<int>(fmt.fmt.pix.height);
+  dev->neg.bytesperline = static_cast<int>(fmt.fmt.pix.bytesperline);
+  dev->neg.sizeimage = fmt.fmt.pix.sizeimage;
+  if (dev->neg.width != o.width || dev->neg.height != o.height) {
+    spdlog::warn("v4l2: {}: asked {}x{}, driver gave {}x{}", path, o.width, o.height,
+                 dev->neg.width, dev->neg.height);
+  }
+  if (dev->neg.bytesperline == 0) {  // some drivers leave it 0 for packed formats
+    dev->neg.bytesperline = dev->neg.width * (o.format == PixelFormat::Yuyv ? 2 : 1);
+  }
+
+  v4l2_streamparm parm{};
+  parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (o.fps > 0 && xioctl(fd, VIDIOC_G_PARM, &parm) == 0 &&
+      (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME)) {
+    parm.parm.capture.timeperframe = {1, static_cast<std::uint32_t>(o.fps)};
+    if (xioctl(fd, VIDIOC_S_PARM, &parm) < 0) {
+      spdlog::warn("v4l2: {}: cannot set {} fps: {}", path, o.fps, std::strerror(errno));
+    }
+  } else if (o.fps > 0) {
+    spdlog::warn("v4l2: {}: frame rate not settable; using the driver's", path);
+  }
+  parm = {};
+  parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (xioctl(fd, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0) {
+    dev->neg.fps = static_cast<double>(parm.parm.capture.timeperframe.denominator) /
+                   parm.parm.capture.timeperframe.numerator;
+  }
+
+  if (o.exposure_us) {
+    set_control(fd, path, V4L2_CID_EXPOSURE_AUTO, "exposure_auto (manual)", V4L2_EXPOSURE_MANUAL);
+    set_control(fd, path, V4L2_CID_EXPOSURE_ABSOLUTE, "exposure_absolute (100 us)",
+                std::max(1, *o.exposure_us / 100));
+  }
+  if (o.gain) {
+    set_control(fd, path, V4L2_CID_AUTOGAIN, "autogain (off)", 0);
+    set_control(fd, path, V4L2_CID_GAIN, "gain", *o.gain);
+  }
+
+  v4l2_requestbuffers req{};
+  req.count = static_cast<std::uint32_t>(o.buffer_count());
+  req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  req.memory = V4L2_MEMORY_MMAP;
+  if (xioctl(fd, VIDIOC_REQBUFS, &req) < 0) fail(path, "VIDIOC_REQBUFS (mmap)");
+  if (req.count < 2) fail(path, "driver granted " + std::to_string(req.count) + " buffers", 0);
+  dev->buffers.resize(req.count);
+  for (unsigned i = 0; i < req.count; ++i) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    b.index = i;
+    if (xioctl(fd, VIDIOC_QUERYBUF, &b) < 0) fail(path, "VIDIOC_QUERYBUF");
+    void* p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd, b.m.offset);
+    if (p == MAP_FAILED) fail(path, "mmap");
+    dev->buffers[i] = {p, b.length};
+    if (i == 0) {
+      dev->neg.monotonic_timestamps =
+          (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+    }
+  }
+  dev->neg.buffers = static_cast<int>(req.count);
+  for (unsigned i = 0; i < req.count; ++i) {
+    if (!dev->queue(i)) fail(path, "VIDIOC_QBUF");
+  }
+  v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (xioctl(fd, VIDIOC_STREAMON, &type) < 0) fail(path, "VIDIOC_STREAMON");
+  dev->streaming = true;
+  spdlog::info("v4l2: negotiated {}", dev->neg.describe());
+  return dev;
+}
+
+}  // namespace
+
+V4l2FrameSource::V4l2FrameSource(V4l2Options options) : options_(std::move(options)) {
+  options_.validate();
+  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
+  if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
+}
+
+V4l2FrameSource::~V4l2FrameSource() {
+  stop();
+  ::close(wake_fd_);
+}
+
+V4l2Negotiated V4l2FrameSource::probe(const V4l2Options& options) {
+  options.validate();
+  auto dev = open_device(options);
+  dev->stream_off();
+  return dev->neg;
+}
+
+void V4l2FrameSource::start(FrameSink& sink) {
+  if (thread_.joinable()) throw std::logic_error("V4l2FrameSource: already started");
+  first_ = open_device(options_);  // throws V4l2Error: the caller sees a bad config at once
+  {
+    std::lock_guard lock(mutex_);
+    negotiated_ = first_->neg;
+  }
+  sink_ = &sink;
+  stopping_ = false;
+  thread_ = std::thread([this] { run(); });
+}
+
+void V4l2FrameSource::stop() {
+  if (!thread_.joinable()) return;
+  stopping_ = true;
+  const std::uint64_t one = 1;
+  [[maybe_unused]] auto n = ::write(wake_fd_, &one, sizeof one);
+  thread_.join();
+  std::uint64_t drain = 0;
+  [[maybe_unused]] auto m = ::read(wake_fd_, &drain, sizeof drain);
+  sink_ = nullptr;
+}
+
+SourceStats V4l2FrameSource::stats() const {
+  return {frames_, dropped_, errors_};
+}
+
+std::optional<V4l2Negotiated> V4l2FrameSource::negotiated() const {
+  std::lock_guard lock(mutex_);
+  return negotiated_;
+}
+
+std::string V4l2FrameSource::describe() const {
+  auto n = negotiated();
+  return "V4L2 " + (n ? n->describe() : options_.device_path() + " (not open)");
+}
+
+bool V4l2FrameSource::wait_or_stop(int ms) {
+  pollfd p{wake_fd_, POLLIN, 0};
+  ::poll(&p, 1, ms);
+  return !stopping_;
+}
+
+void V4l2FrameSource::run() {
+  std::shared_ptr<Device> dev = std::move(first_);
+  int backoff = options_.reopen_min_ms;
+  std::string last_cause;
+  while (!stopping_) {
+    if (!dev) {
+      try {
+        dev = open_device(options_);
+        std::lock_guard lock(mutex_);
+        negotiated_ = dev->neg;
+      } catch (const V4l2Error& e) {
+        if (e.what() != last_cause) {
+          spdlog::warn("v4l2: reopen failed: {} (retrying, backoff up to {} ms)", e.what(),
+                       options_.reopen_max_ms);
+          last_cause = e.what();
+        }
+        if (!wait_or_stop(backoff)) break;
+        backoff = std::min(backoff * 2, options_.reopen_max_ms);
+        continue;
+      }
+      spdlog::info("v4l2: {} reopened", dev->path);
+      last_cause.clear();
+    }
+    backoff = options_.reopen_min_ms;
+    const std::string why = stream(dev);
+    dev->stream_off();
+    dev.reset();  // unmapped and closed once no frame holds a buffer
+    if (stopping_) break;
+    ++errors_;
+    spdlog::error("v4l2: {}; closing and reopening", why);
+    if (!wait_or_stop(backoff)) break;
+  }
+  if (dev) dev->stream_off();
+}
+
+std::string V4l2FrameSource::stream(const std::shared_ptr<Device>& dev) {
+  const V4l2Negotiated neg = dev->neg;
+  bool have_seq = false;
+  std::uint32_t last_seq = 0;
+  std::int64_t last_frame = monotonic_ns();
+  bool warned_stamps = false;
+  DecodedGray decoded;
+  std::vector<std::shared_ptr<std::vector<std::uint8_t>>> pool;  // luma for YUYV/MJPG
+  auto take_buffer = [&pool](std::size_t size) {
+    for (auto& p : pool) {
+      if (p.use_count() == 1) {
+        p->resize(size);
+        return p;
+      }
+    }
+    pool.push_back(std::make_shared<std::vector<std::uint8_t>>(size));
+    if (pool.size() > 8) pool.erase(pool.begin());  // a sink hoarding frames: let them go
+    return pool.back();
+  };
+
+  while (!stopping_) {
+    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {wake_fd_, POLLIN, 0}}};
+    const int r = ::poll(p.data(), p.size(), 500);
+    if (r < 0 && errno != EINTR) return dev->path + ": poll: " + std::strerror(errno);
+    if (stopping_) return "stopped";
+    if (r == 0 || !(p[0].revents & (POLLIN | POLLERR | POLLHUP | POLLNVAL))) {
+      if (options_.stall_ms > 0 &&
+          monotonic_ns() - last_frame > static_cast<std::int64_t>(options_.stall_ms) * 1'000'000) {
+        return dev->path + ": no frame for " + std::to_string(options_.stall_ms) + " ms (stalled)";
+      }
+      continue;
+    }
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    if (xioctl(dev->fd, VIDIOC_DQBUF, &b) < 0) {
+      const int e = errno;
+      if (e == EAGAIN) {
+        if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL))
+          return dev->path + ": device error (poll)";
+        continue;
+      }
+      return dev->path + (device_lost(e) ? ": device lost: " : ": VIDIOC_DQBUF: ") +
+             std::strerror(e);
+    }
+    const std::int64_t now = monotonic_ns();
+    last_frame = now;
+    if (b.index >= dev->buffers.size()) return dev->path + ": driver returned a bad buffer index";
+    if (have_seq && b.sequence > last_seq + 1) dropped_ += b.sequence - last_seq - 1;
+    have_seq = true;
+    last_seq = b.sequence;
+    const auto& buf = dev->buffers[b.index];
+    const std::size_t used =
+        std::min<std::size_t>(b.bytesused ? b.bytesused : buf.length, buf.length);
+    const std::size_t luma_size = static_cast<std::size_t>(neg.bytesperline) * neg.height;
+    // GREY/NV12 need the luma plane, YUYV its bytesperline rows (2 bytes a pixel).
+    const bool truncated = neg.format != PixelFormat::Mjpeg && used < luma_size;
+    if ((b.flags & V4L2_BUF_FLAG_ERROR) || truncated) {
+      ++errors_;
+      dev->queue(b.index);
+      continue;
+    }
+    Frame f;
+    f.format = PixelFormat::Gray8;
+    f.sequence = next_sequence_++;
+    if (neg.monotonic_timestamps) {
+      f.timestamp_ns = static_cast<std::int64_t>(b.timestamp.tv_sec) * 1'000'000'000 +
+                       static_cast<std::int64_t>(b.timestamp.tv_usec) * 1000;
+    } else {
+      if (!warned_stamps)
+        spdlog::warn("v4l2: {}: timestamps not monotonic; using dequeue time", dev->path);
+      warned_stamps = true;
+      f.timestamp_ns = now;
+    }
+    const auto* bytes = static_cast<const std::uint8_t*>(buf.start);
+    bool ok = true;
+    switch (neg.format) {
+      case PixelFormat::Gray8:
+      case PixelFormat::Nv12: {
+        // Zero copy: the frame holds the buffer; the last holder requeues it.
+        f.width = neg.width;
+        f.height = neg.height;
+        f.stride = neg.bytesperline;
+        f.data = std::span(bytes, luma_size);
+        const unsigned index = b.index;
+        std::shared_ptr<Device> owner = dev;
+        f.keepalive = std::shared_ptr<const void>(
+            bytes, [owner, index](const void*) { owner->requeue(index); });
+        break;
+      }
+      case PixelFormat::Yuyv: {
+        auto out = take_buffer(static_cast<std::size_t>(neg.width) * neg.height);
+        yuyv_to_gray(std::span(bytes, used), neg.width, neg.height, neg.bytesperline, out->data(),
+                     neg.width);
+        dev->queue(b.index);
+        f.width = neg.width;
+        f.height = neg.height;
+        f.stride = neg.width;
+        f.data = std::span<const std::uint8_t>(*out);
+        f.keepalive = out;
+        break;
+      }
+      case PixelFormat::Mjpeg: {
+        std::string error;
+        ok = mjpeg_to_gray(std::span(bytes, used), decoded, error);
+        dev->queue(b.index);
+        if (!ok) {
+          ++errors_;
+          spdlog::debug("v4l2: {}: frame {} dropped: {}", dev->path, b.sequence, error);
+          break;
+        }
+        auto out = take_buffer(decoded.pixels.size());
+        std::copy(decoded.pixels.begin(), decoded.pixels.end(), out->begin());
+        f.width = decoded.width;
+        f.height = decoded.height;
+        f.stride = decoded.width;
+        f.data = std::span<const std::uint8_t>(*out);
+        f.keepalive = out;
+        break;
+      }
+      case PixelFormat::Rgb24:
+        ok = false;
+        dev->queue(b.index);
+        break;
+    }
+    if (!ok) continue;
+    ++frames_;
+    sink_->push_frame(f);
+  }
+  return "stopped";
+}
+
+}  // namespace wandrec::drivers

@@ -1,0 +1,85 @@
+#pragma once
+// V4l2FrameSource: captures from a V4L2 device (single-planar capture,
+// mmap streaming) and pushes 8-bit luma frames to a FrameSink.
+//
+// Formats: GREY and NV12 frames point into the mmap buffer itself (no
+// copy); the buffer goes back to the driver when the last holder of the
+// frame's keepalive lets go. YUYV is copied to luma, MJPG decoded to luma
+// (pixel_convert.hpp); their buffer is requeued at once. Every Frame is
+// PixelFormat::Gray8 with the device's buffer timestamp (CLOCK_MONOTONIC;
+// dequeue time when the driver's stamps are not monotonic) and a sequence
+// number continuous across reopens; gaps in the driver's sequence numbers
+// are counted as drops.
+//
+// Errors never end the process: a lost device (ENODEV, EIO, unplug), a
+// failing ioctl or a stall of stall_ms is logged, counted in
+// SourceStats::errors, and the device is reopened with exponential backoff
+// until stop(). Only start() throws: when the options are invalid or the
+// first open/negotiation fails (V4l2Error, naming device and cause).
+//
+// Threads: start() negotiates on the caller's thread, then one capture
+// thread runs the poll loop and calls the sink. stats(), negotiated() and
+// describe() may be called from any thread. stop() joins (two-phase
+// lifetime of FrameSource); the destructor frees what no frame holds.
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "drivers/frame.hpp"
+#include "drivers/v4l2/v4l2_options.hpp"
+
+namespace wandrec::drivers {
+
+class V4l2Error : public std::runtime_error {
+ public:
+  V4l2Error(const std::string& message, int errnum)
+      : std::runtime_error(message), errnum_(errnum) {}
+  int errnum() const { return errnum_; }  // errno of the failed call, 0 if none
+
+ private:
+  int errnum_;
+};
+
+class V4l2FrameSource final : public FrameSource {
+ public:
+  explicit V4l2FrameSource(V4l2Options options);  // validates (std::invalid_argument)
+  ~V4l2FrameSource() override;
+  V4l2FrameSource(const V4l2FrameSource&) = delete;
+  V4l2FrameSource& operator=(const V4l2FrameSource&) = delete;
+
+  void start(FrameSink& sink) override;
+  void stop() override;
+  SourceStats stats() const override;
+  std::string describe() const override;
+
+  // What the device agreed to at the last (re)open; nullopt before start.
+  std::optional<V4l2Negotiated> negotiated() const;
+  // Opens the device, negotiates like start() and closes it again: for
+  // probes and `--check` style commands. Throws V4l2Error.
+  static V4l2Negotiated probe(const V4l2Options& options);
+
+  struct Device;  // an open, streaming device (v4l2_source.cpp)
+
+ private:
+  void run();
+  bool wait_or_stop(int ms);
+  // Streams from `dev` until it fails (returns the reason) or stop.
+  std::string stream(const std::shared_ptr<Device>& dev);
+
+  V4l2Options options_;
+  FrameSink* sink_ = nullptr;
+  std::shared_ptr<Device> first_;  // opened by start(), streamed by run()
+  std::thread thread_;
+  int wake_fd_ = -1;
+  std::atomic<bool> stopping_{false};
+  mutable std::mutex mutex_;  // guards negotiated_
+  std::optional<V4l2Negotiated> negotiated_;
+  std::atomic<std::uint64_t> frames_{0}, dropped_{0}, errors_{0};
+  std::uint64_t next_sequence_ = 0;  // capture thread
+};
+
+}  // namespace wandrec::drivers
