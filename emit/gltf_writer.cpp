@@ -2,11 +2,13 @@
 // URI) with one animated node: translation on a CUBICSPLINE sampler (glTF's
 // Hermite form: in-tangent, value, out-tangent per keyframe, tangents are
 // velocities, the same curve as our Bezier) and rotation on a LINEAR sampler
-// (slerp). glTF stores metres and float32; the node sits under an origin
-// node when the positions are relative.
+// (slerp). glTF stores metres, float32 and times from 0; the animated node
+// sits under a frame node placed at the origin, so the scene shows world
+// positions (origin + p for relative paths, p for absolute ones).
 #include <bit>
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 #include "emit/emit.hpp"
 #include "emit/text.hpp"
@@ -69,31 +71,60 @@ std::string fnum(float f) {
   return detail::num(static_cast<double>(f));
 }
 
+// Segment k -> k+1 of our curve (pipeline/bezier.hpp) as the cubic
+// polynomial it is, evaluated at method time tau without clamping: position
+// and velocity (mm, mm/s).
+void segment_cubic(const pipeline::Sample& k0, const pipeline::Sample& k1, double tau,
+                   Eigen::Vector3d& p, Eigen::Vector3d& v) {
+  const double T = k1.t - k0.t;
+  const double u = (tau - k0.t) / T;
+  const Eigen::Vector3d p1 = k0.p + k0.v * (T / 3.0);
+  const Eigen::Vector3d p2 = k1.p - k1.v * (T / 3.0);
+  const double a = 1.0 - u;
+  p = a * a * a * k0.p + 3.0 * a * a * u * p1 + 3.0 * a * u * u * p2 + u * u * u * k1.p;
+  v = (3.0 * a * a * (p1 - k0.p) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (k1.p - p2)) / T;
+}
+
 }  // namespace
 
 std::string render_gltf(const EmitInput& in) {
   const auto& K = in.keyframes;
   const std::size_t n = K.size();
   const bool cubic = n >= 2;  // CUBICSPLINE needs two keyframes; one is a STEP pose
+  const double t_first = K.front().s.t;
+  // The animated node hangs under a frame node at the origin; its data are
+  // positions relative to the origin, which keeps them small for float32.
+  const Eigen::Vector3d offset = in.relative ? Eigen::Vector3d::Zero() : in.origin;
+
+  // glTF time 0 is the first keyframe. float32 cannot hold our keyframe
+  // times exactly, so every segment is re-expressed on the float32 times
+  // tau_k: value and tangents are our segment's cubic (extrapolated by at
+  // most half a float32 step) at tau_k, which makes the glTF Hermite equal
+  // our cubic on the shifted interval instead of a time-shifted copy of it.
+  std::vector<float> tf(n);
+  std::vector<Eigen::Vector3d> in_tan(n), value(n), out_tan(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    tf[k] = static_cast<float>(K[k].s.t - t_first);
+    const double tau = t_first + static_cast<double>(tf[k]);
+    Eigen::Vector3d pl = K[k].s.p, vl = K[k].s.v, pr = K[k].s.p, vr = K[k].s.v;
+    if (k > 0) segment_cubic(K[k - 1].s, K[k].s, tau, pl, vl);
+    if (k + 1 < n) segment_cubic(K[k].s, K[k + 1].s, tau, pr, vr);
+    in_tan[k] = (k > 0 ? vl : vr) * kMetresPerMm;
+    out_tan[k] = (k + 1 < n ? vr : vl) * kMetresPerMm;
+    value[k] = ((k + 1 < n ? pr : pl) - offset) * kMetresPerMm;
+  }
 
   Blob blob;
-  float tmin = 0, tmax = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float t = static_cast<float>(K[i].s.t);
-    if (i == 0) tmin = t;
-    tmax = t;
-    blob.add(t);
-  }
+  for (float t : tf) blob.add(t);
+  const float tmin = tf.front(), tmax = tf.back();
   const std::size_t times_len = blob.size();
-  for (const auto& k : K) {
-    const Eigen::Vector3d p = k.s.p * kMetresPerMm;
-    const Eigen::Vector3d v = k.s.v * kMetresPerMm;
+  for (std::size_t k = 0; k < n; ++k) {
     if (cubic) {
-      for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(v[c]));  // in-tangent
+      for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(in_tan[k][c]));
     }
-    for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(p[c]));  // value
+    for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(value[k][c]));
     if (cubic) {
-      for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(v[c]));  // out-tangent
+      for (int c = 0; c < 3; ++c) blob.add(static_cast<float>(out_tan[k][c]));
     }
   }
   const std::size_t trans_len = blob.size() - times_len;
@@ -115,9 +146,9 @@ std::string render_gltf(const EmitInput& in) {
   using detail::json_string;
   using detail::num;
   const Eigen::Vector3d origin_m = in.origin * kMetresPerMm;
-  const Eigen::Vector3d p0_m = K.front().s.p * kMetresPerMm;
+  const Eigen::Vector3d& p0_m = value.front();
   const auto& q0 = K.front().s.q;
-  const std::size_t node = in.relative ? 1 : 0;
+  const std::size_t node = 1;
   std::string o;
   o += "{\n";
   o += "  \"asset\": {\"version\": \"2.0\", \"generator\": " +
@@ -125,14 +156,13 @@ std::string render_gltf(const EmitInput& in) {
   o += "  \"extras\": {\"name\": " + json_string(in.name) +
        ", \"source\": " + json_string(in.source) +
        ", \"units\": \"glTF metres and seconds; recorded in mm\", \"origin_mm\": [" +
-       detail::join3(in.origin) + "], \"relative\": " + (in.relative ? "true" : "false") + "},\n";
+       detail::join3(in.origin) + "], \"relative\": " + (in.relative ? "true" : "false") +
+       ", \"time_offset_s\": " + num(t_first) + "},\n";
   o += "  \"scene\": 0,\n";
   o += "  \"scenes\": [{\"name\": " + json_string(in.name) + ", \"nodes\": [0]}],\n";
   o += "  \"nodes\": [\n";
-  if (in.relative) {
-    o += "    {\"name\": " + json_string(in.name + "_origin") + ", \"translation\": [" +
-         detail::join3(origin_m) + "], \"children\": [1]},\n";
-  }
+  o += "    {\"name\": " + json_string(in.name + "_origin") + ", \"translation\": [" +
+       detail::join3(origin_m) + "], \"children\": [1]},\n";
   o += "    {\"name\": " + json_string(in.name) + ", \"translation\": [" +
        fnum(static_cast<float>(p0_m.x())) + ", " + fnum(static_cast<float>(p0_m.y())) + ", " +
        fnum(static_cast<float>(p0_m.z())) + "], \"rotation\": [" + num(q0.x()) + ", " +

@@ -1,0 +1,36 @@
+# Tests of emit/: the .mrs parser, file output, and execution of the emitted
+# Lua (lua5.4), JavaScript (node) and glTF (Khronos validator + the spec's
+# CUBICSPLINE formula).
+find_program(WANDREC_LUA_EXECUTABLE NAMES lua5.4)
+find_program(WANDREC_NODE_EXECUTABLE NAMES node nodejs)
+find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
+
+wandrec_add_test(NAME test_emit_files SOURCES test_emit_files.cpp
+                 LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)
+wandrec_add_test(NAME test_mrscript SOURCES test_mrscript.cpp LIBS wandrec_emit LABELS unit)
+wandrec_add_test(NAME test_emit_interpreters SOURCES test_emit_interpreters.cpp
+                 LIBS wandrec_emit LABELS unit)
+target_compile_definitions(test_emit_interpreters PRIVATE
+  WANDREC_LUA="${WANDREC_LUA_EXECUTABLE}" WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}")
+
+# The glTF validator comes from npm into the build tree, once, through a
+# CTest fixture that every glTF test requires (works in a fresh clone).
+set(WANDREC_GLTF_VALIDATOR_VERSION 2.0.0-dev.3.10)
+set(WANDREC_GLTF_VALIDATOR_PREFIX ${PROJECT_BINARY_DIR}/node-tools)
+add_test(NAME emit_install_gltf_validator
+         COMMAND ${CMAKE_COMMAND} -DNPM=${WANDREC_NPM_EXECUTABLE}
+                 -DPREFIX=${WANDREC_GLTF_VALIDATOR_PREFIX} -DVERSION=${WANDREC_GLTF_VALIDATOR_VERSION}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_gltf_validator.cmake)
+set_tests_properties(emit_install_gltf_validator PROPERTIES
+                     FIXTURES_SETUP gltf_validator LABELS unit TIMEOUT 300)
+
+# Same as wandrec_add_test, plus the fixture on every discovered test.
+add_executable(test_emit_gltf test_emit_gltf.cpp)
+target_link_libraries(test_emit_gltf PRIVATE wandrec_emit nlohmann_json::nlohmann_json
+                                             GTest::gmock GTest::gtest_main)
+target_compile_definitions(test_emit_gltf PRIVATE
+  WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" WANDREC_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}"
+  WANDREC_GLTF_VALIDATOR_PREFIX="${WANDREC_GLTF_VALIDATOR_PREFIX}")
+gtest_discover_tests(test_emit_gltf DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS unit TIMEOUT 120 FIXTURES_REQUIRED gltf_validator)
