@@ -7,3 +7,5 @@ wandrec_add_test(NAME test_gpio_logic SOURCES test_gpio_logic.cpp
                  LIBS wandrec_gpio wandrec_common LABELS unit)
 wandrec_add_test(NAME test_v4l2_convert SOURCES test_v4l2_convert.cpp
                  LIBS wandrec_v4l2 wandrec_common PkgConfig::LIBJPEG LABELS unit)
+wandrec_add_test(NAME test_libcamera_options SOURCES test_libcamera_options.cpp
+                 LIBS wandrec_libcamera wandrec_common LABELS unit)

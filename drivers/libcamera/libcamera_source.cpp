@@ -1,0 +1,377 @@
+#include "drivers/libcamera/libcamera_source.hpp"
+
+#include <libcamera/control_ids.h>
+#include <libcamera/formats.h>
+#include <libcamera/framebuffer_allocator.h>
+#include <libcamera/request.h>
+#include <spdlog/spdlog.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+#include "drivers/libcamera/libcamera_compat.hpp"
+
+namespace wandrec::drivers {
+
+namespace lc = libcamera;
+
+namespace libcamera_compat {
+std::shared_ptr<lc::CameraManager> shared_camera_manager() {
+  static std::mutex m;
+  static std::weak_ptr<lc::CameraManager> shared;
+  std::lock_guard lock(m);
+  if (auto cm = shared.lock()) return cm;
+  auto cm = std::shared_ptr<lc::CameraManager>(new lc::CameraManager, [](lc::CameraManager* p) {
+    p->stop();
+    delete p;
+  });
+  if (int r = cm->start(); r < 0) {
+    throw std::runtime_error("libcamera: CameraManager::start failed: " +
+                             std::string(std::strerror(-r)));
+  }
+  shared = cm;
+  return cm;
+}
+}  // namespace libcamera_compat
+
+std::string LibcameraNegotiated::describe() const {
+  return camera_id + ": " + pixel_format + " " + std::to_string(width) + "x" +
+         std::to_string(height) + " stride " + std::to_string(stride) + ", " +
+         std::to_string(buffers) + " buffers";
+}
+
+// Everything libcamera: shared with the keepalives of zero-copy frames so a
+// held frame keeps its buffer mapped. Two locks: callback_mutex serialises
+// sink calls against stop(); queue_mutex guards `running` and requeueing
+// (taken by keepalive deleters on any thread).
+struct LibcameraFrameSource::State : std::enable_shared_from_this<State> {
+  std::shared_ptr<lc::CameraManager> manager;
+  std::shared_ptr<lc::Camera> camera;
+  bool acquired = false;
+  bool started = false;
+  std::unique_ptr<lc::CameraConfiguration> config;
+  lc::Stream* stream = nullptr;
+  std::unique_ptr<lc::FrameBufferAllocator> allocator;
+  struct Map {
+    void* addr = MAP_FAILED;
+    std::size_t length = 0;
+  };
+  std::vector<Map> maps;
+  std::map<const lc::FrameBuffer*, std::vector<std::span<const std::uint8_t>>> planes;
+  std::vector<std::unique_ptr<lc::Request>> requests;
+  LibcameraNegotiated neg;
+
+  std::mutex queue_mutex;
+  bool running = false;
+  std::mutex callback_mutex;
+  FrameSink* sink = nullptr;
+  std::atomic<std::uint64_t> frames{0}, dropped{0}, errors{0};
+  bool have_seq = false;
+  unsigned last_seq = 0;
+  std::uint64_t next_seq = 0;
+  std::vector<std::shared_ptr<std::vector<std::uint8_t>>> pool;
+
+  ~State() {
+    if (started) camera->stop();
+    if (camera) camera->requestCompleted.disconnect(this);
+    requests.clear();
+    if (allocator && stream) allocator->free(stream);
+    allocator.reset();
+    for (auto& m : maps) {
+      if (m.addr != MAP_FAILED) ::munmap(m.addr, m.length);
+    }
+    if (acquired) camera->release();
+    camera.reset();
+    manager.reset();
+  }
+
+  void requeue(lc::Request* req) {
+    std::lock_guard lock(queue_mutex);
+    if (!running) return;
+    req->reuse(lc::Request::ReuseBuffers);
+    if (camera->queueRequest(req) < 0) ++errors;
+  }
+
+  std::shared_ptr<std::vector<std::uint8_t>> take_buffer(std::size_t size) {
+    for (auto& p : pool) {
+      if (p.use_count() == 1) {
+        p->resize(size);
+        return p;
+      }
+    }
+    pool.push_back(std::make_shared<std::vector<std::uint8_t>>(size));
+    if (pool.size() > 8) pool.erase(pool.begin());
+    return pool.back();
+  }
+
+  void on_complete(lc::Request* req);
+};
+
+namespace {
+
+const std::map<std::string, lc::PixelFormat>& format_table() {
+  static const std::map<std::string, lc::PixelFormat> t{
+      {"YUV420", lc::formats::YUV420}, {"NV12", lc::formats::NV12},
+      {"R8", lc::formats::R8},         {"YUYV", lc::formats::YUYV},
+      {"RGB888", lc::formats::RGB888}, {"BGR888", lc::formats::BGR888}};
+  return t;
+}
+
+std::string format_name(const lc::PixelFormat& f) {
+  for (const auto& [name, pf] : format_table()) {
+    if (pf == f) return name;
+  }
+  return f.toString();
+}
+
+}  // namespace
+
+void LibcameraFrameSource::State::on_complete(lc::Request* req) {
+  if (req->status() == lc::Request::RequestCancelled) return;
+  std::lock_guard cb(callback_mutex);
+  if (!sink) return;
+  auto it = req->buffers().find(stream);
+  if (it == req->buffers().end()) return;
+  const lc::FrameBuffer* fb = it->second;
+  const lc::FrameMetadata& md = fb->metadata();
+  if (md.status != lc::FrameMetadata::FrameSuccess) {
+    ++errors;
+    requeue(req);
+    return;
+  }
+  if (have_seq && md.sequence > last_seq + 1) dropped += md.sequence - last_seq - 1;
+  have_seq = true;
+  last_seq = md.sequence;
+
+  Frame f;
+  f.format = PixelFormat::Gray8;
+  f.width = neg.width;
+  f.height = neg.height;
+  f.sequence = next_seq++;
+  const auto stamp = req->metadata().get(lc::controls::SensorTimestamp);
+  f.timestamp_ns = stamp ? *stamp : static_cast<std::int64_t>(md.timestamp);
+  const auto& pl = planes.at(fb);
+  const std::size_t w = static_cast<std::size_t>(neg.width);
+  const std::size_t h = static_cast<std::size_t>(neg.height);
+  const std::size_t stride = static_cast<std::size_t>(neg.stride);
+  const std::string& fmt = neg.pixel_format;
+  if (fmt == "YUV420" || fmt == "NV12" || fmt == "R8") {
+    if (pl[0].size() < stride * h) {
+      ++errors;
+      requeue(req);
+      return;
+    }
+    f.stride = neg.stride;
+    f.data = pl[0].subspan(0, stride * h);
+    f.keepalive = std::shared_ptr<const void>(
+        pl[0].data(), [self = shared_from_this(), req](const void*) { self->requeue(req); });
+  } else {
+    const int bpp = fmt == "YUYV" ? 2 : 3;
+    if (pl[0].size() < stride * (h - 1) + w * bpp) {
+      ++errors;
+      requeue(req);
+      return;
+    }
+    auto out = take_buffer(w * h);
+    for (std::size_t y = 0; y < h; ++y) {
+      const std::uint8_t* s = pl[0].data() + y * stride;
+      std::uint8_t* d = out->data() + y * w;
+      if (bpp == 2) {
+        for (std::size_t x = 0; x < w; ++x) d[x] = s[2 * x];
+      } else {
+        // libcamera's RGB888 is stored B,G,R in memory, BGR888 R,G,B.
+        const bool bgr_in_memory = fmt == "RGB888";
+        for (std::size_t x = 0; x < w; ++x) {
+          const std::uint8_t* p = s + 3 * x;
+          const int r = bgr_in_memory ? p[2] : p[0];
+          const int b = bgr_in_memory ? p[0] : p[2];
+          d[x] = static_cast<std::uint8_t>((77 * r + 150 * p[1] + 29 * b + 128) >> 8);
+        }
+      }
+    }
+    requeue(req);
+    f.stride = neg.width;
+    f.data = std::span<const std::uint8_t>(*out);
+    f.keepalive = out;
+  }
+  ++frames;
+  sink->push_frame(f);
+}
+
+LibcameraFrameSource::LibcameraFrameSource(LibcameraOptions options)
+    : options_(std::move(options)) {
+  options_.validate();
+}
+
+LibcameraFrameSource::~LibcameraFrameSource() {
+  stop();
+  state_.reset();
+}
+
+std::optional<LibcameraNegotiated> LibcameraFrameSource::negotiated() const {
+  if (!state_) return std::nullopt;
+  return state_->neg;
+}
+
+SourceStats LibcameraFrameSource::stats() const {
+  if (!state_) return {};
+  return {state_->frames, state_->dropped, state_->errors};
+}
+
+std::string LibcameraFrameSource::describe() const {
+  if (state_) return "libcamera " + state_->neg.describe();
+  return "libcamera " +
+         (options_.camera_id.empty() ? "camera #" + std::to_string(options_.index)
+                                     : options_.camera_id) +
+         " (not started)";
+}
+
+void LibcameraFrameSource::start(FrameSink& sink) {
+  if (state_) throw std::logic_error("LibcameraFrameSource: already started");
+  auto st = std::make_shared<State>();
+  st->manager = libcamera_compat::shared_camera_manager();
+  auto cams = st->manager->cameras();
+  std::sort(cams.begin(), cams.end(),
+            [](const auto& a, const auto& b) { return a->id() < b->id(); });
+  std::string ids;
+  for (const auto& c : cams) ids += (ids.empty() ? "" : ", ") + c->id();
+  if (!options_.camera_id.empty()) {
+    st->camera = st->manager->get(options_.camera_id);
+    if (!st->camera) {
+      throw std::runtime_error("libcamera: no camera '" + options_.camera_id +
+                               "' (cameras: " + (ids.empty() ? "none" : ids) + ")");
+    }
+  } else {
+    if (options_.index >= static_cast<int>(cams.size())) {
+      throw std::runtime_error("libcamera: no camera #" + std::to_string(options_.index) + " (" +
+                               std::to_string(cams.size()) + " found" +
+                               (ids.empty() ? "" : ": " + ids) + ")");
+    }
+    st->camera = cams[static_cast<std::size_t>(options_.index)];
+  }
+  const std::string id = st->camera->id();
+  auto fail = [&id](const std::string& what) {
+    throw std::runtime_error("libcamera: " + id + ": " + what);
+  };
+  if (st->camera->acquire() < 0) fail("cannot acquire (in use by another process?)");
+  st->acquired = true;
+
+  st->config =
+      libcamera_compat::generate_configuration(*st->camera, lc::StreamRole::VideoRecording);
+  if (!st->config || st->config->empty()) fail("no configuration for a video stream");
+  lc::StreamConfiguration& sc = st->config->at(0);
+  sc.pixelFormat = format_table().at(options_.pixel_format);
+  sc.size = lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height));
+  if (options_.buffers > 0) sc.bufferCount = static_cast<unsigned>(options_.buffers);
+  const auto status = st->config->validate();
+  if (status == lc::CameraConfiguration::Invalid)
+    fail("configuration " + sc.toString() + " invalid");
+  const std::string got = format_name(sc.pixelFormat);
+  if (!libcamera_format_supported(got)) {
+    fail("camera offers " + got + " instead of " + options_.pixel_format +
+         "; choose one of the pixel_format values in docs/config-drivers.md");
+  }
+  if (status == lc::CameraConfiguration::Adjusted) {
+    spdlog::warn("libcamera: {}: asked {} {}x{}, adjusted to {}", id, options_.pixel_format,
+                 options_.width, options_.height, sc.toString());
+  }
+  if (st->camera->configure(st->config.get()) < 0) fail("configure " + sc.toString() + " failed");
+  st->stream = sc.stream();
+  st->neg = {id,
+             got,
+             static_cast<int>(sc.size.width),
+             static_cast<int>(sc.size.height),
+             static_cast<int>(sc.stride),
+             0};
+
+  st->allocator = std::make_unique<lc::FrameBufferAllocator>(st->camera);
+  if (st->allocator->allocate(st->stream) < 0) fail("buffer allocation failed");
+  for (const auto& buf : st->allocator->buffers(st->stream)) {
+    // Map each dmabuf once, over the span of all planes that live in it.
+    std::map<int, std::size_t> extent;
+    for (const auto& p : buf->planes()) {
+      extent[p.fd.get()] =
+          std::max<std::size_t>(extent[p.fd.get()], std::size_t{p.offset} + p.length);
+    }
+    std::map<int, const std::uint8_t*> base;
+    for (auto [fd, len] : extent) {
+      void* addr = ::mmap(nullptr, len, PROT_READ, MAP_SHARED, fd, 0);
+      if (addr == MAP_FAILED) fail("mmap of a frame buffer failed");
+      st->maps.push_back({addr, len});
+      base[fd] = static_cast<const std::uint8_t*>(addr);
+    }
+    auto& spans = st->planes[buf.get()];
+    for (const auto& p : buf->planes()) spans.emplace_back(base[p.fd.get()] + p.offset, p.length);
+    auto req = st->camera->createRequest();
+    if (!req || req->addBuffer(st->stream, buf.get()) < 0) fail("cannot create a request");
+    st->requests.push_back(std::move(req));
+  }
+  st->neg.buffers = static_cast<int>(st->requests.size());
+
+  lc::ControlList controls;
+  const auto& info = st->camera->controls();
+  auto supported = [&info](const lc::ControlId& c) { return info.find(&c) != info.end(); };
+  if (options_.exposure_us) {
+    if (supported(lc::controls::ExposureTime)) {
+      controls.set(lc::controls::AeEnable, false);
+      controls.set(lc::controls::ExposureTime, static_cast<std::int32_t>(*options_.exposure_us));
+    } else {
+      spdlog::warn("libcamera: {}: ExposureTime not supported; left to the camera", id);
+    }
+  }
+  if (options_.analogue_gain) {
+    if (supported(lc::controls::AnalogueGain)) {
+      controls.set(lc::controls::AnalogueGain, static_cast<float>(*options_.analogue_gain));
+    } else {
+      spdlog::warn("libcamera: {}: AnalogueGain not supported; left to the camera", id);
+    }
+  }
+  if (options_.frame_duration_us) {
+    if (supported(lc::controls::FrameDurationLimits)) {
+      controls.set(lc::controls::FrameDurationLimits,
+                   {options_.frame_duration_us->first, options_.frame_duration_us->second});
+    } else {
+      spdlog::warn("libcamera: {}: FrameDurationLimits not supported; left to the camera", id);
+    }
+  }
+
+  st->camera->requestCompleted.connect(st.get(), &State::on_complete);
+  st->sink = &sink;
+  {
+    std::lock_guard lock(st->queue_mutex);
+    st->running = true;
+  }
+  if (st->camera->start(&controls) < 0) fail("start failed");
+  st->started = true;
+  for (auto& r : st->requests) {
+    if (st->camera->queueRequest(r.get()) < 0) fail("queueing a request failed");
+  }
+  spdlog::info("libcamera {}.{}.{}: negotiated {}", libcamera_compat::kVersionMajor,
+               libcamera_compat::kVersionMinor, libcamera_compat::kVersionPatch,
+               st->neg.describe());
+  state_ = std::move(st);
+}
+
+void LibcameraFrameSource::stop() {
+  if (!state_) return;
+  State& st = *state_;
+  {
+    std::lock_guard lock(st.queue_mutex);
+    st.running = false;
+  }
+  {
+    std::lock_guard lock(st.callback_mutex);  // waits for a push in progress
+    st.sink = nullptr;
+  }
+  if (st.started) {
+    st.camera->stop();
+    st.started = false;
+  }
+}
+
+}  // namespace wandrec::drivers
