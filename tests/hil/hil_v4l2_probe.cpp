@@ -1,0 +1,278 @@
+// HIL probe, vivid group: runs inside the guest. Frames written to vivid's
+// video output (loop_video=1) come back on its capture device; they are
+// captured through V4l2FrameSource (wandrec_v4l2, the daemon's V4L2 path)
+// and compared byte for byte with what was written. Timestamps, sequence
+// numbers and the drop count are checked against vivid's own clock (it
+// numbers frames by elapsed frame periods, see expect_drops).
+#include <gtest/gtest.h>
+#include <linux/videodev2.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "tests/hil/hil_util.hpp"
+#include "tests/hil/vivid_output.hpp"
+
+#ifdef HIL_HAVE_WANDREC_V4L2
+#include "drivers/v4l2/v4l2_source.hpp"
+#endif
+
+namespace {
+
+using namespace std::chrono_literals;
+using wandrec::hil::now_ns;
+
+constexpr int kWidth = 1280;  // vivid's HDMI input and output default to 720p60
+constexpr int kHeight = 720;
+constexpr int kPatterns = 5;
+constexpr std::size_t kWarmup = 3;  // first captured frames may predate the loop
+
+// Distinct incompressible luma patterns, one per written frame.
+std::vector<std::vector<std::uint8_t>> luma_patterns() {
+  std::vector<std::vector<std::uint8_t>> out;
+  std::mt19937 rng(1234);
+  for (int k = 0; k < kPatterns; ++k) {
+    std::vector<std::uint8_t> p(static_cast<std::size_t>(kWidth) * kHeight);
+    for (auto& v : p) v = static_cast<std::uint8_t>(rng() & 0xff);
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+struct Captured {
+  std::vector<std::uint8_t> luma;  // width bytes per row, no padding
+  std::int64_t timestamp_ns = 0;
+  std::uint64_t sequence = 0;
+  int width = 0, height = 0;
+  wandrec::drivers::PixelFormat format{};
+};
+
+class CollectSink final : public wandrec::drivers::FrameSink {
+ public:
+  // Every `slow_every`-th frame the sink blocks for `slow`: the driver runs
+  // out of buffers and has to drop.
+  explicit CollectSink(int slow_every = 0, std::chrono::milliseconds slow = 0ms)
+      : slow_every_(slow_every), slow_(slow) {}
+  void push_frame(const wandrec::drivers::Frame& f) override {
+    Captured c;
+    c.width = f.width;
+    c.height = f.height;
+    c.format = f.format;
+    c.timestamp_ns = f.timestamp_ns;
+    c.sequence = f.sequence;
+    if (f.width > 0 && f.height > 0 && f.stride >= f.width &&
+        f.data.size() >= static_cast<std::size_t>(f.stride) * (f.height - 1) + f.width) {
+      c.luma.resize(static_cast<std::size_t>(f.width) * f.height);
+      for (int y = 0; y < f.height; ++y)
+        std::memcpy(c.luma.data() + static_cast<std::size_t>(y) * f.width,
+                    f.data.data() + static_cast<std::size_t>(y) * f.stride, f.width);
+    }
+    std::size_t n;
+    {
+      std::lock_guard lock(mutex_);
+      frames_.push_back(std::move(c));
+      n = frames_.size();
+    }
+    cv_.notify_all();
+    if (slow_every_ > 0 && n % static_cast<std::size_t>(slow_every_) == 0)
+      std::this_thread::sleep_for(slow_);
+  }
+  bool wait_for(std::size_t n, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return frames_.size() >= n; });
+  }
+  std::vector<Captured> take() {
+    std::lock_guard lock(mutex_);
+    return std::move(frames_);
+  }
+
+ private:
+  int slow_every_;
+  std::chrono::milliseconds slow_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<Captured> frames_;
+};
+
+class VividLoopback : public ::testing::Test {
+ protected:
+  void SetUp() override {
+#ifndef HIL_HAVE_WANDREC_V4L2
+    GTEST_SKIP() << "wandrec_v4l2 (drivers/v4l2) is not part of this build";
+#endif
+    const auto cap = wandrec::hil::env("WANDREC_HIL_VIVID_CAPTURE");
+    const auto out = wandrec::hil::env("WANDREC_HIL_VIVID_OUTPUT");
+    if (!cap || !out) GTEST_SKIP() << "vivid devices not given: not in the HIL guest";
+    capture_ = *cap;
+    output_ = *out;
+    wandrec::hil::set_control_by_name(capture_, "Loop Video", 1);
+    wandrec::hil::set_control_by_name(capture_, "OSD Text Mode", 2);  // no text over the picture
+  }
+
+  // Writes `frames` (in the output's `fourcc`) and captures `count` frames in
+  // `format` through V4l2FrameSource with `buffers` mmap buffers.
+  struct Run {
+    std::vector<Captured> frames;
+    wandrec::drivers::SourceStats stats;
+    std::int64_t t_start = 0, t_end = 0;
+    double fps = 0;
+    std::string negotiated;
+  };
+#ifdef HIL_HAVE_WANDREC_V4L2
+  Run run(std::uint32_t fourcc, wandrec::drivers::PixelFormat format,
+          const std::vector<std::vector<std::uint8_t>>& frames, std::size_t count, int buffers,
+          CollectSink& sink) {
+    Run r;
+    wandrec::hil::VividOutput out(output_, kWidth, kHeight, fourcc);
+    out.start(frames);
+    EXPECT_TRUE(wandrec::hil::wait_until([&] { return out.frames_written() >= 2; }, 10s))
+        << "vivid output never consumed a buffer: " << out.error();
+    wandrec::drivers::V4l2Options o;
+    o.device = capture_;
+    o.format = format;
+    o.width = kWidth;
+    o.height = kHeight;
+    o.fps = 0;
+    o.buffers = buffers;
+    wandrec::drivers::V4l2FrameSource src(o);
+    r.t_start = now_ns();
+    src.start(sink);
+    const bool all = sink.wait_for(count, 60s);
+    src.stop();
+    r.t_end = now_ns();
+    r.stats = src.stats();
+    if (auto n = src.negotiated()) {
+      r.fps = n->fps;
+      r.negotiated = n->describe();
+      EXPECT_EQ(n->driver, "vivid");
+      EXPECT_EQ(n->width, kWidth);
+      EXPECT_EQ(n->height, kHeight);
+      EXPECT_EQ(n->format, format);
+      EXPECT_TRUE(n->monotonic_timestamps);
+    } else {
+      ADD_FAILURE() << "no negotiated format after start()";
+    }
+    out.stop();
+    EXPECT_EQ(out.error(), "");
+    r.frames = sink.take();
+    EXPECT_TRUE(all) << "only " << r.frames.size() << " of " << count << " frames in 60 s";
+    return r;
+  }
+#endif
+
+  // Every frame after the warm-up must be one of the written luma patterns.
+  static void expect_loopback(const std::vector<Captured>& frames,
+                              const std::vector<std::vector<std::uint8_t>>& luma) {
+    ASSERT_GT(frames.size(), kWarmup + 5);
+    std::set<int> seen;
+    for (std::size_t i = kWarmup; i < frames.size(); ++i) {
+      const auto& f = frames[i];
+      ASSERT_EQ(f.format, wandrec::drivers::PixelFormat::Gray8) << "frame " << i;
+      ASSERT_EQ(f.width, kWidth);
+      ASSERT_EQ(f.height, kHeight);
+      int match = -1;
+      for (int k = 0; k < kPatterns && match < 0; ++k)
+        if (f.luma == luma[static_cast<std::size_t>(k)]) match = k;
+      if (match < 0) {
+        // how far off: the best pattern's count of differing bytes
+        std::size_t best = f.luma.size();
+        for (const auto& p : luma) {
+          std::size_t d = 0;
+          for (std::size_t j = 0; j < p.size() && j < f.luma.size(); ++j) d += p[j] != f.luma[j];
+          best = std::min(best, d);
+        }
+        ADD_FAILURE() << "captured frame " << i << " is none of the written frames (" << best
+                      << " of " << f.luma.size() << " bytes differ from the closest)";
+      }
+      seen.insert(match);
+    }
+    EXPECT_GE(seen.size(), 2u) << "the capture did not follow the changing output";
+  }
+
+  static void expect_clock(const Run& r) {
+    ASSERT_FALSE(r.frames.empty());
+    for (std::size_t i = 0; i < r.frames.size(); ++i) {
+      const auto& f = r.frames[i];
+      EXPECT_GE(f.timestamp_ns, r.t_start - 1'000'000'000) << "frame " << i << " stamped too early";
+      EXPECT_LE(f.timestamp_ns, r.t_end) << "frame " << i << " stamped in the future";
+      if (i > 0) {
+        EXPECT_GT(f.timestamp_ns, r.frames[i - 1].timestamp_ns) << "frame " << i;
+        EXPECT_EQ(f.sequence, r.frames[i - 1].sequence + 1) << "frame " << i;
+      }
+    }
+  }
+
+  // vivid numbers its frames by wall-clock ticks of the frame period and
+  // stamps a buffer when it fills it (ktime, a few ms of jitter under
+  // emulation): frames between the first and last delivered one = elapsed
+  // periods + 1, and those not delivered are the drops.
+  static void expect_drops(const Run& r) {
+    ASSERT_GT(r.fps, 0.0) << "frame rate unknown: " << r.negotiated;
+    ASSERT_GE(r.frames.size(), 2u);
+    const double periods =
+        static_cast<double>(r.frames.back().timestamp_ns - r.frames.front().timestamp_ns) * r.fps /
+        1e9;
+    const double expected = periods + 1.0 - static_cast<double>(r.frames.size());
+    EXPECT_NEAR(static_cast<double>(r.stats.dropped), expected, 0.6)
+        << r.frames.size() << " frames over " << periods << " periods";
+  }
+
+  std::string capture_, output_;
+};
+
+TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  const auto luma = luma_patterns();
+  CollectSink sink;
+  const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 20, 4, sink);
+  std::cout << "negotiated: " << r.negotiated << ", " << r.frames.size() << " frames, "
+            << r.stats.dropped << " dropped\n";
+  expect_loopback(r.frames, luma);
+  expect_clock(r);
+  expect_drops(r);
+  EXPECT_EQ(r.stats.frames, r.frames.size());
+  EXPECT_EQ(r.stats.errors, 0u);
+#endif
+}
+
+TEST_F(VividLoopback, YuyvLumaMatchesTheWrittenY) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  const auto luma = luma_patterns();
+  std::vector<std::vector<std::uint8_t>> yuyv;
+  std::mt19937 rng(99);
+  for (const auto& y : luma) {
+    std::vector<std::uint8_t> f(y.size() * 2);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      f[2 * i] = y[i];
+      f[2 * i + 1] = static_cast<std::uint8_t>(rng() & 0xff);  // chroma must not leak into luma
+    }
+    yuyv.push_back(std::move(f));
+  }
+  CollectSink sink;
+  const Run r = run(V4L2_PIX_FMT_YUYV, wandrec::drivers::PixelFormat::Yuyv, yuyv, 20, 4, sink);
+  expect_loopback(r.frames, luma);
+  expect_clock(r);
+  EXPECT_EQ(r.stats.errors, 0u);
+#endif
+}
+
+TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  const auto luma = luma_patterns();
+  CollectSink sink(4, 120ms);  // two buffers, a sink that stalls for ~7 frame periods
+  const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 24, 2, sink);
+  std::cout << r.frames.size() << " frames at " << r.fps << " fps, " << r.stats.dropped
+            << " dropped\n";
+  EXPECT_GE(r.stats.dropped, 3u) << "the stalling sink caused (almost) no drop";
+  expect_drops(r);
+  expect_clock(r);
+#endif
+}
+
+}  // namespace
