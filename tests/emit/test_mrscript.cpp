@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "cases.hpp"
@@ -60,6 +61,23 @@ TEST(MrScript, ParsesAHandWrittenScript) {
   EXPECT_NEAR(play_mrs(s, 2.0).p.x(), 0.0, 1e-12);
   EXPECT_NEAR(play_mrs(s, 0.25).p.x(), 5.0, 1e-12);
   EXPECT_NEAR(play_mrs(s, 0.625 + 7).p.x(), 2.5, 1e-9);
+}
+
+// The example in docs/mrscript.md is a valid script (keeps the doc true).
+TEST(MrScript, TheDocumentedExampleParses) {
+  std::ifstream f(std::string(WANDREC_SOURCE_DIR) + "/docs/mrscript.md");
+  std::ostringstream all;
+  all << f.rdbuf();
+  const std::string doc = all.str();
+  const auto a = doc.find("```\n");
+  ASSERT_NE(a, std::string::npos);
+  const auto b = doc.find("```", a + 4);
+  ASSERT_NE(b, std::string::npos);
+  const auto s = parse_mrs(std::string_view(doc).substr(a + 4, b - a - 4), "mrscript.md");
+  EXPECT_EQ(s.method, "crescent");
+  ASSERT_EQ(s.keyframes.size(), 3u);
+  EXPECT_EQ(s.call.time_scale, 1.5);
+  EXPECT_EQ(s.keyframes[2].s.q.y(), 0.6);
 }
 
 TEST(MrScript, OnceHoldsTheEndsAndScalesTime) {
