@@ -60,3 +60,7 @@ wandrec_hil_optional(V4L2 wandrec_v4l2)
 wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
                   SOURCES hil_v4l2_probe.cpp vivid_output.cpp hil_util.cpp
                   LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS})
+
+wandrec_hil_optional(GPIO wandrec_gpio)
+wandrec_hil_group(NAME gpio PROBE hil_gpio_probe SOURCES hil_gpio_probe.cpp hil_util.cpp
+                  LIBS ${GPIO_LIBS} DEFINITIONS ${GPIO_DEFS})

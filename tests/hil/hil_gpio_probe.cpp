@@ -1,0 +1,219 @@
+// HIL probe, gpio group: runs inside the guest against a gpio-sim chip
+// (groups/gpio.sh): line 0 "record" and line 2 "mark" are buttons driven from
+// outside through sysfs `pull` (pull-up = released, pull-down = pressed, as a
+// button to ground with a pull-up), line 1 "led" is the status LED output,
+// read back through sysfs `value`. Exercises GpioEventSource (both-edge
+// events, software debounce on kernel timestamps, active-low) and GpioLed
+// (blink pattern per recorder state) through libgpiod on the real gpiolib.
+#include <gtest/gtest.h>
+
+#include <thread>
+#include <vector>
+
+#include "tests/hil/hil_util.hpp"
+
+#if defined(HIL_HAVE_WANDREC_GPIO) && defined(WANDREC_HAVE_GPIOD)
+#include "drivers/gpio/gpio_buttons.hpp"
+#include "drivers/gpio/gpio_led.hpp"
+#include "drivers/gpio/led_pattern.hpp"
+#define HIL_GPIO 1
+#endif
+
+namespace {
+
+using namespace std::chrono_literals;
+using wandrec::hil::now_ns;
+
+class GpioSim : public ::testing::Test {
+ protected:
+  void SetUp() override {
+#ifndef HIL_GPIO
+    GTEST_SKIP() << "wandrec_gpio built without libgpiod (WANDREC_WITH_GPIOD off or "
+                    "drivers/gpio missing)";
+#endif
+    const auto chip = wandrec::hil::env("WANDREC_HIL_GPIO_CHIP");
+    const auto sysfs = wandrec::hil::env("WANDREC_HIL_GPIO_SYSFS");
+    if (!chip || !sysfs) GTEST_SKIP() << "no gpio-sim chip given: not in the HIL guest";
+    chip_ = *chip;
+    sysfs_ = *sysfs;
+    release(0);
+    release(2);
+  }
+  void pull(int line, bool up) {
+    wandrec::hil::write_sysfs(sysfs_ + "/sim_gpio" + std::to_string(line) + "/pull",
+                              up ? "pull-up" : "pull-down");
+  }
+  void press(int line) {
+    pull(line, false);
+  }
+  void release(int line) {
+    pull(line, true);
+  }
+  int value(int line) {
+    return std::stoi(
+        wandrec::hil::read_file(sysfs_ + "/sim_gpio" + std::to_string(line) + "/value"));
+  }
+#ifdef HIL_GPIO
+  wandrec::drivers::GpioButtonOptions button(const std::string& name, int line, int debounce_ms) {
+    wandrec::drivers::GpioButtonOptions b;
+    b.button = name;
+    b.chip = chip_;
+    b.line = line;
+    b.active_low = true;
+    b.bias = wandrec::drivers::GpioBias::PullUp;
+    b.debounce_ms = debounce_ms;
+    return b;
+  }
+#endif
+  std::string chip_, sysfs_;
+};
+
+TEST_F(GpioSim, PressAndReleaseArriveWithKernelTimestamps) {
+#ifdef HIL_GPIO
+  using wandrec::drivers::ButtonAction;
+  wandrec::drivers::GpioEventSource src({button("record", 0, 10), button("mark", 2, 10)});
+  wandrec::hil::EventCollector events;
+  src.start(events);
+  const std::int64_t t0 = now_ns();
+  press(0);
+  const std::int64_t t1 = now_ns();
+  ASSERT_TRUE(events.wait_for(1, 2s)) << "no event after pulling the record line low";
+  std::this_thread::sleep_for(30ms);
+  const std::int64_t t2 = now_ns();
+  release(0);
+  const std::int64_t t3 = now_ns();
+  ASSERT_TRUE(events.wait_for(2, 2s)) << "no event after releasing the record line";
+  press(2);
+  release(2);  // faster than the debounce: must not show up
+  std::this_thread::sleep_for(100ms);
+  const auto st = src.stats();
+  src.stop();
+  const auto e = events.events();
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].button, "record");
+  EXPECT_EQ(e[0].action, ButtonAction::Press);
+  EXPECT_EQ(e[1].button, "record");
+  EXPECT_EQ(e[1].action, ButtonAction::Release);
+  // a debounced transition carries the kernel's time of its first edge
+  EXPECT_GE(e[0].timestamp_ns, t0);
+  EXPECT_LE(e[0].timestamp_ns, t1);
+  EXPECT_GE(e[1].timestamp_ns, t2);
+  EXPECT_LE(e[1].timestamp_ns, t3);
+  EXPECT_EQ(st.edges, 4u);
+  EXPECT_EQ(st.presses, 1u);
+  EXPECT_EQ(st.releases, 1u);
+#endif
+}
+
+TEST_F(GpioSim, DebounceHoldsAgainstABurstOfBounces) {
+#ifdef HIL_GPIO
+  using wandrec::drivers::ButtonAction;
+  constexpr int kDebounceMs = 60;
+  wandrec::drivers::GpioEventSource src({button("record", 0, kDebounceMs)});
+  wandrec::hil::EventCollector events;
+  src.start(events);
+  // A burst of 9 edges ending low (pressed), then one ending high, then a
+  // glitch that returns to high: one press, one release, nothing.
+  std::int64_t max_gap = 0;
+  auto burst = [&](int edges, bool first_up) {
+    std::int64_t last = now_ns();
+    const std::int64_t first = last;
+    for (int i = 0; i < edges; ++i) {
+      pull(0, (i % 2 == 0) == first_up);
+      const std::int64_t t = now_ns();
+      max_gap = std::max(max_gap, t - last);
+      last = t;
+    }
+    return first;
+  };
+  const std::int64_t p0 = burst(9, false);
+  const std::int64_t p1 = now_ns();
+  std::this_thread::sleep_for(std::chrono::milliseconds(4 * kDebounceMs));
+  const std::int64_t r0 = burst(9, true);
+  const std::int64_t r1 = now_ns();
+  std::this_thread::sleep_for(std::chrono::milliseconds(4 * kDebounceMs));
+  burst(2, false);
+  std::this_thread::sleep_for(std::chrono::milliseconds(4 * kDebounceMs));
+  const auto st = src.stats();
+  src.stop();
+  if (max_gap >= kDebounceMs * 1'000'000LL / 2)
+    GTEST_SKIP() << "the emulated machine took " << max_gap / 1'000'000
+                 << " ms between two sysfs writes: no burst shorter than the debounce";
+  EXPECT_EQ(st.edges, 20u) << "the kernel reported a different number of raw edges";
+  const auto e = events.events();
+  ASSERT_EQ(e.size(), 2u) << "bounces leaked through the debounce";
+  EXPECT_EQ(e[0].action, ButtonAction::Press);
+  EXPECT_EQ(e[1].action, ButtonAction::Release);
+  EXPECT_GE(e[0].timestamp_ns, p0);  // stamped at the burst's first edge
+  EXPECT_LE(e[0].timestamp_ns, p1);
+  EXPECT_GE(e[1].timestamp_ns, r0);
+  EXPECT_LE(e[1].timestamp_ns, r1);
+#endif
+}
+
+#ifdef HIL_GPIO
+// Distance in ms from `t` to the nearest level change of the pattern.
+std::int64_t distance_to_edge(wandrec::drivers::LedState s, std::int64_t t) {
+  const auto steps = wandrec::drivers::led_pattern(s);
+  const std::int64_t period = wandrec::drivers::led_period_ms(s);
+  const std::int64_t pos = t % period;
+  std::int64_t best = period, at = 0;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const auto& next = steps[(i + 1) % steps.size()];
+    at += steps[i].ms;
+    if (next.lit != steps[i].lit) {
+      best = std::min(
+          {best, std::abs(pos - at), std::abs(pos - at + period), std::abs(pos - at - period)});
+    }
+  }
+  return best;
+}
+#endif
+
+TEST_F(GpioSim, LedLineFollowsTheStatePattern) {
+#ifdef HIL_GPIO
+  using wandrec::drivers::LedState;
+  constexpr std::int64_t kToleranceMs = 40;  // thread wake-up under emulation
+  wandrec::drivers::GpioLedOptions o;
+  o.chip = chip_;
+  o.line = 1;
+  {
+    wandrec::drivers::GpioLed led(o, LedState::Idle);
+    for (LedState s : {LedState::Recording, LedState::Processing, LedState::Uploading,
+                       LedState::Error, LedState::Idle}) {
+      led.set_state(s);
+      const std::int64_t t_set = now_ns();
+      const std::int64_t span =
+          std::max<std::int64_t>(300, wandrec::drivers::led_period_ms(s) + 100);
+      int lit = 0, dark = 0, wrong = 0, samples = 0;
+      for (std::int64_t t = 0; t < span; t = (now_ns() - t_set) / 1'000'000) {
+        const int v = value(1);
+        const std::int64_t t_ms = (now_ns() - t_set) / 1'000'000;
+        ++samples;
+        if (distance_to_edge(s, t_ms) > kToleranceMs) {
+          const bool want = wandrec::drivers::led_lit_at(s, t_ms);
+          if (v != (want ? 1 : 0)) ++wrong;
+          (want ? lit : dark) += 1;
+        }
+        std::this_thread::sleep_for(3ms);
+      }
+      SCOPED_TRACE(wandrec::drivers::to_string(s));
+      EXPECT_EQ(wrong, 0) << "of " << samples << " samples, " << wrong
+                          << " disagree with the pattern away from its edges";
+      EXPECT_GT(lit + dark, samples / 3) << "too few decidable samples";
+      if (s == LedState::Recording) {
+        EXPECT_EQ(dark, 0);
+      }
+      if (s == LedState::Processing || s == LedState::Uploading || s == LedState::Error) {
+        EXPECT_GT(lit, 0);
+        EXPECT_GT(dark, 0);
+      }
+    }
+    led.set_state(LedState::Recording);
+    EXPECT_TRUE(wandrec::hil::wait_until([&] { return value(1) == 1; }, 1s));
+  }
+  EXPECT_EQ(value(1), 0) << "the LED stays lit after GpioLed is gone";
+#endif
+}
+
+}  // namespace
