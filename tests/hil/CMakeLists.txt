@@ -64,3 +64,7 @@ wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
 wandrec_hil_optional(GPIO wandrec_gpio)
 wandrec_hil_group(NAME gpio PROBE hil_gpio_probe SOURCES hil_gpio_probe.cpp hil_util.cpp
                   LIBS ${GPIO_LIBS} DEFINITIONS ${GPIO_DEFS})
+
+wandrec_hil_optional(LIBCAMERA wandrec_libcamera)
+wandrec_hil_group(NAME libcamera PROBE hil_libcamera_probe SOURCES hil_libcamera_probe.cpp hil_util.cpp
+                  LIBS ${LIBCAMERA_LIBS} DEFINITIONS ${LIBCAMERA_DEFS})

@@ -1,0 +1,158 @@
+// HIL probe, libcamera group: runs inside the guest with vimc loaded
+// (groups/libcamera.sh). LibcameraFrameSource (wandrec_libcamera, the
+// daemon's libcamera path) captures vimc's test picture through libcamera's
+// vimc pipeline: frame size and format as configured, luma that shows the
+// sensor's vertical colour bars (bright on the left, black on the right),
+// timestamps increasing on the monotonic clock.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <mutex>
+#include <vector>
+
+#include "tests/hil/hil_util.hpp"
+
+#if defined(HIL_HAVE_WANDREC_LIBCAMERA) && defined(WANDREC_HAVE_LIBCAMERA)
+#include "drivers/libcamera/libcamera_source.hpp"
+#define HIL_LIBCAMERA 1
+#endif
+
+namespace {
+
+using namespace std::chrono_literals;
+using wandrec::hil::now_ns;
+
+struct Captured {
+  int width = 0, height = 0, stride = 0;
+  wandrec::drivers::PixelFormat format{};
+  std::int64_t timestamp_ns = 0;
+  std::uint64_t sequence = 0;
+  std::vector<std::uint8_t> luma;  // width bytes per row
+  bool size_ok = false;            // data covers height rows of stride
+};
+
+class Collect final : public wandrec::drivers::FrameSink {
+ public:
+  void push_frame(const wandrec::drivers::Frame& f) override {
+    Captured c{f.width, f.height, f.stride, f.format, f.timestamp_ns, f.sequence, {}, false};
+    c.size_ok = f.width > 0 && f.height > 0 && f.stride >= f.width &&
+                f.data.size() >= static_cast<std::size_t>(f.stride) * (f.height - 1) + f.width;
+    if (c.size_ok) {
+      c.luma.resize(static_cast<std::size_t>(f.width) * f.height);
+      for (int y = 0; y < f.height; ++y)
+        std::memcpy(c.luma.data() + static_cast<std::size_t>(y) * f.width,
+                    f.data.data() + static_cast<std::size_t>(y) * f.stride, f.width);
+    }
+    {
+      std::lock_guard lock(mutex_);
+      frames_.push_back(std::move(c));
+    }
+    cv_.notify_all();
+  }
+  bool wait_for(std::size_t n, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, timeout, [&] { return frames_.size() >= n; });
+  }
+  std::vector<Captured> take() {
+    std::lock_guard lock(mutex_);
+    return std::move(frames_);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<Captured> frames_;
+};
+
+double mean(const Captured& f, int x0, int x1, int y0, int y1) {
+  double s = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) s += f.luma[static_cast<std::size_t>(y) * f.width + x];
+  return s / ((x1 - x0) * (y1 - y0));
+}
+
+class LibcameraVimc : public ::testing::TestWithParam<const char*> {
+ protected:
+  void SetUp() override {
+#ifndef HIL_LIBCAMERA
+    GTEST_SKIP() << "wandrec_libcamera built without libcamera (WANDREC_WITH_LIBCAMERA off or "
+                    "drivers/libcamera missing)";
+#endif
+    if (!wandrec::hil::env("WANDREC_HIL_VIMC")) GTEST_SKIP() << "no vimc: not in the HIL guest";
+  }
+};
+
+TEST_P(LibcameraVimc, FramesHaveTheConfiguredSizeFormatAndIncreasingTimestamps) {
+#ifdef HIL_LIBCAMERA
+  constexpr int kW = 648, kH = 480;  // vimc scales x3: sides multiples of 6
+  wandrec::drivers::LibcameraOptions o;
+  o.index = 0;
+  o.width = kW;
+  o.height = kH;
+  o.pixel_format = GetParam();
+  wandrec::drivers::LibcameraFrameSource src(o);
+  Collect sink;
+  const std::int64_t t0 = now_ns();
+  src.start(sink);
+  const bool all = sink.wait_for(8, 60s);
+  src.stop();
+  const std::int64_t t1 = now_ns();
+  const auto frames = sink.take();
+  ASSERT_TRUE(all) << "only " << frames.size() << " frames in 60 s";
+  const auto n = src.negotiated();
+  ASSERT_TRUE(n.has_value());
+  std::cout << "negotiated: " << n->describe() << "\n";
+  EXPECT_EQ(n->pixel_format, GetParam());
+  EXPECT_EQ(n->width, kW);
+  EXPECT_EQ(n->height, kH);
+  EXPECT_NE(n->camera_id.find("vimc"), std::string::npos) << n->camera_id;
+  const auto st = src.stats();
+  EXPECT_EQ(st.frames, frames.size());
+  EXPECT_EQ(st.errors, 0u);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto& f = frames[i];
+    SCOPED_TRACE("frame " + std::to_string(i));
+    EXPECT_EQ(f.format, wandrec::drivers::PixelFormat::Gray8);
+    EXPECT_EQ(f.width, kW);
+    EXPECT_EQ(f.height, kH);
+    ASSERT_TRUE(f.size_ok) << "stride " << f.stride << ": data shorter than the frame";
+    EXPECT_GE(f.timestamp_ns, t0);
+    EXPECT_LE(f.timestamp_ns, t1);
+    if (i > 0) {
+      EXPECT_GT(f.timestamp_ns, frames[i - 1].timestamp_ns);
+      EXPECT_GT(f.sequence, frames[i - 1].sequence);
+    }
+  }
+  // vimc's sensor shows 8 vertical 75 % colour bars, white, yellow, cyan,
+  // green, magenta, red, blue, black: their luma falls from left to right
+  // (R and B swapped would put cyan above yellow), and the lower half, under
+  // the sensor's text overlay, is uniform down each bar.
+  const auto& f = frames.back();
+  if (!wandrec::hil::results_dir().empty()) {  // for a look at what came out
+    std::ofstream pgm(wandrec::hil::results_dir() + "/vimc-" + GetParam() + ".pgm",
+                      std::ios::binary);
+    pgm << "P5\n" << f.width << " " << f.height << "\n255\n";
+    pgm.write(reinterpret_cast<const char*>(f.luma.data()),
+              static_cast<std::streamsize>(f.luma.size()));
+  }
+  const int bar = kW / 8;
+  std::vector<double> bars;
+  for (int b = 0; b < 8; ++b) {
+    const int x0 = b * bar + bar / 4, x1 = b * bar + bar * 3 / 4;
+    bars.push_back(mean(f, x0, x1, kH * 6 / 10, kH));
+    EXPECT_NEAR(mean(f, x0, x1, kH * 6 / 10, kH * 8 / 10), mean(f, x0, x1, kH * 8 / 10, kH), 3.0)
+        << "bar " << b << " is not uniform downwards";
+  }
+  std::cout << "bar luma:";
+  for (double v : bars) std::cout << " " << v;
+  std::cout << "\n";
+  for (int b = 0; b + 1 < 8; ++b)
+    EXPECT_GT(bars[b], bars[b + 1] + 5) << "bars " << b << ", " << b + 1;
+  EXPECT_GT(bars[0], bars[7] + 120);
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, LibcameraVimc, ::testing::Values("BGR888", "RGB888"));
+
+}  // namespace
