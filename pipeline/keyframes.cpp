@@ -13,25 +13,38 @@ Keyframe make(const Samples& s, std::size_t i, KeyframeReason r) {
   return {s[i], i, r};
 }
 
-// Sign-flip detection over a sequence of vectors u_i located at sample i
-// (i = 1..n-2), significant when sig[i] is true.
+// Sign-flip detection over vectors u_i located at sample i (i = 1..n-2),
+// significant when sig[i]. The reference is the direction of u at the last
+// flip (or the first significant u), not the previous sample: near a planar
+// inflection with a little out-of-plane wobble the turn vector swings round
+// gradually, so neighbours never point apart although the turn has reversed.
 std::vector<std::size_t> flips(const std::vector<Eigen::Vector3d>& u,
-                               const std::vector<double>& mag, const std::vector<bool>& sig,
+                               const std::vector<double>& scale, const std::vector<bool>& sig,
                                std::size_t n) {
   std::vector<std::size_t> out;
-  std::size_t last = 0;  // 0 = none yet
+  Eigen::Vector3d ref = Eigen::Vector3d::Zero();
+  std::size_t last = 0;  // last significant sample on the reference's side; 0 = none
+  auto proj = [&](std::size_t i) { return std::abs(u[i].dot(ref)) / scale[i]; };
   for (std::size_t i = 1; i + 1 < n; ++i) {
     if (!sig[i]) continue;
-    if (last != 0 && u[i].dot(u[last]) < 0.0) {
-      std::size_t k;
-      if (i - last > 1) {
-        k = (last + i) / 2;  // middle of the near-zero run between them
-        if ((last + i) % 2 == 1 && mag[k + 1] < mag[k]) ++k;
-      } else {
-        k = mag[i] < mag[last] ? i : last;
-      }
-      if (out.empty() || out.back() != k) out.push_back(k);
+    if (last == 0) {
+      ref = u[i].normalized();
+      last = i;
+      continue;
     }
+    if (u[i].dot(ref) >= 0.0) {
+      last = i;
+      continue;
+    }
+    std::size_t k;
+    if (i - last > 1) {
+      k = (last + i) / 2;  // middle of the near-zero run between them
+      if ((last + i) % 2 == 1 && scale[k + 1] > 0 && proj(k + 1) < proj(k)) ++k;
+    } else {
+      k = proj(i) < proj(last) ? i : last;
+    }
+    if (out.empty() || out.back() != k) out.push_back(k);
+    ref = u[i].normalized();
     last = i;
   }
   return out;
@@ -52,7 +65,7 @@ std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
   }
   const double tol = std::sin(tolerance_deg * std::numbers::pi / 180.0);
   std::vector<Eigen::Vector3d> u(n, Eigen::Vector3d::Zero());
-  std::vector<double> mag(n, 0.0);
+  std::vector<double> mag(n, 0.0), scale(n, 1.0);
   std::vector<bool> sig(n, false);
   // The change between V_{i-1} and V_i is located at sample i (with eq. 1
   // velocities V_i is the chord i -> i+1, so the turn between chords
@@ -60,18 +73,22 @@ std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const Eigen::Vector3d& a = s[i - 1].v;
     const Eigen::Vector3d& b = s[i].v;
-    const double scale = a.norm() * b.norm();
+    const double ab = a.norm() * b.norm();
+    double scale_i = 1.0;
     if (test == InflectionTest::Turn) {
       u[i] = a.cross(b);
-      mag[i] = scale > 0.0 ? u[i].norm() / scale : 0.0;  // |sin(turn)|
+      scale_i = ab;
+      mag[i] = ab > 0.0 ? u[i].norm() / ab : 0.0;  // |sin(turn)|
     } else {
       u[i] = b - a;
       const double vmax = std::max(a.norm(), b.norm());
+      scale_i = vmax;
       mag[i] = vmax > 0.0 ? u[i].norm() / vmax : 0.0;
     }
-    sig[i] = scale > 0.0 && mag[i] > tol;
+    scale[i] = scale_i > 0.0 ? scale_i : 1.0;
+    sig[i] = ab > 0.0 && mag[i] > tol;
   }
-  return flips(u, mag, sig, n);
+  return flips(u, scale, sig, n);
 }
 
 Keyframes extract_keyframes(const Samples& s, const Params& p) {

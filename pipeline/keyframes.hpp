@@ -4,10 +4,13 @@
 //    Turn: the turn w_i = V_{i-1} x V_i flips, w_i . w_prev < 0;
 //    VelocityChange: A_i = V_i - V_{i-1} flips, A_i . A_prev < 0;
 //    Literal: (V_{i-1} . V_i)(V_i . V_{i+1}) < 0 as printed.
-//    For Turn and VelocityChange, "prev" is the last *significant* value
-//    (turn angle above the tolerance), so a zero exactly on a sample or a
-//    straight stretch is looked past; the keyframe goes to the middle of the
-//    near-zero run, or to the smaller of the two values when there is none.
+//    For Turn and VelocityChange, "prev" is the direction of the value at the
+//    last detected flip (or the first significant one), and only values
+//    above the tolerance count, so a zero exactly on a sample or a straight
+//    stretch is looked past, and a turn vector that swings round gradually
+//    (a planar inflection with out-of-plane noise) is still caught. The
+//    keyframe goes to the middle of the near-zero run, or to the one of the
+//    two samples whose value projects least on the reference.
 //  - Angle rule (eq. 4): the direction has turned by more than R_K since the
 //    last keyframe of any kind.
 //  - First and last samples always.

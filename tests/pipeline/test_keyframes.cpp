@@ -1,0 +1,125 @@
+// Keyframe extraction (eq. 3 readings, eq. 4, first/last) and the error bound.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "pipeline/bezier.hpp"
+#include "pipeline/keyframes.hpp"
+#include "pipeline/velocity.hpp"
+#include "synth.hpp"
+
+using namespace wandrec::pipeline;
+using std::numbers::pi;
+
+namespace {
+// Noise-free sine x = 40 theta, y = 100 sin theta, theta in [0, 5 pi] over
+// n samples at 30 Hz, eq. 1 velocities.
+Samples sine(int n) {
+  Samples s(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const double th = 5 * pi * k / (n - 1);
+    s[static_cast<std::size_t>(k)].t = k / 30.0;
+    s[static_cast<std::size_t>(k)].p = {40 * th, 100 * std::sin(th), 0};
+  }
+  compute_velocities(s);
+  return s;
+}
+}  // namespace
+
+// 241 samples put the inflections theta = m pi exactly on samples 48 m, where
+// the change of velocity is exactly zero (the chords on both sides are
+// parallel): the look past the zero still finds each one, on that sample.
+TEST(Keyframes, InflectionExactlyOnASampleIsFound) {
+  const Samples s = sine(241);
+  for (InflectionTest t : {InflectionTest::Turn, InflectionTest::VelocityChange}) {
+    EXPECT_EQ(find_inflections(s, t, 1e-3), (std::vector<std::size_t>{48, 96, 144, 192}))
+        << to_string(t);
+  }
+}
+
+TEST(Keyframes, LiteralReadingNeverFiresOnTheSine) {
+  EXPECT_TRUE(find_inflections(sine(249), InflectionTest::Literal, 0).empty());
+  // ... but fires where the motion reverses (V_i . V_{i+1} < 0 on one side only).
+  Samples back =
+      test::sample_curve([](double t) { return Eigen::Vector3d(std::sin(t), 0, 0); }, 40, 0.1);
+  compute_velocities(back);
+  EXPECT_FALSE(find_inflections(back, InflectionTest::Literal, 0).empty());
+}
+
+TEST(Keyframes, StraightStretchBetweenOppositeTurnsGivesOneKeyframeInTheMiddle) {
+  // Quarter circle left, 21 samples straight, quarter circle right.
+  Samples s;
+  double t = 0;
+  for (int i = 0; i <= 20; ++i, t += 0.1) {
+    const double a = -pi / 2 + (pi / 2) * i / 20.0;
+    s.push_back({t, {50 * std::cos(a), 50 + 50 * std::sin(a), 0}, {}, {}});
+  }
+  for (int i = 1; i <= 20; ++i, t += 0.1) s.push_back({t, {50, 50 + 2.0 * i, 0}, {}, {}});
+  const Eigen::Vector3d c(100, 90, 0);
+  for (int i = 1; i <= 20; ++i, t += 0.1) {
+    const double a = pi - (pi / 2) * i / 20.0;
+    s.push_back({t, c + Eigen::Vector3d(50 * std::cos(a), 50 * std::sin(a), 0), {}, {}});
+  }
+  compute_velocities(s);
+  const auto infl = find_inflections(s, InflectionTest::Turn, 1e-3);
+  ASSERT_EQ(infl.size(), 1u);
+  EXPECT_NEAR(static_cast<double>(infl[0]), 30.0, 1.0);
+}
+
+// Angle rule on a circle: one keyframe each time the direction has turned by
+// more than R_K since the last; first and last always.
+TEST(Keyframes, AngleRuleOnACircle) {
+  const int n = 361;  // one degree per sample, 1.5 turns (540 degrees)
+  Samples s(n);
+  for (int i = 0; i < n; ++i) {
+    const double a = 1.5 * 2 * pi * i / (n - 1);
+    s[static_cast<std::size_t>(i)] = {0.01 * i, {100 * std::cos(a), 100 * std::sin(a), 0}, {}, {}};
+  }
+  compute_velocities(s);
+  for (double rk : {90.0, 45.0, 100.0}) {
+    Params p;
+    p.rk_deg = rk;
+    const Keyframes k = extract_keyframes(s, p);
+    // Keyframe j sits at the first sample past j*(rk + 1.5 deg step) or so:
+    // count = floor(540 / step) with step = the first multiple of 1.5 > rk.
+    const double step = (std::floor(rk / 1.5) + 1) * 1.5;
+    const auto angle_kf = static_cast<std::size_t>(std::floor((540.0 - 1e-9) / step));
+    EXPECT_EQ(k.size(), angle_kf + 2 - (std::fmod(540.0, step) == 0 ? 1 : 0)) << rk;
+    EXPECT_EQ(k.front().reason, KeyframeReason::First);
+    EXPECT_EQ(k.back().reason, KeyframeReason::Last);
+    EXPECT_EQ(k.back().index, s.size() - 1);
+    for (std::size_t j = 1; j + 1 < k.size(); ++j) EXPECT_EQ(k[j].reason, KeyframeReason::Angle);
+  }
+}
+
+TEST(Keyframes, ErrorBoundAddsKeyframesUntilWithinTolerance) {
+  const Samples s = sine(249);
+  Params p;
+  p.rk_deg = 179;  // few keyframes from the rules
+  const Keyframes coarse = extract_keyframes(s, p);
+  auto max_err = [&](const Keyframes& k) {
+    double e = 0;
+    for (const Sample& x : s) e = std::max(e, (evaluate(k, x.t).p - x.p).norm());
+    return e;
+  };
+  ASSERT_GT(max_err(coarse), 1.0);
+  for (double tol : {1.0, 0.1, 0.01}) {
+    p.tolerance_mm = tol;
+    const Keyframes k = extract_keyframes(s, p);
+    EXPECT_LE(max_err(k), tol) << tol;
+    EXPECT_GT(k.size(), coarse.size());
+    for (std::size_t j = 1; j < k.size(); ++j) EXPECT_LT(k[j - 1].index, k[j].index);
+  }
+}
+
+TEST(Keyframes, SingleAndTwoSamples) {
+  Samples one(1);
+  EXPECT_EQ(extract_keyframes(one, {}).size(), 1u);
+  Samples two(2);
+  two[1].t = 1;
+  two[1].p = {1, 0, 0};
+  compute_velocities(two);
+  const Keyframes k = extract_keyframes(two, {});
+  ASSERT_EQ(k.size(), 2u);
+  EXPECT_EQ(k[1].reason, KeyframeReason::Last);
+}
