@@ -29,6 +29,25 @@ list(PREPEND CMAKE_PREFIX_PATH /usr/lib/${WANDREC_CROSS_TRIPLE}/cmake)
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/${WANDREC_CROSS_TRIPLE}/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")
 
+# -dev packages that cannot be installed next to the host's (Debian 12:
+# libapriltag-dev ships an arch-specific file in /usr/share; the OpenCV
+# calib3d/imgcodecs -dev chain pulls GDAL & co. that are not Multi-Arch:
+# same, and apt would remove the host's OpenCV). scripts/cross-build-arm64
+# unpacks those arm64 .debs into this directory instead of installing them.
+if(NOT WANDREC_ARM64_EXTRA_ROOT)
+  get_filename_component(WANDREC_ARM64_EXTRA_ROOT "${CMAKE_CURRENT_LIST_DIR}/../build/arm64-extra-root" ABSOLUTE)
+endif()
+if(EXISTS "${WANDREC_ARM64_EXTRA_ROOT}/usr/lib/${WANDREC_CROSS_TRIPLE}")
+  list(APPEND CMAKE_FIND_ROOT_PATH ${WANDREC_ARM64_EXTRA_ROOT})
+  set(_wandrec_extra_libs "")
+  foreach(dir usr/lib/${WANDREC_CROSS_TRIPLE} usr/lib usr/lib/ogdi/4.1)
+    string(APPEND _wandrec_extra_libs " -Wl,-rpath-link,${WANDREC_ARM64_EXTRA_ROOT}/${dir}")
+  endforeach()
+  set(CMAKE_EXE_LINKER_FLAGS_INIT "-L${WANDREC_ARM64_EXTRA_ROOT}/usr/lib/${WANDREC_CROSS_TRIPLE}${_wandrec_extra_libs}")
+  set(CMAKE_SHARED_LINKER_FLAGS_INIT "${CMAKE_EXE_LINKER_FLAGS_INIT}")
+  set(ENV{PKG_CONFIG_LIBDIR} "$ENV{PKG_CONFIG_LIBDIR}:${WANDREC_ARM64_EXTRA_ROOT}/usr/lib/${WANDREC_CROSS_TRIPLE}/pkgconfig")
+endif()
+
 # Test executables cannot run on the build host: list their tests when
 # ctest runs (on the board or under qemu-user), not right after linking.
 set(CMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE PRE_TEST)

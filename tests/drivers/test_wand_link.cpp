@@ -31,6 +31,16 @@ TEST(WandLink, ChecksumIsXorOfBody) {
   EXPECT_EQ(wand_link_line("AB"), "$AB*03\r\n");
 }
 
+TEST(WandLink, DocumentedExamplesParse) {
+  // The examples of docs/serial.md, checksums computed outside this code.
+  WandLinkParser p;
+  auto m = parse(
+      p, "$BTN,record,press*32\r\n$BTN,record,release*3C\r\n$HB,41*23\r\n$IMU,1,0,0,0*50\r\n");
+  EXPECT_EQ(m.size(), 4u);
+  EXPECT_EQ(p.counters().lines_ok, 4u);
+  EXPECT_EQ(p.counters().bad_checksum, 0u);
+}
+
 TEST(WandLink, DecodesButtonImuHeartbeat) {
   WandLinkParser p;
   auto m = parse(p,
