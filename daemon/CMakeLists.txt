@@ -12,5 +12,28 @@ add_library(wandrec_daemon_core
 )
 target_link_libraries(wandrec_daemon_core PUBLIC wandrec_common wandrec_drivers Eigen3::Eigen)
 
+# The daemon assembled: config, sources, tracker stage, recorder, processing,
+# control socket, systemd notification, logging.
+add_library(wandrec_daemon
+  config.cpp
+  config_check.cpp
+  control_client.cpp
+  control_server.cpp
+  daemon.cpp
+  gray_convert.cpp
+  logging.cpp
+  processing_worker.cpp
+  recorder.cpp
+  service_notify.cpp
+  session_processor.cpp
+  session_store.cpp
+  sources.cpp
+  tracking_stage.cpp
+)
+target_link_libraries(wandrec_daemon
+  PUBLIC wandrec_daemon_core wandrec_replay wandrec_pipeline wandrec_emit wandrec_tracker
+         wandrec_net wandrec_asio nlohmann_json::nlohmann_json
+  PRIVATE spdlog::spdlog PkgConfig::SYSTEMD OpenCV::imgcodecs OpenCV::core)
+
 add_executable(wandrecd wandrecd_main.cpp)
-target_link_libraries(wandrecd PRIVATE CLI11::CLI11)
+target_link_libraries(wandrecd PRIVATE wandrec_daemon CLI11::CLI11 spdlog::spdlog)

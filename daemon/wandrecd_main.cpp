@@ -1,19 +1,56 @@
-// wandrecd: the recorder daemon. At this stage it parses its command line.
+// wandrecd: the recorder daemon (docs/daemon.md). Reads the config, then
+// records takes from the configured camera and buttons, processes them and
+// pushes the scripts to the MR server until SIGTERM.
+#include <spdlog/spdlog.h>
+
 #include <CLI/CLI.hpp>
-#include <filesystem>
 #include <iostream>
 
+#include "daemon/config.hpp"
+#include "daemon/config_check.hpp"
+#include "daemon/daemon.hpp"
+#include "daemon/logging.hpp"
 #include "wandrec/version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"wandrecd - records wand motion and pushes animation scripts to an MR server"};
-  std::string config = "/etc/wandrec/wandrec.toml";
-  app.add_option("-c,--config", config, "configuration file (TOML)")->capture_default_str();
+  std::string config_path = "/etc/wandrec/wandrec.toml";
+  bool check = false;
+  wandrec::daemon::DaemonOptions options;
+  app.add_option("-c,--config", config_path, "configuration file (TOML, docs/config.md)")
+      ->capture_default_str();
+  app.add_flag("--check-config", check,
+               "validate the configuration (and the replay files it names), print a summary, exit");
+  app.add_flag("--once", options.once,
+               "exit once a replayed camera ended and every take is processed and uploaded "
+               "(exit code 1 if one failed)");
   app.set_version_flag("--version", std::string("wandrecd ") + wandrec::kVersion);
   CLI11_PARSE(app, argc, argv);
-  if (!std::filesystem::exists(config)) {
-    std::cerr << "wandrecd: config file " << config << " not found\n";
+
+  wandrec::daemon::DaemonConfig config;
+  try {
+    config = wandrec::daemon::load_config(config_path);
+  } catch (const std::exception& e) {
+    std::cerr << "wandrecd: " << e.what() << "\n";
     return 2;
   }
-  return 0;
+  if (check) {
+    try {
+      wandrec::daemon::check_inputs(config);
+    } catch (const std::exception& e) {
+      std::cerr << "wandrecd: " << e.what() << "\n";
+      return 2;
+    }
+    std::cout << wandrec::daemon::summary(config);
+    return 0;
+  }
+  const std::string log_to = wandrec::daemon::setup_logging(config.log_level);
+  try {
+    wandrec::daemon::Daemon daemon(std::move(config), options);
+    spdlog::info("wandrecd {} (config {}, logging to {})", wandrec::kVersion, config_path, log_to);
+    return daemon.run();
+  } catch (const std::exception& e) {
+    spdlog::critical("{}", e.what());
+    return 2;
+  }
 }

@@ -1,0 +1,47 @@
+#include "daemon/config_check.hpp"
+
+#include <sstream>
+
+#include "daemon/sources.hpp"
+#include "tracker/camera_model.hpp"
+#include "tracker/cube_model.hpp"
+
+namespace wandrec::daemon {
+
+void check_inputs(const DaemonConfig& c) {
+  (void)tracker::load_cube_model(c.cube_file);
+  (void)tracker::load_camera_model(c.camera_file);
+  (void)make_sources(c);
+}
+
+std::string summary(const DaemonConfig& c) {
+  std::ostringstream os;
+  os << "config " << c.file.string() << ": OK\n"
+     << "  spool       " << c.spool_dir.string() << "\n"
+     << "  control     " << c.control_socket.string()
+     << (c.control_group.empty() ? "" : " (group " + c.control_group + ")") << "\n"
+     << "  camera      " << c.camera_source;
+  if (c.camera_source == "replay") {
+    os << " " << c.replay_dir.string()
+       << (c.replay_pace == drivers::ReplayPace::Fast ? " (fast)" : " (real time)");
+  }
+  os << "\n  tracker     cube " << c.cube_file.string() << ", camera " << c.camera_file.string()
+     << "\n  buttons     " << c.buttons_source;
+  if (c.buttons_source == "replay") os << " " << c.events_file.string();
+  os << " (record=" << c.buttons.record << " cancel=" << c.buttons.cancel
+     << " mark=" << c.buttons.mark << ", long press " << c.buttons.long_press_ns / 1'000'000
+     << " ms)\n  pipeline    R_D " << c.pipeline.rd_mm_s << " mm/s, R_K " << c.pipeline.rk_deg
+     << " deg, " << c.pipeline.sections.size() << " sections\n  emit        ";
+  for (std::size_t i = 0; i < c.formats.size(); ++i) {
+    os << (i ? "," : "") << emit::to_string(c.formats[i]);
+  }
+  os << " as \"" << c.script_name << "\"\n  server      ";
+  if (c.server.enabled) {
+    os << c.server.host << ":" << c.server.port << "\n";
+  } else {
+    os << "disabled (sessions stay local)\n";
+  }
+  return os.str();
+}
+
+}  // namespace wandrec::daemon

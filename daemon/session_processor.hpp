@@ -1,0 +1,42 @@
+#pragma once
+// Turns a recorded session into its outputs: journal -> raw samples
+// (samples.csv) -> pipeline (optimized.csv, keyframes.csv, reproduced.csv,
+// report.json) -> emitted scripts (out/) -> session.json "processed" ->
+// every file of out/ enqueued into the outbox. Recovered journals (crash,
+// corrupt tail) are processed up to their last good record.
+//
+// Section marks of the take become smoothing sections (degree
+// pipeline.section_degree) replacing the config's own sections; a section
+// too short for its degree is dropped with a warning.
+//
+// A pure step on files: process_session() may run on any thread; the
+// SessionStore serialises session.json writes. Errors become status
+// "failed" with the message; they never throw out.
+#include <functional>
+#include <string>
+
+#include "daemon/config.hpp"
+#include "daemon/session_store.hpp"
+
+namespace wandrec::net {
+class Outbox;
+}
+
+namespace wandrec::daemon {
+
+using ProgressFn =
+    std::function<void(const std::string& session, int step, int steps, const std::string& what)>;
+
+struct ProcessOutcome {
+  std::string status;  // processed, empty, failed
+  std::size_t samples = 0;
+  std::size_t keyframes = 0;
+  std::size_t files = 0;  // enqueued
+  std::string error;
+};
+
+ProcessOutcome process_session(SessionStore& store, const std::string& id,
+                               const DaemonConfig& config, net::Outbox* outbox,
+                               const ProgressFn& progress);
+
+}  // namespace wandrec::daemon
