@@ -144,13 +144,17 @@ void GpioEventSource::run() {
         spdlog::warn("gpio: {}: reading events: {}", l.options.describe(), e.what());
         continue;
       }
+      const std::int64_t received = monotonic_ns();
       for (const auto& e : events) {
         ++edges_;
         const bool level = e.event_type == gpiod::line_event::RISING_EDGE;
-        if (auto t = l.debouncer.on_edge(e.timestamp.count(), level)) report(l, *t);
+        // Kernels before 5.7 stamp v1 events with CLOCK_REALTIME: far from
+        // our monotonic clock, so use the receive time instead.
+        std::int64_t t_ns = e.timestamp.count();
+        if (t_ns > received || received - t_ns > 10'000'000'000) t_ns = received;
+        if (auto t = l.debouncer.on_edge(t_ns, level)) report(l, *t);
       }
     }
-    // Kernel event stamps are CLOCK_MONOTONIC (Linux >= 5.7), the clock used here.
     const std::int64_t after = monotonic_ns();
     for (auto& l : lines_) {
       if (auto t = l->debouncer.on_time(after)) report(*l, *t);
