@@ -22,6 +22,7 @@ static_assert(std::endian::native == std::endian::little, "glTF buffers are litt
 
 constexpr double kMetresPerMm = 1e-3;
 
+// The binary buffer being built: little-endian float32 values.
 class Blob {
  public:
   void add(float f) {

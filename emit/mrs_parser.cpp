@@ -36,6 +36,8 @@ struct Line {
   std::vector<Token> tokens;
 };
 
+// One parse of one text: owns nothing but its position; the text must
+// outlive it. Not shared between threads.
 class Parser {
  public:
   Parser(std::string_view text, std::string source) : text_(text), source_(std::move(source)) {}
@@ -430,6 +432,7 @@ MrsScript parse_mrs(std::string_view text, std::string source_name) {
 }
 
 pipeline::CurvePoint evaluate_mrs(const MrsScript& script, double t) {
+  if (std::isnan(t)) throw std::invalid_argument("evaluate_mrs: time is NaN");
   return pipeline::evaluate(script.keyframes, t);
 }
 

@@ -6,6 +6,8 @@
 
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
 
 #include "cases.hpp"
 #include "emit/emit.hpp"
@@ -17,14 +19,20 @@ namespace {
 
 using nlohmann::json;
 
-nlohmann::json validate(const std::filesystem::path& file) {
+// The validator's issue summary of each file (one node process for all).
+std::vector<json> validate(const std::vector<std::filesystem::path>& files) {
   const std::string script = std::string(WANDREC_SOURCE_DIR) + "/tests/emit/validate_gltf.js";
-  const auto r =
-      run_command(shell_quote(WANDREC_NODE) + " " + shell_quote(script) + " " +
-                  shell_quote(WANDREC_GLTF_VALIDATOR_PREFIX) + " " + shell_quote(file.string()));
+  std::string cmd = shell_quote(WANDREC_NODE) + " " + shell_quote(script) + " " +
+                    shell_quote(WANDREC_GLTF_VALIDATOR_PREFIX);
+  for (const auto& f : files) cmd += " " + shell_quote(f.string());
+  const auto r = run_command(cmd);
   EXPECT_EQ(r.status, 0) << r.out;
-  if (r.status != 0) return json::object();
-  return json::parse(r.out);
+  std::vector<json> out;
+  std::istringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) out.push_back(json::parse(line));
+  EXPECT_EQ(out.size(), files.size()) << r.out;
+  out.resize(files.size(), json::object());
+  return out;
 }
 
 std::string base64_decode(std::string_view in) {
@@ -161,13 +169,15 @@ TEST(EmitGltf, ValidatorReportsNoErrors) {
   single.name = "single_pose";
   single.keyframes.resize(1);
   cases.push_back(single);
-  for (const auto& in : cases) {
-    const auto dir = scratch_dir(in.name);
-    const auto files = emit_files(in, {Format::Gltf}, dir);
-    const auto issues = validate(files[0]);
-    ASSERT_TRUE(issues.contains("numErrors")) << in.name << ": " << issues.dump();
-    EXPECT_EQ(issues["numErrors"].get<int>(), 0) << in.name << ": " << issues.dump(2);
-    EXPECT_EQ(issues["numWarnings"].get<int>(), 0) << in.name << ": " << issues.dump(2);
+  const auto dir = scratch_dir("cases");
+  std::vector<std::filesystem::path> files;
+  for (const auto& in : cases) files.push_back(emit_files(in, {Format::Gltf}, dir)[0]);
+  const auto issues = validate(files);
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const auto& is = issues[i];
+    ASSERT_TRUE(is.contains("numErrors")) << cases[i].name << ": " << is.dump();
+    EXPECT_EQ(is["numErrors"].get<int>(), 0) << cases[i].name << ": " << is.dump(2);
+    EXPECT_EQ(is["numWarnings"].get<int>(), 0) << cases[i].name << ": " << is.dump(2);
   }
 }
 
@@ -177,7 +187,7 @@ TEST(EmitGltf, ValidatorCatchesABrokenFile) {
   j["accessors"][0]["max"][0] = 1000.0;
   const auto dir = scratch_dir("broken");
   write_text(dir / "broken.gltf", j.dump());
-  const auto issues = validate(dir / "broken.gltf");
+  const auto issues = validate({dir / "broken.gltf"})[0];
   ASSERT_TRUE(issues.contains("numErrors")) << issues.dump();
   EXPECT_GT(issues["numErrors"].get<int>(), 0) << issues.dump(2);
 }

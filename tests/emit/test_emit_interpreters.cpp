@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include "cases.hpp"
 #include "emit/emit.hpp"
@@ -14,33 +16,41 @@
 namespace wandrec::emit::testing {
 namespace {
 
-// One line per probe: 10 numbers for evaluate(t), 10 for play(t):
+// Arguments: pairs of module and times file. Per pair a line "==", then one
+// line per probe: 10 numbers for evaluate(t), 10 for play(t):
 // px py pz vx vy vz qw qx qy qz.
 constexpr const char* kLuaDriver = R"(
-local m = dofile(arg[1])
-for line in io.lines(arg[2]) do
-  local t = tonumber(line)
-  local out = {}
-  for _, pose in ipairs({ m.evaluate(t), m.play(t) }) do
-    for i = 1, 3 do out[#out + 1] = string.format("%.17g", pose.p[i]) end
-    for i = 1, 3 do out[#out + 1] = string.format("%.17g", pose.v[i]) end
-    for _, c in ipairs({ "w", "x", "y", "z" }) do out[#out + 1] = string.format("%.17g", pose.q[c]) end
+for a = 1, #arg, 2 do
+  local m = dofile(arg[a])
+  print("==")
+  for line in io.lines(arg[a + 1]) do
+    local t = tonumber(line)
+    local out = {}
+    for _, pose in ipairs({ m.evaluate(t), m.play(t) }) do
+      for i = 1, 3 do out[#out + 1] = string.format("%.17g", pose.p[i]) end
+      for i = 1, 3 do out[#out + 1] = string.format("%.17g", pose.v[i]) end
+      for _, c in ipairs({ "w", "x", "y", "z" }) do out[#out + 1] = string.format("%.17g", pose.q[c]) end
+    end
+    print(table.concat(out, " "))
   end
-  print(table.concat(out, " "))
 end
 )";
 
 constexpr const char* kJsDriver = R"(
-const m = require(process.argv[2]);
-const lines = require("fs").readFileSync(process.argv[3], "utf8").trim().split("\n");
+const fs = require("fs");
+const args = process.argv.slice(2);
 const out = [];
-for (const line of lines) {
-  const t = Number(line);
-  const row = [];
-  for (const pose of [m.evaluate(t), m.play(t)]) {
-    row.push(...pose.p, ...pose.v, pose.q.w, pose.q.x, pose.q.y, pose.q.z);
+for (let a = 0; a < args.length; a += 2) {
+  const m = require(args[a]);
+  out.push("==");
+  for (const line of fs.readFileSync(args[a + 1], "utf8").trim().split("\n")) {
+    const t = Number(line);
+    const row = [];
+    for (const pose of [m.evaluate(t), m.play(t)]) {
+      row.push(...pose.p, ...pose.v, pose.q.w, pose.q.x, pose.q.y, pose.q.z);
+    }
+    out.push(row.join(" "));
   }
-  out.push(row.join(" "));
 }
 process.stdout.write(out.join("\n") + "\n");
 )";
@@ -49,99 +59,104 @@ struct MaxError {
   double p = 0, v = 0, q = 0;
 };
 
-// Runs `interpreter driver module times` and compares every line.
-MaxError compare(const EmitInput& in, const std::string& interpreter, const std::string& driver,
-                 const std::filesystem::path& module, const std::filesystem::path& dir) {
-  // The probes serve as method times for evaluate() and as caller clock
-  // times for play() (the cases' call settings shift, scale and loop them).
-  const auto ts = probe_times(in);
-  std::ostringstream times;
-  times.precision(17);
-  for (double t : ts) times << t << "\n";
-  write_text(dir / "times.txt", times.str());
+// Emits every case in `format`, runs all of them in one interpreter process
+// and compares each printed pose with pipeline::evaluate of the matching
+// `reference` case (the emitted case itself when empty). The probes serve
+// as method times for evaluate() and as caller clock times for play() (the
+// cases' call settings shift, scale and loop them).
+std::vector<MaxError> run_cases(const std::vector<EmitInput>& cases, Format format,
+                                const std::string& interpreter, const std::string& driver,
+                                const std::vector<EmitInput>& reference = {}) {
+  const auto dir = scratch_dir(to_string(format));
+  std::string cmd = shell_quote(interpreter) + " " + shell_quote((dir / "driver").string());
   write_text(dir / "driver", driver);
-  const auto r =
-      run_command(shell_quote(interpreter) + " " + shell_quote((dir / "driver").string()) + " " +
-                  shell_quote(module.string()) + " " + shell_quote((dir / "times.txt").string()));
+  std::vector<std::vector<double>> probes;
+  for (const auto& in : cases) {
+    const auto files = emit_files(in, {format}, dir / in.name);
+    EXPECT_EQ(files.size(), 1u);
+    probes.push_back(probe_times(in));
+    std::ostringstream times;
+    times.precision(17);
+    for (double t : probes.back()) times << t << "\n";
+    write_text(dir / in.name / "times.txt", times.str());
+    cmd += " " + shell_quote(files[0].string()) + " " +
+           shell_quote((dir / in.name / "times.txt").string());
+  }
+  const auto r = run_command(cmd);
   EXPECT_EQ(r.status, 0) << interpreter << " failed:\n" << r.out;
   std::istringstream lines(r.out);
-  MaxError e;
-  std::size_t n = 0;
-  for (std::string line; std::getline(lines, line) && n < ts.size(); ++n) {
-    std::istringstream row(line);
-    double x[20];
-    for (double& xi : x) {
-      std::string tok;
-      row >> tok;
-      xi = std::stod(tok);
+  std::vector<MaxError> errors(cases.size());
+  std::string line;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const auto& in = reference.empty() ? cases[c] : reference[c];
+    if (!std::getline(lines, line) || line != "==") {
+      ADD_FAILURE() << "missing output for " << in.name << ":\n" << r.out;
+      break;
     }
-    const double t = ts[n];
-    const double tau =
-        method_time(in.playback, in.keyframes.front().s.t, in.keyframes.back().s.t, t);
-    const pipeline::CurvePoint want[2] = {pipeline::evaluate(in.keyframes, t),
-                                          pipeline::evaluate(in.keyframes, tau)};
-    for (int j = 0; j < 2; ++j) {
-      const double* g = x + 10 * j;
-      const auto& c = want[j];
-      e.p = std::max(e.p, (Eigen::Vector3d(g[0], g[1], g[2]) - c.p).norm());
-      e.v = std::max(e.v, (Eigen::Vector3d(g[3], g[4], g[5]) - c.v).norm());
-      const Eigen::Vector4d gq(g[6], g[7], g[8], g[9]);
-      const Eigen::Vector4d wq(c.q.w(), c.q.x(), c.q.y(), c.q.z());
-      e.q = std::max(e.q, (gq - wq).norm());
+    const double t0 = in.keyframes.front().s.t, t1 = in.keyframes.back().s.t;
+    MaxError& e = errors[c];
+    for (double t : probes[c]) {
+      if (!std::getline(lines, line)) {
+        ADD_FAILURE() << "too few lines for " << in.name;
+        break;
+      }
+      std::istringstream row(line);
+      double x[20];
+      for (double& xi : x) {
+        std::string tok;
+        row >> tok;
+        xi = std::stod(tok);
+      }
+      const pipeline::CurvePoint want[2] = {
+          pipeline::evaluate(in.keyframes, t),
+          pipeline::evaluate(in.keyframes, method_time(in.playback, t0, t1, t))};
+      for (int j = 0; j < 2; ++j) {
+        const double* g = x + 10 * j;
+        const auto& w = want[j];
+        e.p = std::max(e.p, (Eigen::Vector3d(g[0], g[1], g[2]) - w.p).norm());
+        e.v = std::max(e.v, (Eigen::Vector3d(g[3], g[4], g[5]) - w.v).norm());
+        const Eigen::Vector4d gq(g[6], g[7], g[8], g[9]);
+        e.q = std::max(e.q, (gq - Eigen::Vector4d(w.q.w(), w.q.x(), w.q.y(), w.q.z())).norm());
+      }
     }
   }
-  EXPECT_EQ(n, ts.size()) << "interpreter printed too few lines:\n" << r.out;
-  return e;
+  return errors;
+}
+
+void expect_reproduced(Format format, const std::string& interpreter, const std::string& driver) {
+  const auto cases = all_cases();
+  const auto errors = run_cases(cases, format, interpreter, driver);
+  MaxError worst;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    EXPECT_LT(errors[c].p, 1e-6) << cases[c].name;
+    EXPECT_LT(errors[c].v, 1e-6) << cases[c].name;
+    EXPECT_LT(errors[c].q, 1e-12) << cases[c].name;
+    worst.p = std::max(worst.p, errors[c].p);
+    worst.v = std::max(worst.v, errors[c].v);
+    worst.q = std::max(worst.q, errors[c].q);
+  }
+  std::printf("%s: %zu cases, max |dp| = %.3g mm, |dv| = %.3g mm/s, |dq| = %.3g\n",
+              interpreter.c_str(), cases.size(), worst.p, worst.v, worst.q);
 }
 
 TEST(EmitInterpreters, LuaReproducesTheCurve) {
-  MaxError worst;
-  for (const auto& in : all_cases()) {
-    const auto dir = scratch_dir(in.name);
-    const auto files = emit_files(in, {Format::Lua}, dir);
-    ASSERT_EQ(files.size(), 1u);
-    const auto e = compare(in, WANDREC_LUA, kLuaDriver, files[0], dir);
-    EXPECT_LT(e.p, 1e-6) << in.name;
-    EXPECT_LT(e.v, 1e-6) << in.name;
-    EXPECT_LT(e.q, 1e-12) << in.name;
-    worst.p = std::max(worst.p, e.p);
-    worst.v = std::max(worst.v, e.v);
-    worst.q = std::max(worst.q, e.q);
-  }
-  std::printf("lua5.4 max |dp| = %.3g mm, |dv| = %.3g mm/s, |dq| = %.3g\n", worst.p, worst.v,
-              worst.q);
+  expect_reproduced(Format::Lua, WANDREC_LUA, kLuaDriver);
 }
 
 TEST(EmitInterpreters, JavaScriptReproducesTheCurve) {
-  MaxError worst;
-  for (const auto& in : all_cases()) {
-    const auto dir = scratch_dir(in.name);
-    const auto files = emit_files(in, {Format::Js}, dir);
-    ASSERT_EQ(files.size(), 1u);
-    const auto e = compare(in, WANDREC_NODE, kJsDriver, files[0], dir);
-    EXPECT_LT(e.p, 1e-6) << in.name;
-    EXPECT_LT(e.v, 1e-6) << in.name;
-    EXPECT_LT(e.q, 1e-12) << in.name;
-    worst.p = std::max(worst.p, e.p);
-    worst.v = std::max(worst.v, e.v);
-    worst.q = std::max(worst.q, e.q);
-  }
-  std::printf("node max |dp| = %.3g mm, |dv| = %.3g mm/s, |dq| = %.3g\n", worst.p, worst.v,
-              worst.q);
+  expect_reproduced(Format::Js, WANDREC_NODE, kJsDriver);
 }
 
-// The comparison itself can fail: a curve that differs by 1e-3 mm in one
-// keyframe is caught (guards against a driver that just echoes).
+// The comparison itself can fail: a script whose curve differs by 1e-3 mm
+// in one keyframe is caught (guards against a driver that just echoes).
 TEST(EmitInterpreters, ComparisonDetectsADifferentCurve) {
-  auto in = sine_case();
-  const auto dir = scratch_dir(in.name);
+  const auto in = sine_case();
   auto shifted = in;
   shifted.keyframes[5].s.p.y() += 1e-3;
-  const auto files = emit_files(shifted, {Format::Lua, Format::Js}, dir);
-  const auto lua = compare(in, WANDREC_LUA, kLuaDriver, files[0], dir);
-  const auto js = compare(in, WANDREC_NODE, kJsDriver, files[1], dir);
-  EXPECT_GT(lua.p, 5e-4);
-  EXPECT_GT(js.p, 5e-4);
+  const auto lua = run_cases({shifted}, Format::Lua, WANDREC_LUA, kLuaDriver, {in});
+  const auto js = run_cases({shifted}, Format::Js, WANDREC_NODE, kJsDriver, {in});
+  EXPECT_GT(lua[0].p, 5e-4);
+  EXPECT_GT(js[0].p, 5e-4);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // and every kind of bad input is a MrsParseError at the right line:column.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -61,6 +62,9 @@ TEST(MrScript, ParsesAHandWrittenScript) {
   EXPECT_NEAR(play_mrs(s, 2.0).p.x(), 0.0, 1e-12);
   EXPECT_NEAR(play_mrs(s, 0.25).p.x(), 5.0, 1e-12);
   EXPECT_NEAR(play_mrs(s, 0.625 + 7).p.x(), 2.5, 1e-9);
+  // A time that is not a number is refused, not evaluated.
+  EXPECT_THROW(evaluate_mrs(s, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(play_mrs(s, INFINITY), std::invalid_argument);  // loop: inf mod span
 }
 
 // The example in docs/mrscript.md is a valid script (keeps the doc true).
