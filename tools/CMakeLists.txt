@@ -6,3 +6,6 @@ target_link_libraries(wandrec PRIVATE CLI11::CLI11 wandrec_pipeline wandrec_emit
 if(TARGET wandrec_daemon)
   target_link_libraries(wandrec PRIVATE wandrec_daemon)
 endif()
+if(TARGET wandrec_net)
+  target_link_libraries(wandrec PRIVATE wandrec_net)
+endif()

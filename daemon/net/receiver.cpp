@@ -175,7 +175,11 @@ awaitable<void> Receiver::State::serve(std::shared_ptr<tcp::socket> sock) {
           sock->close(ignored);
           co_return;
         }
-        reply = encode(*ack);
+        if (co_await send(*sock, encode(*ack))) {
+          if (cfg.on_acked) cfg.on_acked(ev);
+          continue;
+        }
+        break;
       } else {
         const auto& e = std::get<ErrorReply>(result);
         rejected(e, peer);

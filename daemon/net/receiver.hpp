@@ -54,10 +54,11 @@ struct ReceiverConfig {
   std::uint16_t port = 0;  // 0 = ephemeral (see Receiver::port())
   std::filesystem::path dir;
   std::uint64_t max_payload = kDefaultMaxPayload;
-  Validator validator;                            // empty = accept every well-formed file
-  std::chrono::milliseconds idle_timeout{60000};  // closes a connection idle between frames
-  std::chrono::milliseconds io_timeout{10000};    // longest pause within a frame
-  std::function<void(const StoredEvent&)> on_stored;
+  Validator validator;                                // empty = accept every well-formed file
+  std::chrono::milliseconds idle_timeout{60000};      // closes a connection idle between frames
+  std::chrono::milliseconds io_timeout{10000};        // longest pause within a frame
+  std::function<void(const StoredEvent&)> on_stored;  // stored or found stored, before the ACK
+  std::function<void(const StoredEvent&)> on_acked;   // after its ACK was written
   std::function<void(const RejectedEvent&)> on_rejected;
   // Fault injection for tests: called after a file is stored (or found
   // already stored), before the ACK is sent; returning false closes the

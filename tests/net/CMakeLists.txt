@@ -5,3 +5,6 @@ wandrec_add_test(NAME test_net_unit
                  LIBS wandrec_net wandrec_asio LABELS unit TIMEOUT 60)
 wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
+wandrec_add_test(NAME test_net_cli SOURCES test_cli_receive.cpp
+                 LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
+add_dependencies(test_net_cli wandrec)
