@@ -38,12 +38,13 @@ struct Daemon::Impl {
   DaemonConfig config;
   DaemonOptions options;
   asio::io_context io;
+  Sources sources;  // first: bad replay files fail before the spool is touched
+  std::unique_ptr<tracker::CubeTracker> cube_tracker;
   SessionStore store;
   std::unique_ptr<net::Outbox> outbox;
   std::unique_ptr<net::Uploader> uploader;
   std::unique_ptr<ProcessingWorker> worker;
   std::unique_ptr<Recorder> recorder;
-  Sources sources;
   std::unique_ptr<TrackingStage> tracking;
   EventPoster event_poster;
   std::unique_ptr<ControlServer> control;
@@ -66,7 +67,13 @@ struct Daemon::Impl {
   std::atomic<std::size_t> upload_failures{0};
 
   Impl(DaemonConfig c, DaemonOptions o)
-      : config(std::move(c)), options(o), store(config.spool_dir) {
+      : config(std::move(c)),
+        options(o),
+        sources(make_sources(config)),
+        cube_tracker(std::make_unique<tracker::CubeTracker>(
+            tracker::load_cube_model(config.cube_file),
+            tracker::load_camera_model(config.camera_file), config.detector)),
+        store(config.spool_dir) {
     if (config.server.enabled) {
       outbox = std::make_unique<net::Outbox>(config.spool_dir / "outbox");
       net::UploaderConfig u;
@@ -94,12 +101,6 @@ struct Daemon::Impl {
     worker = std::make_unique<ProcessingWorker>([this](const std::string& id) { process(id); });
     recorder = std::make_unique<Recorder>(io, store, config.buttons, config.journal_sync,
                                           [this](const std::string& id) { worker->enqueue(id); });
-    // Sources and tracker: bad files fail here, before anything runs.
-    sources = make_sources(config);
-    auto cube = tracker::load_cube_model(config.cube_file);
-    auto camera = tracker::load_camera_model(config.camera_file);
-    auto cube_tracker =
-        std::make_unique<tracker::CubeTracker>(std::move(cube), std::move(camera), config.detector);
     tracking = std::make_unique<TrackingStage>(
         std::move(cube_tracker), sources.lossless,
         [this](std::int64_t ts, const tracker::TrackedPose& pose) {
@@ -302,6 +303,13 @@ struct Daemon::Impl {
         store.update(s.id,
                      {{"status", "recorded"}, {"recovered", true}, {"end_reason", "recovered"}});
         worker->enqueue(s.id);
+      } else if (s.status == "processed" && outbox) {
+        // Every job of it left the outbox (acked) but the daemon stopped
+        // before noting it: it is uploaded.
+        bool left = false;
+        for (const auto& j : outbox->pending()) left = left || j.session_id == s.id;
+        for (const auto& j : outbox->failed()) left = left || j.session_id == s.id;
+        if (!left) store.update(s.id, {{"status", "uploaded"}});
       } else if (s.status == "recorded" || s.status == "processing") {
         spdlog::info("session {}: {} at shutdown; processing it now", s.id, s.status);
         worker->enqueue(s.id);
@@ -311,7 +319,18 @@ struct Daemon::Impl {
 
   bool work_done() const {
     // Only a replayed camera ends; live sources never make `once` exit.
-    return frames_ended && !recorder->take_open() && worker->busy() == 0 && pending_uploads() == 0;
+    if (!frames_ended || recorder->take_open() || worker->busy() != 0 || pending_uploads() != 0) {
+      return false;
+    }
+    // Acks are recorded in session.json on this thread after the outbox let
+    // go of the job: wait until every session shows its final status.
+    for (const auto& s : store.list()) {
+      if (s.status == "recording" || s.status == "recorded" || s.status == "processing") {
+        return false;
+      }
+      if (uploader && s.status == "processed") return false;
+    }
+    return true;
   }
 
   void arm_tick() {

@@ -1,0 +1,385 @@
+// The daemon end to end, as processes on loopback: replayed frames and
+// button events -> wandrecd -> `wandrec receive`; crash recovery; bad input.
+// Frames are rendered once per build tree by `wandrec render` from a known
+// crescent trajectory, so the recorded samples have a ground truth.
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <regex>
+
+#include "daemon/journal.hpp"
+#include "pipeline/csv.hpp"
+#include "tests/integration/process_runner.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using wandrec::testing::Child;
+using wandrec::testing::read_file;
+using wandrec::testing::wait_until;
+using wandrec::testing::write_file;
+
+namespace {
+const fs::path kBin = WANDREC_BINARY_DIR;
+const fs::path kSrc = WANDREC_SOURCE_DIR;
+constexpr int kFrames = 75;  // t = i / 30 s
+constexpr double kFps = 30.0;
+
+// Ground truth: a crescent in front of the camera, cube tilted 35 degrees
+// about (1,1,0) so that two or three faces are visible.
+Eigen::Vector3d truth(double t) {
+  const double u = t / ((kFrames - 1) / kFps);
+  const double th = M_PI * (0.15 + 0.7 * u);
+  return {120.0 * std::cos(th), -60.0 * std::sin(th) + 20.0,
+          500.0 + 30.0 * std::sin(2.0 * M_PI * u)};
+}
+
+// Rendered once into the build tree (a temporary directory renamed into
+// place, so parallel tests agree on one copy).
+fs::path frames_dir() {
+  const fs::path dir = kBin / "test-tmp" / "integration-frames";
+  if (fs::exists(dir / "frames.csv")) return dir;
+  const fs::path tmp = kBin / "test-tmp" / ("integration-frames.tmp" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  std::string csv = "t,x,y,z,qw,qx,qy,qz\n";
+  const double a = 35.0 * M_PI / 180.0;
+  const double s = std::sin(a / 2) / std::sqrt(2.0);
+  for (int i = 0; i < kFrames; ++i) {
+    const double t = i / kFps;
+    const auto p = truth(t);
+    char row[256];
+    std::snprintf(row, sizeof row, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0\n", t, p.x(), p.y(),
+                  p.z(), std::cos(a / 2), s, s);
+    csv += row;
+  }
+  write_file(tmp / "trajectory.csv", csv);
+  Child render(
+      {(kBin / "tools/wandrec").string(), "render", "--trajectory",
+       (tmp / "trajectory.csv").string(), "--cube", (kSrc / "config/cube-50mm.toml").string(),
+       "--camera", (kSrc / "config/camera-640x480.toml").string(), "--out",
+       (tmp / "frames").string(), "--supersample", "1"},
+      tmp / "render.log");
+  const auto rc = render.wait(120s);
+  if (rc != 0) throw std::runtime_error("wandrec render failed: " + render.log_text());
+  std::error_code ec;
+  fs::rename(tmp / "frames", dir, ec);  // loses the race harmlessly
+  fs::remove_all(tmp);
+  if (!fs::exists(dir / "frames.csv")) throw std::runtime_error("no rendered frames");
+  return dir;
+}
+
+std::uint16_t free_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
+
+struct Options {
+  std::string pace = "fast";
+  std::uint16_t port = 0;  // 0: uploads disabled
+  std::string events =
+      "t,button,action\n0.2,record,press\n0.3,record,release\n"
+      "2.2,record,press\n2.3,record,release\n";
+};
+
+class DaemonChain : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    frames = frames_dir();
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir = kBin / "test-tmp" /
+          (std::string("chain-") + info->name() + "-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+
+  fs::path write_config(const Options& o, const std::string& name = "wandrec.toml") {
+    write_file(dir / "events.csv", o.events);
+    std::string t;
+    t += "[daemon]\nspool_dir = \"spool\"\ncontrol_socket = \"control.sock\"\nlog_level = "
+         "\"debug\"\n";
+    t += "[camera]\nsource = \"replay\"\n[camera.replay]\ndir = \"" + frames.string() +
+         "\"\npace = \"" + o.pace + "\"\n";
+    t += "[tracker]\ncube = \"" + (kSrc / "config/cube-50mm.toml").string() + "\"\ncamera = \"" +
+         (kSrc / "config/camera-640x480.toml").string() + "\"\n";
+    t += "[buttons]\nsource = \"replay\"\n[buttons.replay]\nfile = \"events.csv\"\n";
+    t += "[pipeline]\nrd = 5000.0\n";
+    t += "[emit]\nformats = \"mrs,gltf,json\"\n";
+    if (o.port) {
+      t += "[server]\nhost = \"127.0.0.1\"\nport = " + std::to_string(o.port) +
+           "\nbackoff_initial_ms = 50\nbackoff_max_ms = 200\nconnect_timeout_ms = 1000\n";
+    } else {
+      t += "[server]\nenabled = false\n";
+    }
+    write_file(dir / name, t);
+    return dir / name;
+  }
+
+  std::unique_ptr<Child> daemon(const fs::path& config, const std::string& log, bool once = true) {
+    std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", config.string()};
+    if (once) argv.push_back("--once");
+    return std::make_unique<Child>(argv, dir / log);
+  }
+
+  // Starts `wandrec receive`; returns it once it listens (port from its log).
+  std::unique_ptr<Child> receiver(std::uint16_t& port, const std::string& log,
+                                  std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv{
+        (kBin / "tools/wandrec").string(),   "receive", "--listen",
+        "127.0.0.1:" + std::to_string(port), "--dir",   (dir / "received").string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    auto c = std::make_unique<Child>(argv, dir / log);
+    std::smatch m;
+    const std::regex re("listening on 127\\.0\\.0\\.1:([0-9]+)");
+    EXPECT_TRUE(wait_until(
+        [&] {
+          const std::string text = c->log_text();
+          if (!std::regex_search(text, m, re)) return false;
+          port = static_cast<std::uint16_t>(std::stoi(m[1]));
+          return true;
+        },
+        20s))
+        << c->log_text();
+    return c;
+  }
+
+  std::vector<nlohmann::json> sessions() const {
+    std::vector<nlohmann::json> out;
+    const fs::path root = dir / "spool/sessions";
+    if (!fs::exists(root)) return out;
+    std::vector<fs::path> dirs;
+    for (const auto& e : fs::directory_iterator(root)) dirs.push_back(e.path());
+    std::sort(dirs.begin(), dirs.end());
+    for (const auto& d : dirs) {
+      try {
+        out.push_back(nlohmann::json::parse(read_file(d / "session.json")));
+      } catch (const std::exception&) {
+        out.push_back(nlohmann::json::object());
+      }
+    }
+    return out;
+  }
+
+  // Every emitted file of the session equals the receiver's copy, byte for byte.
+  void expect_received(const nlohmann::json& s) {
+    const std::string id = s.at("id");
+    const auto files = s.at("files");
+    ASSERT_GE(files.size(), 3u);
+    std::size_t stored = 0;
+    for (const auto& e : fs::directory_iterator(dir / "received" / id)) {
+      if (e.is_regular_file()) ++stored;
+    }
+    EXPECT_EQ(stored, files.size()) << "each file stored exactly once";
+    for (const auto& f : files) {
+      const std::string name = f;
+      const std::string mine = read_file(dir / "spool/sessions" / id / "out" / name);
+      ASSERT_FALSE(mine.empty()) << name;
+      EXPECT_EQ(read_file(dir / "received" / id / name), mine) << name;
+    }
+  }
+
+  fs::path frames;
+  fs::path dir;
+};
+
+// Frames recorded between the two record presses (0.2 s and 2.2 s).
+constexpr std::size_t kTakeFrames = 60;  // i = 6 .. 65
+
+TEST_F(DaemonChain, FullReplayChainArrivesByteIdentical) {
+  std::uint16_t port = 0;
+  auto recv = receiver(port, "receiver.log");
+  auto d = daemon(write_config({.port = port}), "daemon.log");
+  ASSERT_EQ(d->wait(90s), 0) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "uploaded") << s[0].dump(2);
+  EXPECT_EQ(s[0].value("samples", 0u), kTakeFrames);
+  EXPECT_GE(s[0].value("keyframes", 0u), 2u);
+  expect_received(s[0]);
+  // The raw samples match the rendered ground truth (frame 6 is sample 0).
+  const auto samples = wandrec::pipeline::read_samples_csv(
+      dir / "spool/sessions" / s[0].at("id").get<std::string>() / "samples.csv");
+  ASSERT_EQ(samples.size(), kTakeFrames);
+  double sq = 0.0;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    EXPECT_NEAR(samples[k].t, k / kFps, 1e-6);
+    sq += (samples[k].p - truth((k + 6) / kFps)).squaredNorm();
+  }
+  EXPECT_LT(std::sqrt(sq / samples.size()), 3.0) << "RMS position error vs ground truth, mm";
+}
+
+TEST_F(DaemonChain, ReceiverDownAtStartThenUp) {
+  std::uint16_t port = free_port();
+  auto d = daemon(write_config({.port = port}), "daemon.log");
+  // Processed, but nowhere to go yet.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = sessions();
+        return s.size() == 1 && s[0].value("status", "") == "processed";
+      },
+      60s))
+      << d->log_text();
+  std::this_thread::sleep_for(500ms);  // several failed connection attempts
+  EXPECT_TRUE(d->running());
+  EXPECT_FALSE(fs::exists(dir / "received"));
+  auto recv = receiver(port, "receiver.log");
+  ASSERT_EQ(d->wait(60s), 0) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "uploaded");
+  expect_received(s[0]);
+  EXPECT_TRUE(fs::is_empty(dir / "spool/outbox") ||
+              std::none_of(fs::directory_iterator(dir / "spool/outbox"), fs::directory_iterator(),
+                           [](const fs::directory_entry& e) { return e.is_regular_file(); }));
+}
+
+TEST_F(DaemonChain, ReceiverGoneMidTransferResendsAndStoresOnce) {
+  std::uint16_t port = free_port();
+  // The first receiver leaves after its first ack, while the daemon still
+  // has files to send on that connection.
+  auto first = receiver(port, "receiver1.log", {"--once", "1"});
+  auto d = daemon(write_config({.port = port}), "daemon.log");
+  ASSERT_EQ(first->wait(60s), 0) << first->log_text();
+  EXPECT_TRUE(d->running());
+  auto second = receiver(port, "receiver2.log");
+  ASSERT_EQ(d->wait(60s), 0) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "uploaded");
+  expect_received(s[0]);
+}
+
+TEST_F(DaemonChain, SigkillMidRecordingIsRecoveredOnRestart) {
+  const auto config =
+      write_config({.pace = "realtime", .events = "t,button,action\n0.1,record,press\n"});
+  auto d = daemon(config, "daemon1.log", false);
+  fs::path journal;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const fs::path root = dir / "spool/sessions";
+        if (!fs::exists(root)) return false;
+        for (const auto& e : fs::directory_iterator(root)) journal = e.path() / "journal.wjl";
+        if (journal.empty() || !fs::exists(journal)) return false;
+        return wandrec::daemon::read_journal(journal).samples.size() >= 25;
+      },
+      60s))
+      << d->log_text();
+  d->signal(SIGKILL);
+  ASSERT_EQ(d->wait(10s), 128 + SIGKILL);
+  const auto at_kill = wandrec::daemon::read_journal(journal);
+  EXPECT_FALSE(at_kill.end.has_value());
+  EXPECT_LT(at_kill.samples.size(), 70u) << "killed mid-take";
+  EXPECT_EQ(sessions().at(0).value("status", ""), "recording");
+
+  // Restart without button presses: only the recovered take is processed.
+  write_file(dir / "events.csv", "t,button,action\n");
+  auto d2 = daemon(config, "daemon2.log");
+  ASSERT_EQ(d2->wait(90s), 0) << d2->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "processed") << s[0].dump(2);
+  EXPECT_TRUE(s[0].value("recovered", false));
+  EXPECT_EQ(s[0].value("samples", 0u), at_kill.samples.size());
+  EXPECT_GE(s[0].value("keyframes", 0u), 2u);
+  const auto samples = wandrec::pipeline::read_samples_csv(journal.parent_path() / "samples.csv");
+  ASSERT_EQ(samples.size(), at_kill.samples.size());
+  EXPECT_EQ(samples.back().p, at_kill.samples.back().p);
+}
+
+TEST_F(DaemonChain, CorruptJournalTailIsRecoveredUpToLastGoodRecord) {
+  const auto config = write_config({.events = "t,button,action\n"});
+  const fs::path sdir = dir / "spool/sessions/20260101-000000-abcd";
+  fs::create_directories(sdir);
+  write_file(sdir / "session.json", R"({"id":"20260101-000000-abcd","status":"recording"})");
+  constexpr int kGood = 40;
+  {
+    wandrec::daemon::JournalWriter w(sdir / "journal.wjl", "20260101-000000-abcd", 0);
+    for (int i = 0; i < kGood; ++i) {
+      const double t = i / kFps;
+      w.append(wandrec::daemon::JournalSample{
+          static_cast<std::int64_t>(std::llround(t * 1e9)) + 1'000'000'000,
+          Eigen::Vector3d(100.0 * std::cos(t), 100.0 * std::sin(t), 500.0),
+          Eigen::Quaterniond::Identity()});
+    }
+  }
+  const std::string good = read_file(sdir / "journal.wjl");
+  // A record cut by the power failure, then garbage.
+  write_file(sdir / "journal.wjl",
+             good + wandrec::daemon::journal_record("S 99 1 2 3 1 0 0 0").substr(0, 12));
+  auto d = daemon(config, "daemon.log");
+  ASSERT_EQ(d->wait(90s), 0) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "processed") << s[0].dump(2);
+  EXPECT_EQ(s[0].value("samples", 0), kGood);
+  EXPECT_EQ(s[0]["journal"].value("records_bytes", 0u), good.size());
+  EXPECT_NE(s[0]["journal"].value("tail_error", "").find("incomplete"), std::string::npos);
+  const auto samples = wandrec::pipeline::read_samples_csv(sdir / "samples.csv");
+  ASSERT_EQ(samples.size(), static_cast<std::size_t>(kGood));
+  EXPECT_NEAR(samples.back().p.x(), 100.0 * std::cos((kGood - 1) / kFps), 1e-9);
+}
+
+TEST_F(DaemonChain, MalformedConfigIsRejectedAndNothingIsTouched) {
+  const auto base = read_file(write_config({}));
+  struct Case {
+    std::string edit;      // appended to / replacing part of the config
+    std::string expected;  // regex the error must match
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {base + "[extra]\nx = 1\n", "wandrec\\.toml:[0-9]+:[0-9]+: extra"},
+      {std::regex_replace(base, std::regex("log_level = \"debug\""), "log_level = \"loud\""),
+       "wandrec\\.toml:4:[0-9]+: daemon\\.log_level: unknown level \"loud\""},
+      {std::regex_replace(base, std::regex("source = \"replay\"\n\\[camera"),
+                          "source = \"replay\"\nsorce = 1\n[camera"),
+       "wandrec\\.toml:[0-9]+:[0-9]+: camera\\.sorce"},
+      {std::regex_replace(base, std::regex("enabled = false"), "port = 70000"),
+       "wandrec\\.toml:[0-9]+:[0-9]+: server\\.port: must be in \\[1, 65535\\]"},
+      {std::regex_replace(base, std::regex("rd = 5000.0"), "rd = -1.0"),
+       "wandrec\\.toml:[0-9]+:[0-9]+: pipeline\\.rd"},
+      {base + "[daemon\n", "wandrec\\.toml:[0-9]+:[0-9]+: "},
+  };
+  int n = 0;
+  for (const auto& [text, expected] : cases) {
+    const fs::path cfg = dir / "wandrec.toml";
+    write_file(cfg, text);
+    for (bool check : {true, false}) {
+      std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", cfg.string()};
+      if (check) argv.push_back("--check-config");
+      Child c(argv, dir / ("bad" + std::to_string(n++) + ".log"));
+      EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+      EXPECT_TRUE(std::regex_search(c.log_text(), std::regex(expected)))
+          << "expected /" << expected << "/ in: " << c.log_text();
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "spool"));
+  EXPECT_FALSE(fs::exists(dir / "control.sock"));
+}
+
+TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
+  const auto cfg = write_config({.events = "t,button,action\n0.2,record,press\n0.9,record,push\n"});
+  for (bool check : {true, false}) {
+    std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", cfg.string()};
+    if (check) argv.push_back("--check-config");
+    Child c(argv, dir / (check ? "check.log" : "run.log"));
+    EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+    EXPECT_NE(c.log_text().find((dir / "events.csv").string() +
+                                ":3:12: action: expected \"press\" or \"release\", got \"push\""),
+              std::string::npos)
+        << c.log_text();
+  }
+  EXPECT_FALSE(fs::exists(dir / "spool"));
+  EXPECT_FALSE(fs::exists(dir / "control.sock"));
+}
+}  // namespace
