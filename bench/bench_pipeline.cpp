@@ -1,0 +1,52 @@
+// The whole motion pipeline (process(): outliers, joined smoothing sections,
+// keyframes, error bound, reproduction, metrics) on a synthetic hand-held
+// recording at 120 Hz: 1k, 10k, 72k (10 minutes) and 100k samples.
+// Expect linear growth (the Complexity line reports the fitted order).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+
+#include "pipeline/process.hpp"
+
+namespace {
+wandrec::pipeline::Samples recording(std::size_t n) {
+  wandrec::pipeline::Samples s(n);
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / 120.0;
+    s[i].t = t;
+    s[i].p = {200 * std::sin(0.9 * t) + 40 * std::sin(3.1 * t + 1), 150 * std::cos(0.7 * t),
+              80 * std::sin(1.7 * t) + 20 * std::cos(5.3 * t)};
+    s[i].p += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    s[i].q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * std::sin(0.3 * t), Eigen::Vector3d::UnitZ()));
+  }
+  return s;
+}
+}  // namespace
+
+static void BM_Process(benchmark::State& state) {
+  const auto in = recording(static_cast<std::size_t>(state.range(0)));
+  wandrec::pipeline::Params p;
+  p.rd_mm_s = 5000;
+  p.section_length_s = 2.0;
+  p.section_degree = 5;
+  p.tolerance_mm = 1.0;
+  std::size_t keyframes = 0;
+  for (auto _ : state) {
+    const auto r = wandrec::pipeline::process(in, p);
+    keyframes = r.keyframes.size();
+    benchmark::DoNotOptimize(r.metrics.vs_input.position_mm.rms);
+  }
+  state.counters["keyframes"] = static_cast<double>(keyframes);
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_Process)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Arg(72000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);

@@ -1,0 +1,111 @@
+// `wandrec process` end to end through the built binary: outputs, summary,
+// config file with command-line precedence, and errors naming the place.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Run {
+  int status;
+  std::string out;
+};
+Run run(const std::string& args) {
+  const std::string cmd =
+      std::string(WANDREC_BINARY_DIR) + "/tools/wandrec process " + args + " 2>&1";
+  Run r{0, {}};
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (size_t n = fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
+  r.status = WEXITSTATUS(pclose(p));
+  return r;
+}
+const fs::path work = fs::path(WANDREC_BINARY_DIR) / "tests" / "cmd_process";
+
+fs::path write(const std::string& name, const std::string& text) {
+  fs::create_directories(work);
+  std::ofstream(work / name) << text;
+  return work / name;
+}
+
+std::string circle_csv() {
+  std::string s = "t,x,y,z,rx,ry,rz\n";
+  for (int i = 0; i < 120; ++i) {
+    const double t = i / 30.0, a = 0.7 * t;
+    s += std::to_string(t) + "," + std::to_string(100 * std::cos(a)) + "," +
+         std::to_string(100 * std::sin(a)) + ",0,0,0," + std::to_string(a) + "\n";
+  }
+  return s;
+}
+
+nlohmann::json report(const fs::path& dir) {
+  std::ifstream in(dir / "report.json");
+  return nlohmann::json::parse(in);
+}
+}  // namespace
+
+TEST(CmdProcess, WritesOutputsAndPrintsASummary) {
+  const fs::path in = write("circle.csv", circle_csv());
+  const fs::path out = work / "out1";
+  fs::remove_all(out);
+  const Run r =
+      run("--in " + in.string() + " --out " + out.string() + " --rd 500 --rk 45 --section 0:3.9:5");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("points 120, outliers removed 0, kept 120, keyframes"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("error vs input"), std::string::npos) << r.out;
+  for (const char* f : {"optimized.csv", "keyframes.csv", "reproduced.csv", "report.json"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+  const nlohmann::json j = report(out);
+  EXPECT_EQ(j["parameters"]["rd"], 500.0);
+  EXPECT_EQ(j["parameters"]["rk"], 45.0);
+  EXPECT_EQ(j["parameters"]["sections"][0]["degree"], 5);
+  // 0.7 rad/s * 3.97 s = 159 degrees of turn, R_K = 45: 3 angle keyframes.
+  EXPECT_EQ(j["keyframe_reasons"]["angle"], 3);
+}
+
+TEST(CmdProcess, ConfigFileWithFlagsWinning) {
+  const fs::path in = write("circle.csv", circle_csv());
+  const fs::path cfg = write("cfg.toml",
+                             "[pipeline]\nrd = 400\nrk = 30\ntolerance = 0.5\n"
+                             "sections = [\"0:1:3\"]\n[other]\nkey = 1\n");
+  const fs::path out = work / "out2";
+  const Run r = run("--in " + in.string() + " --out " + out.string() + " --config " + cfg.string() +
+                    " --rk 60 --world");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json j = report(out);
+  EXPECT_EQ(j["parameters"]["rd"], 400.0);  // from the file
+  EXPECT_EQ(j["parameters"]["rk"], 60.0);   // flag wins
+  EXPECT_EQ(j["parameters"]["tolerance"], 0.5);
+  EXPECT_EQ(j["parameters"]["world"], true);
+  EXPECT_EQ(j["relative"], false);
+  EXPECT_LE(j["error_vs_optimized_mm"]["max"].get<double>(), 0.5);
+}
+
+TEST(CmdProcess, ErrorsNameTheirPlace) {
+  const fs::path bad = write("bad.csv", "t,x,y,z\n0,0,0,0\n0.1,1,oops,0\n");
+  Run r = run("--in " + bad.string() + " --out " + (work / "o").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("bad.csv:3:7: column 'y'"), std::string::npos) << r.out;
+
+  const fs::path cfg = write("badcfg.toml", "[pipeline]\nrk = 90\nrdd = 1\n");
+  r = run("--in " + bad.string() + " --out " + (work / "o").string() + " --config " + cfg.string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.out.find("badcfg.toml:3:1: pipeline.rdd"), std::string::npos) << r.out;
+
+  const fs::path in = write("circle.csv", circle_csv());
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --section 0:2");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("section '0:2'"), std::string::npos) << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --rd -5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("rd: must be > 0"), std::string::npos) << r.out;
+}
