@@ -1,7 +1,8 @@
 # wandrec_net: protocol, outbox and store (unit); uploader against the
 # receiver over loopback and the `wandrec receive` CLI (integration).
 wandrec_add_test(NAME test_net_unit
-                 SOURCES test_protocol.cpp test_outbox.cpp test_file_store.cpp test_backoff.cpp
+                 SOURCES test_protocol.cpp test_protocol_fuzz.cpp test_outbox.cpp test_file_store.cpp
+                         test_backoff.cpp
                  LIBS wandrec_net wandrec_asio LABELS unit TIMEOUT 60)
 wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
