@@ -77,6 +77,10 @@ struct LibcameraFrameSource::State : std::enable_shared_from_this<State> {
   std::vector<std::shared_ptr<std::vector<std::uint8_t>>> pool;
 
   ~State() {
+    {
+      std::lock_guard lock(callback_mutex);  // no sink call from here on
+      sink = nullptr;
+    }
     if (started) camera->stop();
     if (camera) camera->requestCompleted.disconnect(this);
     requests.clear();
@@ -135,6 +139,8 @@ void LibcameraFrameSource::State::on_complete(lc::Request* req) {
   if (req->status() == lc::Request::RequestCancelled) return;
   std::lock_guard cb(callback_mutex);
   if (!sink) return;
+  auto self = weak_from_this().lock();  // null while this State is being destroyed
+  if (!self) return;
   auto it = req->buffers().find(stream);
   if (it == req->buffers().end()) return;
   const lc::FrameBuffer* fb = it->second;
@@ -168,8 +174,8 @@ void LibcameraFrameSource::State::on_complete(lc::Request* req) {
     }
     f.stride = neg.stride;
     f.data = pl[0].subspan(0, stride * h);
-    f.keepalive = std::shared_ptr<const void>(
-        pl[0].data(), [self = shared_from_this(), req](const void*) { self->requeue(req); });
+    f.keepalive =
+        std::shared_ptr<const void>(pl[0].data(), [self, req](const void*) { self->requeue(req); });
   } else {
     const int bpp = fmt == "YUYV" ? 2 : 3;
     if (pl[0].size() < stride * (h - 1) + w * bpp) {
