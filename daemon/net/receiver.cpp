@@ -78,16 +78,10 @@ awaitable<void> Receiver::State::linger_close(tcp::socket& sock) {
   asio::steady_timer timer(co_await asio::this_coro::executor);
   timer.expires_after(kDrainTime);
   std::string sink(kChunk, '\0');
-  std::uint64_t drained = 0;
-  const std::uint64_t cap = cfg.max_payload + (1u << 20);
-  bool done = false;
-  while (!done && drained < cap) {
+  for (;;) {
     auto r =
         co_await (sock.async_read_some(asio::buffer(sink), kTuple) || timer.async_wait(kTuple));
-    if (r.index() == 1) break;
-    auto [rec, n] = std::get<0>(r);
-    drained += n;
-    done = static_cast<bool>(rec);
+    if (r.index() == 1 || std::get<0>(std::get<0>(r))) break;  // time is up, EOF or error
   }
   sock.close(ec);
 }

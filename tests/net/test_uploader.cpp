@@ -248,6 +248,30 @@ TEST(Uploader, PermanentRejectionMovesTheJobToFailedAndGoesOn) {
   EXPECT_FALSE(std::filesystem::exists(tmp.path / "in" / "S" / "bad.mrs"));
 }
 
+TEST(Uploader, AFileAboveTheReceiversLimitFailsInsteadOfRetryingForever) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  rcfg.max_payload = 1000;
+  ReceiverThread rx(rcfg);
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "huge.bin", test::pattern(3 << 20, 8));  // 3 MiB
+  box.enqueue_content("S", "small.txt", "ok");
+  std::vector<ErrorReply> rejected;
+  auto cfg = fast_config(rx.port());
+  cfg.on_failed = [&](const Job&, const ErrorReply& e) { rejected.push_back(e); };
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().failed == 1 && up.status().acked == 1; }));
+  up.stop();
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_EQ(rejected[0].code, ErrorCode::SizeTooLarge);
+  EXPECT_EQ(rejected[0].offset, 8u);
+  EXPECT_EQ(box.failed().size(), 1u);
+  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "small.txt"), "ok");
+  EXPECT_EQ(log.total(), 1u);
+}
+
 TEST(Uploader, ConflictingContentIsNotOverwritten) {
   TempDir tmp("upload");
   StoreLog log;
