@@ -90,6 +90,16 @@ void read_camera(TomlReader& t, DaemonConfig& c, const std::filesystem::path& ba
     }
     replay->finish();
   }
+  auto v4l2 = t.table("v4l2");
+  if (c.camera_source == "v4l2" && !v4l2) {
+    t.fail("", "camera.source = \"v4l2\" needs a [camera.v4l2] table");
+  }
+  if (v4l2) c.v4l2 = drivers::v4l2_options_from_toml(*v4l2);
+  auto lc = t.table("libcamera");
+  if (c.camera_source == "libcamera" && !lc) {
+    t.fail("", "camera.source = \"libcamera\" needs a [camera.libcamera] table");
+  }
+  if (lc) c.libcamera = drivers::libcamera_options_from_toml(*lc);
   t.finish();
 }
 
@@ -122,6 +132,11 @@ void read_buttons(TomlReader& t, DaemonConfig& c, const std::filesystem::path& b
     c.events_file = path_key(*replay, "file", base, "", true);
     replay->finish();
   }
+  auto gpio = t.table("gpio");
+  if (c.buttons_source == "gpio" && !gpio) {
+    t.fail("", "buttons.source = \"gpio\" needs a [buttons.gpio] table");
+  }
+  if (gpio) c.gpio_buttons = drivers::gpio_buttons_from_toml(*gpio);
   t.finish();
 }
 
@@ -186,6 +201,12 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
   if (auto t = r.table("server")) read_server(*t, c);
+  if (auto t = r.table("serial")) {
+    c.serial = drivers::serial_options_from_toml(*t);
+  } else if (c.buttons_source == "serial") {
+    r.fail("", "buttons.source = \"serial\" needs a [serial] table");
+  }
+  if (auto t = r.table("led")) c.led = drivers::gpio_led_from_toml(*t);
   r.finish();
   return c;
 }
@@ -193,10 +214,20 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
 }  // namespace
 
 std::vector<std::string> available_camera_sources() {
-  return {"replay"};
+  std::vector<std::string> v{"replay", "v4l2"};
+#ifdef WANDREC_HAVE_LIBCAMERA
+  v.push_back("libcamera");
+#endif
+  return v;
 }
+
 std::vector<std::string> available_button_sources() {
-  return {"replay"};
+  std::vector<std::string> v{"replay"};
+#ifdef WANDREC_HAVE_GPIOD
+  v.push_back("gpio");
+#endif
+  v.push_back("serial");
+  return v;
 }
 
 DaemonConfig load_config(const std::filesystem::path& path) {

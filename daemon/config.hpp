@@ -7,12 +7,17 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common/toml_reader.hpp"
 #include "daemon/take_machine.hpp"
+#include "drivers/gpio/gpio_options.hpp"
+#include "drivers/libcamera/libcamera_options.hpp"
 #include "drivers/replay/replay_clock.hpp"
+#include "drivers/serial/wand_link_source.hpp"
+#include "drivers/v4l2/v4l2_options.hpp"
 #include "emit/emit.hpp"
 #include "pipeline/params.hpp"
 #include "tracker/detector_settings.hpp"
@@ -44,6 +49,8 @@ struct DaemonConfig {
   std::string camera_source = "replay";
   std::filesystem::path replay_dir;  // [camera.replay] dir
   drivers::ReplayPace replay_pace = drivers::ReplayPace::Realtime;
+  drivers::V4l2Options v4l2;            // [camera.v4l2]
+  drivers::LibcameraOptions libcamera;  // [camera.libcamera]
 
   // [tracker]
   std::filesystem::path cube_file;
@@ -53,7 +60,10 @@ struct DaemonConfig {
   // [buttons]
   std::string buttons_source = "replay";
   ButtonMap buttons;
-  std::filesystem::path events_file;  // [buttons.replay] file
+  std::filesystem::path events_file;                     // [buttons.replay] file
+  std::vector<drivers::GpioButtonOptions> gpio_buttons;  // [buttons.gpio]
+  drivers::SerialOptions serial;                         // [serial]
+  std::optional<drivers::GpioLedOptions> led;            // [led]: status LED
 
   // [pipeline]
   pipeline::Params pipeline;

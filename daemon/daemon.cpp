@@ -20,6 +20,9 @@
 #include "daemon/sources.hpp"
 #include "daemon/tracking_stage.hpp"
 #include "tracker/camera_model.hpp"
+#ifdef WANDREC_HAVE_GPIOD
+#include "drivers/gpio/gpio_led.hpp"
+#endif
 #include "tracker/cube_model.hpp"
 
 namespace wandrec::daemon {
@@ -49,6 +52,9 @@ struct Daemon::Impl {
   EventPoster event_poster;
   std::unique_ptr<ControlServer> control;
   std::unique_ptr<ServiceNotify> notify;
+#ifdef WANDREC_HAVE_GPIOD
+  std::unique_ptr<drivers::GpioLed> led;
+#endif
   asio::signal_set signals{io, SIGTERM, SIGINT};
   asio::steady_timer tick{io};
 
@@ -130,6 +136,30 @@ struct Daemon::Impl {
         std::make_unique<ControlServer>(io, config.control_socket, config.control_group,
                                         [this](const nlohmann::json& req) { return handle(req); });
     notify = std::make_unique<ServiceNotify>(io);
+    if (config.led) {
+#ifdef WANDREC_HAVE_GPIOD
+      led = std::make_unique<drivers::GpioLed>(*config.led);
+#else
+      throw std::runtime_error("[led]: this wandrecd is built without GPIO support");
+#endif
+    }
+  }
+
+  void show_state() {
+    notify->status(status_line());
+#ifdef WANDREC_HAVE_GPIOD
+    if (led) {
+      drivers::LedState l = drivers::LedState::Idle;
+      switch (state()) {
+        case RecorderState::Idle: l = drivers::LedState::Idle; break;
+        case RecorderState::Recording: l = drivers::LedState::Recording; break;
+        case RecorderState::Processing: l = drivers::LedState::Processing; break;
+        case RecorderState::Uploading: l = drivers::LedState::Uploading; break;
+      }
+      if (!recorder->error().empty()) l = drivers::LedState::Error;
+      led->set_state(l);
+    }
+#endif
   }
 
   // ---- worker thread ----
@@ -215,7 +245,9 @@ struct Daemon::Impl {
     if (recorder->take_open()) recorder->stop_now("end-of-stream");
   }
 
-  std::size_t pending_uploads() const { return outbox ? outbox->pending_count() : 0; }
+  std::size_t pending_uploads() const {
+    return outbox ? outbox->pending_count() : 0;
+  }
 
   RecorderState state() const {
     return recorder_state(recorder->take_open(), worker->busy(), pending_uploads());
@@ -337,7 +369,7 @@ struct Daemon::Impl {
     tick.expires_after(std::chrono::milliseconds(200));
     tick.async_wait([this](const std::error_code& ec) {
       if (ec || shutting_down) return;
-      notify->status(status_line());
+      show_state();
       if (options.once && work_done()) {
         spdlog::info("input ended and every session is processed{}; exiting",
                      uploader ? " and uploaded" : "");

@@ -2,3 +2,5 @@ wandrec_add_test(NAME test_daemon_core SOURCES test_journal.cpp test_take_machin
                  LIBS wandrec_daemon_core LABELS unit)
 wandrec_add_test(NAME test_replay SOURCES test_replay_sources.cpp
                  LIBS wandrec_replay OpenCV::imgcodecs OpenCV::core LABELS unit)
+wandrec_add_test(NAME test_daemon SOURCES test_config.cpp test_control.cpp test_session_store.cpp
+                 LIBS wandrec_daemon LABELS unit)

@@ -1,0 +1,111 @@
+// The daemon's config: the shipped file, defaults, and errors that name
+// file:line:column and the full key.
+#include <gtest/gtest.h>
+
+#include "daemon/config.hpp"
+
+using namespace wandrec::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kMinimal = R"([camera]
+source = "replay"
+[camera.replay]
+dir = "frames"
+[tracker]
+cube = "cube.toml"
+camera = "/etc/cam.toml"
+[buttons]
+source = "replay"
+[buttons.replay]
+file = "events.csv"
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_config(text, "w.toml", "/base");
+  } catch (const wandrec::ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+}  // namespace
+
+TEST(DaemonConfig, ShippedFileIsValid) {
+  const auto c = load_config(fs::path(WANDREC_SOURCE_DIR) / "config/wandrec.toml");
+  EXPECT_EQ(c.spool_dir, "/var/lib/wandrec");
+  EXPECT_EQ(c.control_group, "wandrec");
+  EXPECT_EQ(c.camera_source, "v4l2");
+  EXPECT_EQ(c.v4l2.device, "/dev/video0");
+  EXPECT_EQ(c.cube_file, fs::path(WANDREC_SOURCE_DIR) / "config/cube-50mm.toml");
+  EXPECT_TRUE(fs::exists(c.cube_file));
+  EXPECT_TRUE(fs::exists(c.camera_file));
+  EXPECT_EQ(c.gpio_buttons.size(), 3u);
+  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 2000.0);
+  EXPECT_EQ(c.server.port, 7450);
+  EXPECT_EQ(c.journal_sync.count(), 100);
+}
+
+TEST(DaemonConfig, DefaultsAndRelativePaths) {
+  const auto c = parse_config(kMinimal, "w.toml", "/base");
+  EXPECT_EQ(c.replay_dir, "/base/frames");
+  EXPECT_EQ(c.cube_file, "/base/cube.toml");
+  EXPECT_EQ(c.camera_file, "/etc/cam.toml");
+  EXPECT_EQ(c.events_file, "/base/events.csv");
+  EXPECT_EQ(c.replay_pace, wandrec::drivers::ReplayPace::Realtime);
+  EXPECT_EQ(c.spool_dir, "/var/lib/wandrec");
+  EXPECT_EQ(c.buttons.record, "record");
+  EXPECT_EQ(c.buttons.long_press_ns, 800'000'000);
+  EXPECT_TRUE(c.server.enabled);
+  EXPECT_EQ(c.server.host, "127.0.0.1");
+  EXPECT_EQ(c.server.port, 7450);
+  ASSERT_EQ(c.formats.size(), 2u);
+  EXPECT_EQ(c.formats[0], wandrec::emit::Format::Mrs);
+  EXPECT_EQ(c.formats[1], wandrec::emit::Format::Gltf);
+  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 50.0);
+  EXPECT_FALSE(c.led.has_value());
+}
+
+TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
+  EXPECT_EQ(error_of(kMinimal + "[extra]\n"), "w.toml:12:2: extra: unknown key");
+  const std::string typo = std::string(kMinimal).insert(kMinimal.find("[tracker]"), "paec = 1\n");
+  EXPECT_EQ(error_of(typo).rfind("w.toml:5:1: camera.replay.paec", 0), 0u) << error_of(typo);
+}
+
+TEST(DaemonConfig, BadValuesNameFileLineAndKey) {
+  EXPECT_EQ(error_of("[daemon]\njournal_sync_ms = 500\n" + kMinimal),
+            "w.toml:2:19: daemon.journal_sync_ms: must be in [1, 100] (got 500)");
+  EXPECT_EQ(error_of(kMinimal + "[server]\nport = 0\n"),
+            "w.toml:13:8: server.port: must be in [1, 65535] (got 0)");
+  EXPECT_EQ(error_of(kMinimal + "[server]\nport = \"80\"\n").rfind("w.toml:13:8: server.port", 0),
+            0u);
+  const std::string usb = std::string(kMinimal).replace(kMinimal.find("\"replay\""), 8, "\"usb\"");
+  EXPECT_EQ(error_of(usb).rfind("w.toml:2:10: camera.source: unknown value \"usb\"", 0), 0u)
+      << error_of(usb);
+  const std::string pace = kMinimal + "";
+  EXPECT_NE(error_of(std::string(kMinimal).insert(kMinimal.find("[tracker]"), "pace = \"slow\"\n"))
+                .find("w.toml:5:8: camera.replay.pace: expected \"realtime\" or \"fast\""),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(kMinimal + "[emit]\nformats = \"mrs,pdf\"\n").find("w.toml:13:11: emit.formats"),
+      std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[emit]\nname = \"../x\"\n").find("w.toml:13:8: emit.name"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[pipeline]\nrd = -1.0\n").find("w.toml:13:6: pipeline.rd"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kMinimal).insert(kMinimal.find("[buttons.replay]"),
+                                                  "mark = \"record\"\n"))
+                .find("buttons: record, cancel and mark must be different buttons"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[daemon]\nlog_level = \"loud\"\n").find("daemon.log_level"),
+            std::string::npos);
+}
+
+TEST(DaemonConfig, MissingTablesAndSyntax) {
+  EXPECT_NE(error_of("[camera]\nsource = \"replay\"\n").find("camera.replay"), std::string::npos);
+  EXPECT_NE(error_of("x = [\n").find("w.toml:"), std::string::npos);
+  const std::string no_tracker = std::string(kMinimal).erase(
+      kMinimal.find("[tracker]"), kMinimal.find("[buttons]") - kMinimal.find("[tracker]"));
+  EXPECT_NE(error_of(no_tracker).find("missing table [tracker]"), std::string::npos);
+  EXPECT_THROW(load_config("/nonexistent/wandrec.toml"), wandrec::ConfigError);
+}
