@@ -13,14 +13,14 @@
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
+struct Outcome {
   int status;
   std::string out;
 };
-Run run(const std::string& args) {
+Outcome run(const std::string& args) {
   const std::string cmd =
       std::string(WANDREC_BINARY_DIR) + "/tools/wandrec process " + args + " 2>&1";
-  Run r{0, {}};
+  Outcome r{0, {}};
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
   while (size_t n = fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
@@ -55,7 +55,7 @@ TEST(CmdProcess, WritesOutputsAndPrintsASummary) {
   const fs::path in = write("circle.csv", circle_csv());
   const fs::path out = work / "out1";
   fs::remove_all(out);
-  const Run r =
+  const Outcome r =
       run("--in " + in.string() + " --out " + out.string() + " --rd 500 --rk 45 --section 0:3.9:5");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("points 120, outliers removed 0, kept 120, keyframes"), std::string::npos)
@@ -78,8 +78,8 @@ TEST(CmdProcess, ConfigFileWithFlagsWinning) {
                              "[pipeline]\nrd = 400\nrk = 30\ntolerance = 0.5\n"
                              "sections = [\"0:1:3\"]\n[other]\nkey = 1\n");
   const fs::path out = work / "out2";
-  const Run r = run("--in " + in.string() + " --out " + out.string() + " --config " + cfg.string() +
-                    " --rk 60 --world");
+  const Outcome r = run("--in " + in.string() + " --out " + out.string() + " --config " +
+                        cfg.string() + " --rk 60 --world");
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json j = report(out);
   EXPECT_EQ(j["parameters"]["rd"], 400.0);  // from the file
@@ -92,7 +92,7 @@ TEST(CmdProcess, ConfigFileWithFlagsWinning) {
 
 TEST(CmdProcess, ErrorsNameTheirPlace) {
   const fs::path bad = write("bad.csv", "t,x,y,z\n0,0,0,0\n0.1,1,oops,0\n");
-  Run r = run("--in " + bad.string() + " --out " + (work / "o").string());
+  Outcome r = run("--in " + bad.string() + " --out " + (work / "o").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("bad.csv:3:7: column 'y'"), std::string::npos) << r.out;
 
