@@ -1,5 +1,20 @@
-# wandrec_tracker: AprilTag detection and cube pose; renderer and calibration.
-# Depends on libapriltag, OpenCV, Eigen and wandrec_pipeline (for Sample); no
-# capture hardware. Until the tracker lands this is an interface target.
-add_library(wandrec_tracker INTERFACE)
-target_link_libraries(wandrec_tracker INTERFACE wandrec_pipeline PkgConfig::APRILTAG OpenCV::calib3d)
+# wandrec_tracker: AprilTag detection and cube pose, the ground-truth
+# renderer and camera calibration. Depends on libapriltag, OpenCV, Eigen and
+# wandrec_pipeline (for Sample); no capture hardware.
+add_library(wandrec_tracker
+  calibration.cpp
+  camera_model.cpp
+  cube_model.cpp
+  cube_tracker.cpp
+  detector_settings.cpp
+  frame_set.cpp
+  pose_csv.cpp
+  renderer.cpp
+  tag_detector.cpp
+  tag_family.cpp
+)
+target_link_libraries(wandrec_tracker PUBLIC wandrec_pipeline wandrec_common PkgConfig::APRILTAG
+                      OpenCV::calib3d OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
+# The renderer casts ~10 rays per pixel: optimise it even in Debug builds so
+# that tests stay fast (also under the sanitizers).
+set_source_files_properties(renderer.cpp PROPERTIES COMPILE_OPTIONS "-O2" COMPILE_DEFINITIONS EIGEN_NO_DEBUG)

@@ -1,0 +1,107 @@
+// `wandrec track`: runs the cube tracker over a frame directory (frames.csv)
+// and writes the pose CSV (t,x,y,z,qw,qx,qy,qz) that `wandrec process` reads.
+// Reports gaps and the per-frame reprojection error.
+#include <algorithm>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "common/toml_reader.hpp"
+#include "tools/command.hpp"
+#include "tracker/cube_tracker.hpp"
+#include "tracker/frame_set.hpp"
+#include "tracker/pose_csv.hpp"
+
+namespace wandrec::tools {
+namespace {
+
+struct TrackCmd {
+  std::string frames, cube, camera, out, config;
+  std::optional<double> decimate;
+  std::optional<int> threads;
+};
+
+void run(const TrackCmd& o) {
+  const tracker::CubeModel cube = tracker::load_cube_model(o.cube);
+  const tracker::CameraModel camera = tracker::load_camera_model(o.camera);
+  tracker::DetectorSettings settings;
+  if (!o.config.empty()) {
+    const toml::table root = parse_toml_file(o.config);
+    TomlReader top(root, o.config);
+    if (auto t = top.table("detector")) settings = tracker::detector_settings_from_toml(*t);
+  }
+  if (o.decimate) settings.decimate = *o.decimate;
+  if (o.threads) settings.threads = *o.threads;
+  const std::vector<tracker::FrameEntry> frames = tracker::read_frame_set(o.frames);
+  tracker::CubeTracker tr(cube, camera, settings);
+  pipeline::Samples out;
+  std::vector<double> errors;
+  std::array<std::size_t, 7> tags_hist{};
+  for (const auto& f : frames) {
+    const cv::Mat im = tracker::load_gray(f.file);
+    if (im.cols != camera.width || im.rows != camera.height) {
+      throw CommandError("track: " + f.file.string() + " is " + std::to_string(im.cols) + "x" +
+                         std::to_string(im.rows) + ", the camera model " + o.camera + " is " +
+                         std::to_string(camera.width) + "x" + std::to_string(camera.height));
+    }
+    const tracker::GrayImage g{im.data, im.cols, im.rows, static_cast<int>(im.step[0])};
+    if (auto p = tr.track(g, f.t)) {
+      out.push_back(p->sample);
+      errors.push_back(p->reprojection_error_px);
+      ++tags_hist[static_cast<std::size_t>(std::min(p->tags_used, 6))];
+    }
+  }
+  tracker::write_pose_csv(o.out, out);
+  const tracker::TrackerStats st = tr.stats();
+  std::cout << "track: " << st.frames << " frames, " << st.poses << " poses -> " << o.out << "\n";
+  std::cout << "  tags per pose:";
+  for (std::size_t k = 1; k < tags_hist.size(); ++k) {
+    if (tags_hist[k] != 0) std::cout << " " << k << ":" << tags_hist[k];
+  }
+  std::cout << "\n";
+  if (!errors.empty()) {
+    std::vector<double> s = errors;
+    std::sort(s.begin(), s.end());
+    double mean = 0.0;
+    for (double e : s) mean += e;
+    mean /= static_cast<double>(s.size());
+    auto pct = [&s](double q) {
+      return s[std::min(s.size() - 1, static_cast<std::size_t>(q * static_cast<double>(s.size())))];
+    };
+    std::cout << std::fixed << std::setprecision(3) << "  reprojection error px: mean " << mean
+              << ", median " << pct(0.5) << ", p95 " << pct(0.95) << ", max " << s.back() << "\n";
+  }
+  std::cout << "  gaps: " << st.gaps << " (" << st.frames_without_tags << " frames without tags, "
+            << st.rejected_ambiguous << " ambiguous, " << st.rejected_reprojection
+            << " over the reprojection limit)\n";
+  for (const auto& g : tr.gaps()) {
+    std::cout << std::setprecision(3) << "    t " << g.t_first << " .. " << g.t_last << " s ("
+              << g.frames << " frames)\n";
+  }
+  if (out.empty())
+    throw CommandError("track: no pose in any of the " + std::to_string(frames.size()) + " frames",
+                       3);
+}
+
+const bool registered = register_command("track", [](CLI::App& app) {
+  auto* sub = app.add_subcommand("track", "Track the marker cube in a frame directory -> pose CSV");
+  auto o = std::make_shared<TrackCmd>();
+  sub->add_option("--frames", o->frames, "Frame directory with frames.csv (t,file)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  sub->add_option("--cube", o->cube, "Cube model TOML")->required()->check(CLI::ExistingFile);
+  sub->add_option("--camera", o->camera, "Camera model TOML")->required()->check(CLI::ExistingFile);
+  sub->add_option("--out", o->out, "Pose CSV to write (t,x,y,z,qw,qx,qy,qz; s, mm)")->required();
+  sub->add_option("--config", o->config, "TOML file whose [detector] table sets the detector")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--decimate", o->decimate, "Detector quad decimation (overrides --config)")
+      ->check(CLI::Range(1.0, 8.0));
+  sub->add_option("--threads", o->threads, "Detector threads (overrides --config)")
+      ->check(CLI::Range(1, 64));
+  sub->callback([o] { run(*o); });
+});
+
+}  // namespace
+}  // namespace wandrec::tools

@@ -1,0 +1,96 @@
+#pragma once
+// CubeTracker turns grey frames into cube poses: AprilTag detection, then one
+// PnP over every corner of every visible tag of the cube (OpenCV), seeded by
+// the best of: both IPPE solutions of every single tag and the previous pose.
+// A single-tag view whose two IPPE solutions explain the corners about
+// equally well (flip ambiguity) is resolved by the previous pose, or
+// rejected when there is none. Frames without an accepted pose yield no
+// sample; the run of such frames is recorded as a gap.
+//
+// Output: Sample.p = cube centre [mm], Sample.q = orientation of the cube
+// frame, both in the camera frame (x right, y down, z forward) or, when the
+// camera model has world_from_camera, in that world frame. Sample.v is left
+// zero (the pipeline derives velocity, method.md eq. 1).
+//
+// Ownership/threads: owns its detector; not thread-safe — one thread calls
+// track()/stats()/reset() (the detector may use `threads` workers inside
+// one track() call).
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <deque>
+#include <optional>
+
+#include "pipeline/sample.hpp"
+#include "tracker/camera_model.hpp"
+#include "tracker/cube_model.hpp"
+#include "tracker/detector_settings.hpp"
+#include "tracker/gray_image.hpp"
+#include "tracker/tag_detector.hpp"
+
+namespace wandrec::tracker {
+
+struct TrackedPose {
+  pipeline::Sample sample;
+  int tags_used = 0;
+  double reprojection_error_px = 0.0;  // RMS over all used corners
+};
+
+// A run of consecutive frames without a pose: first and last frame time.
+struct TrackGap {
+  double t_first = 0.0;
+  double t_last = 0.0;
+  std::size_t frames = 0;
+};
+
+struct TrackerStats {
+  std::size_t frames = 0;
+  std::size_t poses = 0;
+  std::size_t frames_without_tags = 0;    // no tag of the cube detected
+  std::size_t rejected_ambiguous = 0;     // one tag, flip not decidable
+  std::size_t rejected_reprojection = 0;  // RMS error above max_reprojection_px
+  std::size_t foreign_tags = 0;           // detections with ids not on the cube
+  std::size_t gaps = 0;                   // runs of frames without a pose
+  double last_reprojection_px = 0.0;
+  double mean_reprojection_px = 0.0;  // over all poses
+  double max_reprojection_px = 0.0;
+};
+
+class CubeTracker {
+ public:
+  CubeTracker(CubeModel cube, CameraModel camera, DetectorSettings settings);
+  ~CubeTracker();
+  CubeTracker(const CubeTracker&) = delete;
+  CubeTracker& operator=(const CubeTracker&) = delete;
+
+  // The pose of the cube in `image` taken at `t_seconds`, or nullopt (gap).
+  // Throws std::invalid_argument when the image size differs from the
+  // camera model's or the image geometry is bad.
+  std::optional<TrackedPose> track(const GrayImage& image, double t_seconds);
+
+  TrackerStats stats() const { return stats_; }
+  // The most recent gaps (at most 256; the one still open included).
+  std::vector<TrackGap> gaps() const;
+  // Forgets the previous pose (e.g. between takes).
+  void reset();
+
+  const CubeModel& cube() const { return cube_; }
+  const CameraModel& camera() const { return camera_; }
+
+ private:
+  std::optional<TrackedPose> reject(double t, std::size_t& counter);
+  void end_gap();
+
+  CubeModel cube_;
+  CameraModel camera_;
+  DetectorSettings settings_;
+  TagDetector detector_;
+  TrackerStats stats_;
+  double reprojection_sum_ = 0.0;
+  std::deque<TrackGap> gaps_;
+  bool in_gap_ = false;
+  std::optional<Eigen::Isometry3d> previous_;  // camera_from_cube of the last pose
+  double previous_t_ = 0.0;
+  Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();  // sign continuity of outputs
+};
+
+}  // namespace wandrec::tracker

@@ -1,0 +1,36 @@
+#pragma once
+// AprilTag detector settings and the acceptance limits of the cube pose.
+// A plain value type; read from a TOML table (e.g. [detector] of wandrec.toml):
+//   decimate = 2.0              # quad_decimate (1 = full resolution)
+//   blur = 0.0                  # quad_sigma: Gaussian blur before quad search
+//   threads = 1                 # detector worker threads
+//   refine_edges = true
+//   decode_sharpening = 0.25
+//   max_hamming = 1             # bit errors accepted per tag (0..2)
+//   min_decision_margin = 20.0  # weaker detections are ignored
+//   max_reprojection_px = 3.0   # a pose with larger RMS error is rejected
+//   ambiguity_ratio = 2.0       # one tag: reject unless the second-best PnP
+//                               # solution's error is this many times worse
+//                               # (or a recent pose decides between them)
+//   max_view_angle_deg = 55.0   # with other tags in view, tags seen more
+//                               # obliquely than this are left out of the pose
+#include "common/toml_reader.hpp"
+
+namespace wandrec::tracker {
+
+struct DetectorSettings {
+  double decimate = 2.0;
+  double blur = 0.0;
+  int threads = 1;
+  bool refine_edges = true;
+  double decode_sharpening = 0.25;
+  int max_hamming = 1;
+  double min_decision_margin = 20.0;
+  double max_reprojection_px = 3.0;
+  double ambiguity_ratio = 2.0;
+  double max_view_angle_deg = 55.0;
+};
+
+DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r);
+
+}  // namespace wandrec::tracker
