@@ -56,7 +56,7 @@ wandrec_hil_optional(SERIAL wandrec_serial)
 wandrec_hil_group(NAME serial PROBE hil_serial_probe SOURCES hil_serial_probe.cpp hil_util.cpp
                   LIBS ${SERIAL_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${SERIAL_DEFS})
 
-wandrec_hil_optional(V4L2 wandrec_v4l2)
+wandrec_hil_optional(V4L2 wandrec_v4l2 wandrec_tracker)
 wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
                   SOURCES hil_v4l2_probe.cpp vivid_output.cpp hil_util.cpp
                   LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS})

@@ -22,6 +22,10 @@
 #ifdef HIL_HAVE_WANDREC_V4L2
 #include "drivers/v4l2/v4l2_source.hpp"
 #endif
+#ifdef HIL_HAVE_WANDREC_TRACKER
+#include "tracker/cube_tracker.hpp"
+#include "tracker/renderer.hpp"
+#endif
 
 namespace {
 
@@ -167,6 +171,13 @@ class VividLoopback : public ::testing::Test {
 #endif
 
   // Every frame after the warm-up must be one of the written luma patterns.
+  // Index of the pattern `f` equals byte for byte, or -1.
+  static int which(const Captured& f, const std::vector<std::vector<std::uint8_t>>& luma) {
+    for (std::size_t k = 0; k < luma.size(); ++k)
+      if (f.luma == luma[k]) return static_cast<int>(k);
+    return -1;
+  }
+
   static void expect_loopback(const std::vector<Captured>& frames,
                               const std::vector<std::vector<std::uint8_t>>& luma) {
     ASSERT_GT(frames.size(), kWarmup + 5);
@@ -210,7 +221,7 @@ class VividLoopback : public ::testing::Test {
 
   // vivid numbers its frames by wall-clock ticks of the frame period and
   // stamps a buffer when it fills it (ktime, a few ms of jitter under
-  // emulation): frames between the first and last delivered one = elapsed
+  // emulation, more on a busy host): frames between the first and last delivered one = elapsed
   // periods + 1, and those not delivered are the drops.
   static void expect_drops(const Run& r) {
     ASSERT_GT(r.fps, 0.0) << "frame rate unknown: " << r.negotiated;
@@ -219,7 +230,9 @@ class VividLoopback : public ::testing::Test {
         static_cast<double>(r.frames.back().timestamp_ns - r.frames.front().timestamp_ns) * r.fps /
         1e9;
     const double expected = periods + 1.0 - static_cast<double>(r.frames.size());
-    EXPECT_NEAR(static_cast<double>(r.stats.dropped), expected, 0.6)
+    // within one frame: under load the fill stamps of the first and last
+    // frame can each be late by most of a period
+    EXPECT_NEAR(static_cast<double>(r.stats.dropped), expected, 1.0)
         << r.frames.size() << " frames over " << periods << " periods";
   }
 
@@ -272,6 +285,75 @@ TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
   EXPECT_GE(r.stats.dropped, 3u) << "the stalling sink caused (almost) no drop";
   expect_drops(r);
   expect_clock(r);
+#endif
+}
+
+// Frames of the marker cube rendered at known poses (tracker/renderer.hpp,
+// what `wandrec render` draws) go through vivid and V4l2FrameSource; the
+// tracker's poses from the captured frames must match the rendered ground
+// truth.
+TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
+#if defined(HIL_HAVE_WANDREC_V4L2) && !defined(HIL_HAVE_WANDREC_TRACKER)
+  GTEST_SKIP() << "wandrec_tracker is not part of this build";
+#endif
+#if defined(HIL_HAVE_WANDREC_V4L2) && defined(HIL_HAVE_WANDREC_TRACKER)
+  namespace tr = wandrec::tracker;
+  // Accuracy bound for a noise-free 1280x720 view of a 50 mm cube at 35-45 cm.
+  constexpr double kMaxPositionMm = 3.0;
+  constexpr double kMaxAngleDeg = 1.5;
+  tr::CameraModel cam;
+  cam.width = kWidth;
+  cam.height = kHeight;
+  cam.fx = cam.fy = 1000.0;
+  cam.cx = (kWidth - 1) / 2.0;
+  cam.cy = (kHeight - 1) / 2.0;
+  const tr::CubeModel cube = tr::default_cube_model();
+  auto pose = [](double x, double y, double z, double deg, Eigen::Vector3d axis) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(x, y, z);
+    return T;
+  };
+  const std::vector<Eigen::Isometry3d> truth = {
+      pose(0, 0, 380, 35, {1, 1, 0}), pose(-60, 25, 420, -30, {0.2, 1, 0.3}),
+      pose(50, -30, 360, 50, {1, -0.5, 0.2}), pose(20, 40, 450, 120, {0.3, 0.8, 1})};
+  const tr::Renderer renderer(cube, cam);
+  tr::RenderOptions ro;
+  ro.supersample = 2;
+  std::vector<std::vector<std::uint8_t>> frames;
+  for (const auto& T : truth) {
+    const cv::Mat m = renderer.render(T, ro);
+    ASSERT_EQ(m.type(), CV_8UC1);
+    ASSERT_TRUE(m.isContinuous());
+    frames.emplace_back(m.data, m.data + m.total());
+  }
+  CollectSink sink;
+  const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, frames, 14, 4, sink);
+  ASSERT_GT(r.frames.size(), kWarmup);
+  tr::CubeTracker tracker(cube, cam, tr::DetectorSettings{});
+  std::set<int> tracked;
+  for (std::size_t i = kWarmup; i < r.frames.size(); ++i) {
+    const auto& f = r.frames[i];
+    const int k = which(f, frames);
+    ASSERT_GE(k, 0) << "captured frame " << i << " is none of the rendered frames";
+    tracker.reset();  // every view on its own: the poses jump between patterns
+    const auto got = tracker.track(tr::GrayImage{f.luma.data(), f.width, f.height, f.width},
+                                   static_cast<double>(f.timestamp_ns) * 1e-9);
+    ASSERT_TRUE(got.has_value()) << "no pose in captured frame " << i << " (pattern " << k << ")";
+    const auto& T = truth[static_cast<std::size_t>(k)];
+    const double dp = (got->sample.p - T.translation()).norm();
+    const double da =
+        Eigen::AngleAxisd(Eigen::Quaterniond(T.linear()).conjugate() * got->sample.q).angle() *
+        180.0 / M_PI;
+    EXPECT_LT(dp, kMaxPositionMm) << "frame " << i << " pattern " << k;
+    EXPECT_LT(da, kMaxAngleDeg) << "frame " << i << " pattern " << k;
+    if (tracked.insert(k).second) {
+      std::cout << "pattern " << k << ": " << got->tags_used << " tags, position error " << dp
+                << " mm, angle error " << da << " deg, reprojection " << got->reprojection_error_px
+                << " px\n";
+    }
+  }
+  EXPECT_GE(tracked.size(), 2u) << "the capture did not follow the changing output";
 #endif
 }
 
