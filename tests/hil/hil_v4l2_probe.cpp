@@ -319,7 +319,7 @@ TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
       pose(50, -30, 360, 50, {1, -0.5, 0.2}), pose(20, 40, 450, 120, {0.3, 0.8, 1})};
   const tr::Renderer renderer(cube, cam);
   tr::RenderOptions ro;
-  ro.supersample = 2;
+  ro.supersample = 1;  // rendering runs in the emulated guest: keep it cheap
   std::vector<std::vector<std::uint8_t>> frames;
   for (const auto& T : truth) {
     const cv::Mat m = renderer.render(T, ro);
