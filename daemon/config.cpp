@@ -67,7 +67,6 @@ void read_daemon(TomlReader& t, DaemonConfig& c, const std::filesystem::path& ba
     t.fail("log_level", "unknown level \"" + c.log_level + "\" (known: " + join(levels) + ")");
   }
   c.journal_sync = ms_key(t, "journal_sync_ms", 100, 1, 100);
-  c.stop_timeout = ms_key(t, "stop_timeout_ms", 10000, 100, 600000);
   t.finish();
 }
 

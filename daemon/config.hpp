@@ -43,7 +43,6 @@ struct DaemonConfig {
   std::string control_group;  // "" = the daemon's own group
   std::string log_level = "info";
   std::chrono::milliseconds journal_sync{100};
-  std::chrono::milliseconds stop_timeout{10000};
 
   // [camera]
   std::string camera_source = "replay";

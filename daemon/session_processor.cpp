@@ -132,7 +132,12 @@ ProcessOutcome process_session(SessionStore& store, const std::string& id,
     };
     patch["files"] = names;
     patch["warnings"] = warnings;
-    patch["timings"] = {{"processing_s", processing_s}, {"total_s", seconds_since(t0)}};
+    nlohmann::json timings = store.read(id)
+                                 .value_or(nlohmann::json::object())
+                                 .value("timings", nlohmann::json::object());
+    timings["processing_s"] = processing_s;
+    timings["total_s"] = seconds_since(t0);
+    patch["timings"] = timings;
     patch["processed_utc"] = utc_now_iso();
 
     step(4, "enqueueing upload");
