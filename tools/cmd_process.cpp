@@ -9,6 +9,7 @@
 
 #include "common/number_format.hpp"
 #include "common/toml_reader.hpp"
+#include "emit/emit.hpp"
 #include "pipeline/csv.hpp"
 #include "pipeline/params.hpp"
 #include "pipeline/process.hpp"
@@ -29,6 +30,8 @@ struct ProcessOptions {
   bool literal_inflection = false;
   bool no_orientation_smoothing = false;
   // Further output options (emitters) go here.
+  std::string emit;             // --emit: comma list of formats (emit/emit.hpp)
+  std::string name = "motion";  // --name of the emitted method and files
 };
 
 pipeline::Params make_params(const ProcessOptions& o) {
@@ -74,8 +77,31 @@ void print_summary(const pipeline::Result& r, const std::string& out) {
   for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
 }
 
+// --emit / --name, checked before any work. The names must not collide
+// with write_outputs' files.
+std::vector<emit::Format> emit_formats(const ProcessOptions& o) {
+  if (o.emit.empty()) return {};
+  try {
+    std::vector<emit::Format> formats = emit::parse_formats(o.emit);
+    emit::validate_name(o.name);
+    for (emit::Format f : formats) {
+      for (const std::string& file : emit::file_names(o.name, f)) {
+        for (const char* taken :
+             {"optimized.csv", "keyframes.csv", "reproduced.csv", "report.json"}) {
+          if (file == taken)
+            throw std::invalid_argument("--name " + o.name + " would overwrite " + file);
+        }
+      }
+    }
+    return formats;
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("process: ") + e.what(), 2);
+  }
+}
+
 void run(const ProcessOptions& o) {
   const pipeline::Params params = make_params(o);
+  const std::vector<emit::Format> formats = emit_formats(o);
   const pipeline::Samples samples = pipeline::read_samples_csv(o.in);
   pipeline::Result result;
   try {
@@ -87,8 +113,19 @@ void run(const ProcessOptions& o) {
   // --- outputs -------------------------------------------------------------
   pipeline::write_outputs(result, params, o.out);
   // Further outputs (e.g. emitted scripts) are written here.
+  std::vector<std::filesystem::path> emitted;
+  if (!formats.empty()) {
+    emit::EmitInput ei;
+    ei.name = o.name;
+    ei.keyframes = result.keyframes;
+    ei.origin = result.origin;
+    ei.relative = result.relative;
+    ei.source = o.in;
+    emitted = emit::emit_files(ei, formats, o.out);
+  }
 
   print_summary(result, o.out);
+  for (const auto& f : emitted) std::cout << "wrote " << f.string() << "\n";
 }
 
 const bool registered = register_command("process", [](CLI::App& app) {
@@ -124,6 +161,12 @@ const bool registered = register_command("process", [](CLI::App& app) {
   sub->add_flag("--no-orientation-smoothing", o->no_orientation_smoothing,
                 "leave orientations unsmoothed");
   // Further options (emitters) are added here.
+  sub->add_option("--emit", o->emit,
+                  "also write the motion into --out as these formats, comma-separated: mrs, "
+                  "lua, js, gltf, json, csv (docs/emitters.md)");
+  sub->add_option("--name", o->name,
+                  "name of the emitted method and its files NAME.<format>: letters, digits, _ "
+                  "and - (default motion)");
   sub->callback([o] { run(*o); });
 });
 

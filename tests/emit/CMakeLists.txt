@@ -34,3 +34,10 @@ target_compile_definitions(test_emit_gltf PRIVATE
   WANDREC_GLTF_VALIDATOR_PREFIX="${WANDREC_GLTF_VALIDATOR_PREFIX}")
 gtest_discover_tests(test_emit_gltf DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS unit TIMEOUT 120 FIXTURES_REQUIRED gltf_validator)
+
+# `wandrec process --emit` through the built CLI.
+if(TARGET wandrec)
+  wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
+                   LIBS wandrec_emit wandrec_pipeline nlohmann_json::nlohmann_json LABELS unit)
+  add_dependencies(test_emit_cli wandrec)
+endif()

@@ -1,0 +1,89 @@
+// `wandrec process --emit ... --name ...` through the built binary: the
+// emitted files hold exactly the keyframes of the same pipeline run done in
+// process, and bad --emit/--name values are refused before any work.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "common/number_format.hpp"
+#include "emit/emit.hpp"
+#include "emit/mrscript.hpp"
+#include "helpers.hpp"
+#include "pipeline/bezier.hpp"
+#include "pipeline/csv.hpp"
+#include "pipeline/process.hpp"
+
+namespace wandrec::emit::testing {
+namespace {
+
+CommandResult wandrec_process(const std::string& args) {
+  return run_command(shell_quote(std::string(WANDREC_BINARY_DIR) + "/tools/wandrec") + " process " +
+                     args);
+}
+
+// A circle of radius 100 mm at 0.7 rad/s sampled at 30 Hz, 4 s.
+std::string circle_csv() {
+  std::string s = "t,x,y,z\n";
+  for (int i = 0; i < 120; ++i) {
+    const double t = i / 30.0, a = 0.7 * t;
+    s += format_double(t) + "," + format_double(100 * std::cos(a) + 20) + "," +
+         format_double(100 * std::sin(a)) + ",5\n";
+  }
+  return s;
+}
+
+TEST(EmitCli, ProcessEmitsTheKeyframesOfThePipeline) {
+  const auto dir = scratch_dir("run");
+  write_text(dir / "circle.csv", circle_csv());
+  const auto out = dir / "out";
+  const auto r = wandrec_process("--in " + shell_quote((dir / "circle.csv").string()) + " --out " +
+                                 shell_quote(out.string()) +
+                                 " --rd 500 --emit mrs,lua,js,gltf,json,csv --name circle_cli");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* f : {"circle_cli.mrs", "circle_cli.lua", "circle_cli.js", "circle_cli.gltf",
+                        "circle_cli.json", "circle_cli.keyframes.csv", "circle_cli.curve.csv"}) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+    EXPECT_NE(r.out.find(f), std::string::npos) << "not reported: " << f << "\n" << r.out;
+  }
+  // The same run in process.
+  pipeline::Params params;
+  params.rd_mm_s = 500;
+  const auto want = pipeline::process(pipeline::read_samples_csv(dir / "circle.csv"), params);
+  const auto s = parse_mrs(slurp(out / "circle_cli.mrs"), "circle_cli.mrs");
+  EXPECT_EQ(s.method, "circle_cli");
+  EXPECT_EQ(s.origin, want.origin);
+  EXPECT_EQ(s.relative, want.relative);
+  ASSERT_EQ(s.keyframes.size(), want.keyframes.size());
+  ASSERT_GE(s.keyframes.size(), 2u);
+  for (std::size_t i = 0; i < s.keyframes.size(); ++i) {
+    EXPECT_EQ(s.keyframes[i].s.t, want.keyframes[i].s.t);
+    EXPECT_EQ(s.keyframes[i].s.p, want.keyframes[i].s.p);
+    EXPECT_EQ(s.keyframes[i].s.v, want.keyframes[i].s.v);
+    EXPECT_EQ(s.keyframes[i].reason, want.keyframes[i].reason);
+  }
+  // The origin is the start of the recording: the first sample (120, 0, 5).
+  EXPECT_NEAR((want.origin - Eigen::Vector3d(120, 0, 5)).norm(), 0.0, 1.0);
+  const auto j = nlohmann::json::parse(slurp(out / "circle_cli.json"));
+  EXPECT_EQ(j["keyframes"].size(), want.keyframes.size());
+}
+
+TEST(EmitCli, BadEmitOrNameIsAUsageError) {
+  const auto dir = scratch_dir("bad");
+  write_text(dir / "circle.csv", circle_csv());
+  const std::string base = "--in " + shell_quote((dir / "circle.csv").string()) + " --out " +
+                           shell_quote((dir / "out").string()) + " --rd 500";
+  auto r = wandrec_process(base + " --emit mrs,xml --name ok");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("unknown output format 'xml'"), std::string::npos) << r.out;
+  r = wandrec_process(base + " --emit mrs --name ../escape");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("invalid character"), std::string::npos) << r.out;
+  r = wandrec_process(base + " --emit json --name report");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("report.json"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));  // refused before any work
+}
+
+}  // namespace
+}  // namespace wandrec::emit::testing
