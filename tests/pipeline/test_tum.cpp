@@ -72,6 +72,50 @@ double ate(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vec
 
 }  // namespace
 
+// Several settings side by side (the table of docs/pipeline.md). Only the
+// error bound is asserted here: with a tolerance every optimised sample is
+// within it. Which settings help is data-dependent and is reported, not asserted.
+TEST(Tum, SettingsTable) {
+  const fs::path dir = tum_dir();
+  if (dir.empty()) {
+    GTEST_SKIP() << "TUM data not found at " << WANDREC_SOURCE_DIR << "/../shared/data/tum";
+  }
+  const Samples est = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-rgbdslam.txt"), "est");
+  const Samples gt = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-groundtruth.txt"), "gt");
+  struct Setting {
+    double length;
+    int degree;
+    double tolerance;
+  };
+  std::cout << "[tum] | section length s | degree | tolerance mm | keyframes | ATE raw mm | ATE "
+               "reproduction mm | curve vs optimised rms mm |\n";
+  for (const Setting c :
+       {Setting{0, 0, 0}, Setting{0.5, 3, 0}, Setting{0.5, 5, 0}, Setting{1, 3, 0},
+        Setting{1, 5, 0}, Setting{2, 5, 0}, Setting{2, 7, 0}, Setting{1, 5, 1}, Setting{2, 7, 1}}) {
+    Params p;
+    p.rd_mm_s = 2000;
+    p.section_length_s = c.length;
+    p.section_degree = c.degree;
+    p.tolerance_mm = c.tolerance;
+    const Result r = process(est, p);
+    std::vector<Eigen::Vector3d> raw, rep, truth;
+    for (std::size_t i = 0; i < est.size(); ++i) {
+      if (auto g = truth_at(gt, est[i].t)) {
+        raw.push_back(est[i].p);
+        rep.push_back(r.reproduced[i].p + r.origin);
+        truth.push_back(*g);
+      }
+    }
+    std::cout << "[tum] | " << c.length << " | " << c.degree << " | " << c.tolerance << " | "
+              << r.keyframes.size() << " | " << ate(raw, truth, nullptr) << " | "
+              << ate(rep, truth, nullptr) << " | " << r.metrics.vs_optimized.position_mm.rms
+              << " |\n";
+    if (c.tolerance > 0) {
+      EXPECT_LE(r.metrics.vs_optimized.position_mm.max, c.tolerance);
+    }
+  }
+}
+
 TEST(Tum, ReproductionIsNotWorseThanTheRawEstimate) {
   const fs::path dir = tum_dir();
   if (dir.empty()) {
