@@ -14,6 +14,8 @@ namespace {
 constexpr double kPreviousMaxAge = 0.25;  // s
 // Two single-tag solutions closer than this are the same answer.
 constexpr double kSameRotationDeg = 8.0;
+// Two single-tag solutions at most this far apart may be averaged.
+constexpr double kMaxMeanableDeg = 20.0;
 constexpr std::size_t kMaxGaps = 256;
 
 Eigen::Isometry3d to_isometry(const cv::Mat& rvec, const cv::Mat& tvec) {
@@ -36,6 +38,14 @@ void to_rvec_tvec(const Eigen::Isometry3d& T, cv::Mat& rvec, cv::Mat& tvec) {
   cv::Rodrigues(r, rvec);
   Eigen::Vector3d te = T.translation();
   cv::eigen2cv(te, tvec);
+}
+
+Eigen::Isometry3d mean_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  const Eigen::Quaterniond qa(a.linear()), qb(b.linear());
+  m.linear() = qa.slerp(0.5, qb).toRotationMatrix();
+  m.translation() = 0.5 * (a.translation() + b.translation());
+  return m;
 }
 
 double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -208,6 +218,7 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   Eigen::Isometry3d best = Eigen::Isometry3d::Identity();
   double best_err = std::numeric_limits<double>::infinity();
   std::vector<Eigen::Isometry3d> single;  // the solutions of the only tag
+  bool mirror_mean = false;               // pose is the mean of both (not refined)
   for (std::size_t i = 0; i < p.faces.size(); ++i) {
     std::vector<cv::Point2d> corners(p.image.begin() + static_cast<std::ptrdiff_t>(4 * i),
                                      p.image.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
@@ -227,20 +238,30 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   }
   if (p.faces.size() == 1) {
     // Flip ambiguity of one square: both solutions fit when the view is
-    // shallow or the tag small. The previous pose decides; without one the
-    // frame is rejected rather than risking a mirrored orientation.
+    // shallow or the tag small. The previous pose decides; without one see
+    // below, never a possibly mirrored orientation.
     std::vector<double> err;
     for (const auto& T : single) err.push_back(candidate_error(p, camera_, T, cube_.edge_mm));
-    if (single.size() == 2 &&
-        rotation_deg(single[0].linear(), single[1].linear()) > kSameRotationDeg) {
+    const double separation =
+        single.size() == 2 ? rotation_deg(single[0].linear(), single[1].linear()) : 0.0;
+    if (separation > kSameRotationDeg) {
       const double lo = std::min(err[0], err[1]);
       const double hi = std::max(err[0], err[1]);
       if (!(hi > settings_.ambiguity_ratio * std::max(lo, 0.05))) {
-        if (!have_previous) return reject(t, stats_.rejected_ambiguous);
-        const double d0 = rotation_deg(single[0].linear(), previous_->linear());
-        const double d1 = rotation_deg(single[1].linear(), previous_->linear());
-        best = d0 <= d1 ? single[0] : single[1];
-        best_err = d0 <= d1 ? err[0] : err[1];
+        if (!have_previous) {
+          // Nearly frontal: the two mirror solutions straddle the truth, so
+          // their mean is the better estimate. Far apart: a guess could be
+          // a flip, so no pose.
+          if (separation > kMaxMeanableDeg) return reject(t, stats_.rejected_ambiguous);
+          best = mean_pose(single[0], single[1]);
+          best_err = candidate_error(p, camera_, best, cube_.edge_mm);
+          mirror_mean = true;
+        } else {
+          const double d0 = rotation_deg(single[0].linear(), previous_->linear());
+          const double d1 = rotation_deg(single[1].linear(), previous_->linear());
+          best = d0 <= d1 ? single[0] : single[1];
+          best_err = d0 <= d1 ? err[0] : err[1];
+        }
       }
     }
   } else if (have_previous) {
@@ -253,7 +274,8 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   if (!std::isfinite(best_err)) return reject(t, stats_.rejected_reprojection);
 
   // One PnP over every corner, seeded with the best candidate.
-  Eigen::Isometry3d refined = refine(p, camera_, best, best_err, cube_.edge_mm);
+  Eigen::Isometry3d refined =
+      mirror_mean ? best : refine(p, camera_, best, best_err, cube_.edge_mm);
   double err = candidate_error(p, camera_, refined, cube_.edge_mm);
   // Tags seen nearly edge-on have poorly located corners and pull the pose:
   // drop them (and a tag that disagrees with the others) and solve again.

@@ -3,8 +3,9 @@
 // PnP over every corner of every visible tag of the cube (OpenCV), seeded by
 // the best of: both IPPE solutions of every single tag and the previous pose.
 // A single-tag view whose two IPPE solutions explain the corners about
-// equally well (flip ambiguity) is resolved by the previous pose, or
-// rejected when there is none. Frames without an accepted pose yield no
+// equally well (flip ambiguity) is resolved by the previous pose; without
+// one, two solutions less than 20 degrees apart (a nearly frontal tag) give
+// their mean, and solutions further apart give no pose (it could be a flip). Frames without an accepted pose yield no
 // sample; the run of such frames is recorded as a gap.
 //
 // Output: Sample.p = cube centre [mm], Sample.q = orientation of the cube

@@ -1,0 +1,79 @@
+// Calibration: frames the renderer makes of a known AprilTag grid through a
+// camera with known intrinsics and distortion; calibrate_from_grid must
+// recover them.
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "tests/tracker/tracker_fixtures.hpp"
+#include "tracker/calibration.hpp"
+
+namespace wandrec::tracker {
+namespace {
+
+using testing::pose;
+using testing::rot;
+
+TEST(Calibration, RecoversKnownIntrinsicsFromRenderedGrid) {
+  CameraModel truth;
+  truth.fx = 612.0;
+  truth.fy = 606.0;
+  truth.cx = 324.2;
+  truth.cy = 236.7;
+  truth.dist = {-0.12, 0.05, 0.0, 0.0, 0.0};
+  GridTarget grid;  // 4 x 5 tags of 30 mm, 10 mm apart
+  std::vector<cv::Mat> frames;
+  const std::vector<Eigen::Isometry3d> views{
+      pose({0, 0, 520}, rot(0, {0, 1, 0})),
+      pose({60, 30, 480}, rot(25, {0, 1, 0})),
+      pose({-60, -20, 500}, rot(-28, {0, 1, 0})),
+      pose({10, 50, 470}, rot(25, {1, 0, 0})),
+      pose({-20, -50, 540}, rot(-25, {1, 0, 0})),
+      pose({70, -40, 560}, rot(20, {1, 1, 0}) * rot(15, {0, 0, 1})),
+      pose({-70, 45, 450}, rot(-22, {1, -1, 0}) * rot(-20, {0, 0, 1})),
+      pose({0, 0, 400}, rot(15, {1, 0.5, 0})),
+  };
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    RenderOptions o;
+    o.noise_sigma = 1.5;
+    o.supersample = 2;
+    o.seed = 100 + i;
+    frames.push_back(render_grid(grid, truth, views[i], o));
+  }
+  DetectorSettings ds;
+  ds.decimate = 1.0;
+  const CalibrationResult r = calibrate_from_grid(frames, grid, ds);
+  const CameraModel& c = r.camera;
+  std::cout << "[calibration] " << r.used_views.size() << " views, " << r.corners
+            << " corners, RMS " << r.rms_px << " px: fx " << c.fx << " fy " << c.fy << " cx "
+            << c.cx << " cy " << c.cy << " k1 " << c.dist[0] << " k2 " << c.dist[1] << "\n";
+  EXPECT_EQ(r.used_views.size(), views.size());
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 480);
+  EXPECT_LT(r.rms_px, 0.3);
+  EXPECT_NEAR(c.fx, truth.fx, 0.005 * truth.fx);
+  EXPECT_NEAR(c.fy, truth.fy, 0.005 * truth.fy);
+  EXPECT_NEAR(c.cx, truth.cx, 2.0);
+  EXPECT_NEAR(c.cy, truth.cy, 2.0);
+  EXPECT_NEAR(c.dist[0], truth.dist[0], 0.03);
+  // What matters downstream: the calibrated model projects like the truth.
+  double worst = 0.0;
+  for (double x : {-150.0, 0.0, 150.0}) {
+    for (double y : {-110.0, 0.0, 110.0}) {
+      const Eigen::Vector3d p(x, y, 500.0);
+      worst = std::max(worst, (c.project(p) - truth.project(p)).norm());
+    }
+  }
+  EXPECT_LT(worst, 1.0);
+}
+
+TEST(Calibration, TooFewViewsIsAnError) {
+  const CameraModel cam;
+  std::vector<cv::Mat> frames(2, cv::Mat(480, 640, CV_8UC1, cv::Scalar(100)));
+  EXPECT_THROW(calibrate_from_grid(frames, GridTarget{}, DetectorSettings{}), std::runtime_error);
+  frames.push_back(cv::Mat(240, 320, CV_8UC1, cv::Scalar(100)));
+  EXPECT_THROW(calibrate_from_grid(frames, GridTarget{}, DetectorSettings{}), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace wandrec::tracker
