@@ -5,6 +5,7 @@
 
 #include "pipeline/bezier.hpp"
 #include "pipeline/keyframes.hpp"
+#include "pipeline/smoothing.hpp"
 #include "pipeline/velocity.hpp"
 #include "synth.hpp"
 
@@ -34,6 +35,18 @@ TEST(Keyframes, InflectionExactlyOnASampleIsFound) {
   for (InflectionTest t : {InflectionTest::Turn, InflectionTest::VelocityChange}) {
     EXPECT_EQ(find_inflections(s, t, 1e-3), (std::vector<std::size_t>{48, 96, 144, 192}))
         << to_string(t);
+  }
+}
+
+// The same with smoothed (analytic) velocities: two joined degree-12
+// sections whose joint (t = 3.2 s, sample 96) is itself an inflection.
+TEST(Keyframes, InflectionOnASampleAfterSmoothingAndOnAJoint) {
+  Samples s = sine(241);
+  smooth(s, {{0.0, 3.2, 12}, {3.2, 8.0, 12}});
+  const auto infl = find_inflections(s, InflectionTest::Turn, 1e-3);
+  ASSERT_EQ(infl.size(), 4u);
+  for (std::size_t m = 0; m < 4; ++m) {
+    EXPECT_LE(std::abs(static_cast<double>(infl[m]) - 48.0 * (m + 1)), 1.0) << m;
   }
 }
 
