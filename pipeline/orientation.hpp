@@ -10,7 +10,7 @@
 namespace wandrec::pipeline {
 
 Eigen::Quaterniond quaternion_from_euler(const Eigen::Vector3d& rxyz);
-// Inverse of quaternion_from_euler; ry in [-pi/2, pi/2], rx, rz in (-pi, pi].
+// Inverse of quaternion_from_euler; ry in [-pi/2, pi/2], rx, rz in [-pi, pi].
 Eigen::Vector3d euler_from_quaternion(const Eigen::Quaterniond& q);
 
 // Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion and back.
