@@ -62,8 +62,15 @@ wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
                   LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS})
 
 wandrec_hil_optional(GPIO wandrec_gpio)
+if(TARGET wandrecd)
+  list(APPEND GPIO_DEFS WANDREC_HIL_WANDRECD="$<TARGET_FILE:wandrecd>")
+endif()
 wandrec_hil_group(NAME gpio PROBE hil_gpio_probe SOURCES hil_gpio_probe.cpp hil_util.cpp
-                  LIBS ${GPIO_LIBS} DEFINITIONS ${GPIO_DEFS})
+                  LIBS ${GPIO_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${GPIO_DEFS}
+                  WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET wandrecd)
+  add_dependencies(hil_gpio_probe wandrecd)
+endif()
 
 wandrec_hil_optional(LIBCAMERA wandrec_libcamera)
 wandrec_hil_group(NAME libcamera PROBE hil_libcamera_probe SOURCES hil_libcamera_probe.cpp hil_util.cpp
