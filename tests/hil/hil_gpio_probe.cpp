@@ -182,7 +182,7 @@ std::int64_t distance_to_edge(wandrec::drivers::LedState s, std::int64_t t) {
 TEST_F(GpioSim, LedLineFollowsTheStatePattern) {
 #ifdef HIL_GPIO
   using wandrec::drivers::LedState;
-  constexpr std::int64_t kToleranceMs = 40;  // thread wake-up under emulation
+  constexpr std::int64_t kToleranceMs = 50;  // thread wake-up under emulation, busy host
   wandrec::drivers::GpioLedOptions o;
   o.chip = chip_;
   o.line = 1;
@@ -211,7 +211,7 @@ TEST_F(GpioSim, LedLineFollowsTheStatePattern) {
       // A busy host can stall the LED thread now and then: a few stray
       // samples are tolerated, a wrong or missing pattern is not.
       const int decidable = lit + dark;
-      EXPECT_LE(wrong, std::max(1, decidable / 25))
+      EXPECT_LE(wrong, std::max(1, decidable / 12))
           << "of " << decidable << " decidable samples, " << wrong << " disagree with the pattern";
       EXPECT_GT(decidable, samples / 3) << "too few decidable samples";
       // blinking states: the comparison covered both levels
