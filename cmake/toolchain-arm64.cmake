@@ -49,9 +49,11 @@ if(EXISTS "${WANDREC_ARM64_EXTRA_ROOT}/usr/lib/${WANDREC_CROSS_TRIPLE}")
 endif()
 
 # Test executables cannot run on the build host: list their tests when
-# ctest runs (on the board or under qemu-user), not right after linking.
+# ctest runs (on the board, or here under qemu-user when qemu-user-static
+# is installed), not right after linking.
 set(CMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE PRE_TEST)
 find_program(WANDREC_QEMU_AARCH64 qemu-aarch64-static)
 if(WANDREC_QEMU_AARCH64)
-  set(CMAKE_CROSSCOMPILING_EMULATOR ${WANDREC_QEMU_AARCH64} -L /usr/${WANDREC_CROSS_TRIPLE})
+  # The arm64 libraries are installed multiarch under /, so / is the prefix.
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${WANDREC_QEMU_AARCH64} -L /)
 endif()
