@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -381,5 +382,73 @@ TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
   }
   EXPECT_FALSE(fs::exists(dir / "spool"));
   EXPECT_FALSE(fs::exists(dir / "control.sock"));
+}
+
+TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
+  // The rendered frames, slowed down 20x (50 s), so that even a loaded
+  // machine has time to talk to the daemon; SIGTERM ends the test.
+  fs::create_directories(dir / "slow");
+  std::string csv = "t,file\n";
+  for (int i = 0; i < kFrames; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%05d.png", i);
+    csv += std::to_string(20.0 * i / kFps) + "," + (frames / name).string() + "\n";
+  }
+  write_file(dir / "slow/frames.csv", csv);
+  frames = dir / "slow";
+  auto d = daemon(write_config({.pace = "realtime", .events = "t,button,action\n"}), "daemon.log",
+                  false);
+  const fs::path sock = dir / "control.sock";
+  ASSERT_TRUE(wait_until([&] { return fs::exists(sock); }, 30s)) << d->log_text();
+  struct stat st {};
+  ASSERT_EQ(::stat(sock.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0660u);
+  auto cli = [&](const std::string& cmd, const std::string& log) {
+    Child c({(kBin / "tools/wandrec").string(), cmd, "--socket", sock.string()}, dir / log);
+    const auto rc = c.wait(30s);
+    return std::make_pair(rc.value_or(-1), c.log_text());
+  };
+  auto [rc0, out0] = cli("status", "status0.log");
+  EXPECT_EQ(rc0, 0) << out0;
+  EXPECT_NE(out0.find("state: idle"), std::string::npos) << out0;
+  auto [rc1, out1] = cli("start", "start1.log");
+  EXPECT_EQ(rc1, 0) << out1;
+  auto [rc2, out2] = cli("start", "start2.log");
+  EXPECT_EQ(rc2, 1) << out2;
+  EXPECT_NE(out2.find("already recording"), std::string::npos) << out2;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = sessions();
+        if (s.size() != 1) return false;
+        const fs::path j = dir / "spool/sessions" / s[0].value("id", "") / "journal.wjl";
+        return fs::exists(j) && wandrec::daemon::read_journal(j).samples.size() >= 3;
+      },
+      60s))
+      << d->log_text();
+  auto [rc3, out3] = cli("status", "status1.log");
+  EXPECT_NE(out3.find("state: recording"), std::string::npos) << out3;
+  auto [rc4, out4] = cli("stop", "stop.log");
+  EXPECT_EQ(rc4, 0) << out4;
+  auto [rc5, out5] = cli("stop", "stop2.log");
+  EXPECT_EQ(rc5, 1) << out5;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = sessions();
+        return s.size() == 1 && s[0].value("status", "") == "processed";
+      },
+      60s))
+      << d->log_text();
+  auto [rc6, out6] = cli("sessions", "sessions.log");
+  EXPECT_EQ(rc6, 0);
+  const auto s = sessions();
+  EXPECT_NE(out6.find(s[0].at("id").get<std::string>()), std::string::npos) << out6;
+  EXPECT_EQ(s[0].value("end_reason", ""), "control");
+  EXPECT_GE(s[0].value("samples", 0), 3);
+  EXPECT_LE(s[0].value("samples", 0), kFrames);
+  d->signal(SIGTERM);
+  EXPECT_EQ(d->wait(30s), 0) << d->log_text();
+  EXPECT_FALSE(fs::exists(sock));
+  auto [rc7, out7] = cli("status", "status2.log");
+  EXPECT_EQ(rc7, 2) << out7;
 }
 }  // namespace
