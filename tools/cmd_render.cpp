@@ -9,11 +9,11 @@
 #include <sstream>
 #include <string>
 
+#include "pipeline/csv.hpp"
 #include "tools/command.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
 #include "tracker/frame_set.hpp"
-#include "tracker/pose_csv.hpp"
 #include "tracker/renderer.hpp"
 
 namespace wandrec::tools {
@@ -29,7 +29,7 @@ struct RenderCmd {
 };
 
 void run(const RenderCmd& o) {
-  const pipeline::Samples poses = tracker::read_pose_csv(o.trajectory);
+  const pipeline::Samples poses = pipeline::read_samples_csv(o.trajectory);
   const tracker::CameraModel camera = tracker::load_camera_model(o.camera);
   std::unique_ptr<tracker::Renderer> renderer;
   if (!o.grid) {
@@ -68,8 +68,9 @@ const bool registered = register_command("render", [](CLI::App& app) {
       "render", "Render the marker cube (or a calibration grid) along a trajectory to PNG frames");
   auto o = std::make_shared<RenderCmd>();
   sub->add_option("--trajectory", o->trajectory,
-                  "Pose CSV: t,x,y,z,qw,qx,qy,qz or t,x,y,z,rx,ry,rz (s, mm; pose of the cube in "
-                  "the camera frame, or in the world frame when the camera has world_from_camera)")
+                  "Pose CSV (pipeline/csv.hpp): t,x,y,z + qw,qx,qy,qz or rx,ry,rz (Euler, rad); s, "
+                  "mm; pose of the cube in "
+                  "the camera frame, or in the world frame when the camera has world_from_camera")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--cube", o->cube, "Cube model TOML (e.g. config/cube-50mm.toml)");

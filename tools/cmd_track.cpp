@@ -9,10 +9,10 @@
 #include <string>
 
 #include "common/toml_reader.hpp"
+#include "pipeline/csv.hpp"
 #include "tools/command.hpp"
 #include "tracker/cube_tracker.hpp"
 #include "tracker/frame_set.hpp"
-#include "tracker/pose_csv.hpp"
 
 namespace wandrec::tools {
 namespace {
@@ -53,7 +53,7 @@ void run(const TrackCmd& o) {
       ++tags_hist[static_cast<std::size_t>(std::min(p->tags_used, 6))];
     }
   }
-  tracker::write_pose_csv(o.out, out);
+  pipeline::write_samples_csv(o.out, out, {true, false, false});  // t,x,y,z,qw,qx,qy,qz
   const tracker::TrackerStats st = tr.stats();
   std::cout << "track: " << st.frames << " frames, " << st.poses << " poses -> " << o.out << "\n";
   std::cout << "  tags per pose:";

@@ -8,7 +8,6 @@ add_library(wandrec_tracker
   cube_tracker.cpp
   detector_settings.cpp
   frame_set.cpp
-  pose_csv.cpp
   renderer.cpp
   tag_detector.cpp
   tag_family.cpp

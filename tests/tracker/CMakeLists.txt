@@ -1,4 +1,4 @@
 wandrec_add_test(NAME test_tracker
-                 SOURCES test_cube_model.cpp test_camera_model.cpp test_pose_csv.cpp test_renderer.cpp
+                 SOURCES test_cube_model.cpp test_camera_model.cpp test_renderer.cpp
                          test_cube_tracker.cpp test_calibration.cpp test_replay_data.cpp
                  LIBS wandrec_tracker LABELS unit)

@@ -6,10 +6,10 @@
 #include <iostream>
 #include <set>
 
+#include "pipeline/csv.hpp"
 #include "tests/tracker/tracker_fixtures.hpp"
 #include "tracker/cube_tracker.hpp"
 #include "tracker/frame_set.hpp"
-#include "tracker/pose_csv.hpp"
 
 namespace wandrec::tracker {
 namespace {
@@ -18,7 +18,7 @@ const std::string kDir = std::string(WANDREC_SOURCE_DIR) + "/data/replay/crescen
 
 TEST(ReplayData, CrescentFramesMatchGroundTruth) {
   const auto frames = read_frame_set(kDir);
-  const auto truth = read_pose_csv(kDir + "/poses.csv");
+  const auto truth = pipeline::read_samples_csv(kDir + "/poses.csv");
   ASSERT_EQ(frames.size(), truth.size());
   ASSERT_GE(frames.size(), 150u);
   EXPECT_NEAR(truth.back().t - truth.front().t, 5.5, 0.1);
