@@ -12,7 +12,9 @@
 
 namespace wandrec::testing {
 
-Child::Child(const std::vector<std::string>& argv, const std::filesystem::path& log) : log_(log) {
+Child::Child(const std::vector<std::string>& argv, const std::filesystem::path& log,
+             const std::vector<std::string>& env)
+    : log_(log) {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -25,6 +27,7 @@ Child::Child(const std::vector<std::string>& argv, const std::filesystem::path& 
       ::dup2(fd, 2);
       ::close(fd);
     }
+    for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
     ::execv(args[0], args.data());
     ::_exit(127);
   }

@@ -15,7 +15,9 @@ namespace wandrec::testing {
 
 class Child {
  public:
-  Child(const std::vector<std::string>& argv, const std::filesystem::path& log);
+  // `env`: extra NAME=VALUE entries for the child's environment.
+  Child(const std::vector<std::string>& argv, const std::filesystem::path& log,
+        const std::vector<std::string>& env = {});
   ~Child();
   Child(const Child&) = delete;
   Child& operator=(const Child&) = delete;

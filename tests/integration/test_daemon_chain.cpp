@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -450,5 +451,48 @@ TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
   EXPECT_FALSE(fs::exists(sock));
   auto [rc7, out7] = cli("status", "status2.log");
   EXPECT_EQ(rc7, 2) << out7;
+}
+
+TEST_F(DaemonChain, NotifiesSystemdReadyStatusWatchdogStopping) {
+  // A stand-in for systemd's notification socket.
+  const fs::path sock = fs::path("/tmp") / ("wandrec-notify-" + std::to_string(::getpid()));
+  fs::remove(sock);
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::snprintf(a.sun_path, sizeof a.sun_path, "%s", sock.c_str());
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  timeval tv{0, 200000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  const auto config = write_config({.pace = "realtime"});
+  Child d({(kBin / "daemon/wandrecd").string(), "-c", config.string(), "--once"},
+          dir / "daemon.log", {"NOTIFY_SOCKET=" + sock.string(), "WATCHDOG_USEC=400000"});
+  std::vector<std::string> messages;
+  const auto deadline = std::chrono::steady_clock::now() + 90s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    char buf[4096];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n > 0) messages.emplace_back(buf, static_cast<std::size_t>(n));
+    if (!messages.empty() && messages.back() == "STOPPING=1") break;
+  }
+  ::close(fd);
+  fs::remove(sock);
+  ASSERT_EQ(d.wait(30s), 0) << d.log_text();
+  auto count = [&](const std::string& prefix) {
+    return std::count_if(messages.begin(), messages.end(),
+                         [&](const std::string& m) { return m.rfind(prefix, 0) == 0; });
+  };
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(count("READY=1"), 1);
+  EXPECT_EQ(messages.back(), "STOPPING=1");
+  EXPECT_GE(count("STATUS=idle"), 1);
+  EXPECT_GE(count("STATUS=recording session "), 1);
+  // The take lasts 2 s and the daemon runs longer: pings every 200 ms.
+  EXPECT_GE(count("WATCHDOG=1"), 5);
+  const auto ready = std::find(messages.begin(), messages.end(), "READY=1");
+  const auto rec = std::find_if(messages.begin(), messages.end(), [](const std::string& m) {
+    return m.rfind("STATUS=recording", 0) == 0;
+  });
+  EXPECT_LT(ready - messages.begin(), rec - messages.begin()) << "READY before recording";
 }
 }  // namespace
