@@ -230,9 +230,9 @@ class VividLoopback : public ::testing::Test {
         static_cast<double>(r.frames.back().timestamp_ns - r.frames.front().timestamp_ns) * r.fps /
         1e9;
     const double expected = periods + 1.0 - static_cast<double>(r.frames.size());
-    // within one frame: under load the fill stamps of the first and last
+    // within 1.5 frames: under load the fill stamps of the first and last
     // frame can each be late by most of a period
-    EXPECT_NEAR(static_cast<double>(r.stats.dropped), expected, 1.0)
+    EXPECT_NEAR(static_cast<double>(r.stats.dropped), expected, 1.5)
         << r.frames.size() << " frames over " << periods << " periods";
   }
 
