@@ -110,7 +110,8 @@ class DaemonChain : public ::testing::Test {
   fs::path write_config(const Options& o, const std::string& name = "wandrec.toml") {
     write_file(dir / "events.csv", o.events);
     std::string t;
-    t += "[daemon]\nspool_dir = \"spool\"\ncontrol_socket = \"control.sock\"\nlog_level = "
+    t += "[daemon]\nspool_dir = \"spool\"\ncontrol_socket = \"" + sock_path.string() +
+         "\"\nlog_level = "
          "\"debug\"\n";
     t += "[camera]\nsource = \"replay\"\n[camera.replay]\ndir = \"" + frames.string() +
          "\"\npace = \"" + o.pace + "\"\n";
@@ -194,6 +195,8 @@ class DaemonChain : public ::testing::Test {
 
   fs::path frames;
   fs::path dir;
+  // Short, because a Unix socket path is limited to 107 bytes.
+  fs::path sock_path = fs::path("/tmp") / ("wandrec-it-" + std::to_string(::getpid()) + ".sock");
 };
 
 // Frames recorded between the two record presses (0.2 s and 2.2 s).
@@ -366,7 +369,7 @@ TEST_F(DaemonChain, MalformedConfigIsRejectedAndNothingIsTouched) {
     }
   }
   EXPECT_FALSE(fs::exists(dir / "spool"));
-  EXPECT_FALSE(fs::exists(dir / "control.sock"));
+  EXPECT_FALSE(fs::exists(sock_path));
 }
 
 TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
@@ -382,7 +385,7 @@ TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
         << c.log_text();
   }
   EXPECT_FALSE(fs::exists(dir / "spool"));
-  EXPECT_FALSE(fs::exists(dir / "control.sock"));
+  EXPECT_FALSE(fs::exists(sock_path));
 }
 
 TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
@@ -399,7 +402,7 @@ TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
   frames = dir / "slow";
   auto d = daemon(write_config({.pace = "realtime", .events = "t,button,action\n"}), "daemon.log",
                   false);
-  const fs::path sock = dir / "control.sock";
+  const fs::path sock = sock_path;
   ASSERT_TRUE(wait_until([&] { return fs::exists(sock); }, 30s)) << d->log_text();
   struct stat st {};
   ASSERT_EQ(::stat(sock.c_str(), &st), 0);
