@@ -1,6 +1,7 @@
 #include "pipeline/bezier.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace wandrec::pipeline {
@@ -39,6 +40,9 @@ CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
 CurvePoint evaluate(std::span<const Keyframe> keyframes, double t) {
   if (keyframes.empty()) {
     throw std::invalid_argument("evaluate: no keyframes");
+  }
+  if (std::isnan(t)) {
+    throw std::invalid_argument("evaluate: time is NaN");
   }
   if (t <= keyframes.front().s.t || keyframes.size() == 1) {
     const Sample& s = keyframes.front().s;

@@ -4,3 +4,9 @@
 add_library(wandrec_net protocol.cpp outbox.cpp uploader.cpp file_store.cpp receiver.cpp)
 target_link_libraries(wandrec_net PUBLIC wandrec_common wandrec_asio spdlog::spdlog
                                   PRIVATE OpenSSL::Crypto)
+# GCC 12 at -O2 reports a false -Wmismatched-new-delete inside Asio's
+# coroutine frame (awaitable_frame_base::operator delete); the allocation and
+# deallocation are Asio's own matching pair.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(receiver.cpp uploader.cpp PROPERTIES COMPILE_OPTIONS -Wno-mismatched-new-delete)
+endif()

@@ -48,6 +48,7 @@ TEST(Bezier, PassesThroughKeyframesWithTheirVelocity) {
   // Clamped outside the keyframe span.
   EXPECT_LT((evaluate(k, -1.0).p - k[0].s.p).norm(), 1e-12);
   EXPECT_LT((evaluate(k, 9.0).p - k[2].s.p).norm(), 1e-12);
+  EXPECT_THROW(evaluate(k, std::nan("")), std::invalid_argument);
 }
 
 TEST(Bezier, OrientationIsSlerp) {
