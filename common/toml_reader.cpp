@@ -70,7 +70,9 @@ void TomlReader::fail_at(const toml::node& node, std::string_view key,
   throw ConfigError(where(node.source()) + ": " + full_key(key) + ": " + message);
 }
 
-bool TomlReader::has(std::string_view key) const { return table_->contains(key); }
+bool TomlReader::has(std::string_view key) const {
+  return table_->contains(key);
+}
 
 const toml::node* TomlReader::find(std::string_view key) {
   const toml::node* n = table_->get(key);

@@ -12,6 +12,8 @@
 //   double rd = r.get("rd", 50.0);                 // default when absent
 //   if (auto cam = r.table("camera")) { ...; cam->finish(); }
 //   r.finish();                                     // unknown keys -> error
+#include <toml++/toml.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -19,7 +21,6 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <toml++/toml.h>
 
 namespace wandrec {
 

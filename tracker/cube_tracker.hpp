@@ -5,8 +5,8 @@
 // A single-tag view whose two IPPE solutions explain the corners about
 // equally well (flip ambiguity) is resolved by the previous pose; without
 // one, two solutions less than 20 degrees apart (a nearly frontal tag) give
-// their mean, and solutions further apart give no pose (it could be a flip). Frames without an accepted pose yield no
-// sample; the run of such frames is recorded as a gap.
+// their mean, and solutions further apart give no pose (it could be a flip). Frames without an
+// accepted pose yield no sample; the run of such frames is recorded as a gap.
 //
 // Output: Sample.p = cube centre [mm], Sample.q = orientation of the cube
 // frame, both in the camera frame (x right, y down, z forward) or, when the

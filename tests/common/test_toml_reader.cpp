@@ -43,8 +43,7 @@ TEST(TomlReader, UnknownKeyNamesFileLineAndFullKey) {
 TEST(TomlReader, WrongTypeNamesThePlace) {
   auto t = parse_toml_text("\nrd = 'fast'\n", "w.toml");
   TomlReader r(t, "w.toml");
-  EXPECT_EQ(error_of([&] { r.get("rd", 1.0); }),
-            "w.toml:2:6: rd: expected a number, got a string");
+  EXPECT_EQ(error_of([&] { r.get("rd", 1.0); }), "w.toml:2:6: rd: expected a number, got a string");
 }
 
 TEST(TomlReader, SyntaxErrorHasLineAndColumn) {
