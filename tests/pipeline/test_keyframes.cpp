@@ -65,13 +65,13 @@ TEST(Keyframes, StraightStretchBetweenOppositeTurnsGivesOneKeyframeInTheMiddle) 
   double t = 0;
   for (int i = 0; i <= 20; ++i, t += 0.1) {
     const double a = -pi / 2 + (pi / 2) * i / 20.0;
-    s.push_back({t, {50 * std::cos(a), 50 + 50 * std::sin(a), 0}, {}, {}});
+    s.push_back({t, {50 * std::cos(a), 50 + 50 * std::sin(a), 0}});
   }
-  for (int i = 1; i <= 20; ++i, t += 0.1) s.push_back({t, {50, 50 + 2.0 * i, 0}, {}, {}});
+  for (int i = 1; i <= 20; ++i, t += 0.1) s.push_back({t, {50, 50 + 2.0 * i, 0}});
   const Eigen::Vector3d c(100, 90, 0);
   for (int i = 1; i <= 20; ++i, t += 0.1) {
     const double a = pi - (pi / 2) * i / 20.0;
-    s.push_back({t, c + Eigen::Vector3d(50 * std::cos(a), 50 * std::sin(a), 0), {}, {}});
+    s.push_back({t, c + Eigen::Vector3d(50 * std::cos(a), 50 * std::sin(a), 0)});
   }
   compute_velocities(s);
   const auto infl = find_inflections(s, InflectionTest::Turn, 1e-3);
@@ -86,7 +86,7 @@ TEST(Keyframes, AngleRuleOnACircle) {
   Samples s(n);
   for (int i = 0; i < n; ++i) {
     const double a = 1.5 * 2 * pi * i / (n - 1);
-    s[static_cast<std::size_t>(i)] = {0.01 * i, {100 * std::cos(a), 100 * std::sin(a), 0}, {}, {}};
+    s[static_cast<std::size_t>(i)] = {0.01 * i, {100 * std::cos(a), 100 * std::sin(a), 0}};
   }
   compute_velocities(s);
   for (double rk : {90.0, 45.0, 100.0}) {

@@ -233,8 +233,8 @@ TEST(Smoothing, AutoSectionsCoverTheRecordingAndMergeSparseParts) {
   for (std::size_t i = 0; i + 1 < secs.size(); ++i) EXPECT_EQ(secs[i].end, secs[i + 1].start);
   // A recording with a gap: the empty piece is merged.
   Samples g;
-  for (int i = 0; i < 100; ++i) g.push_back({0.01 * i, {double(i), 0, 0}, {}, {}});
-  for (int i = 0; i < 100; ++i) g.push_back({2.5 + 0.01 * i, {double(i), 0, 0}, {}, {}});
+  for (int i = 0; i < 100; ++i) g.push_back({0.01 * i, {double(i), 0, 0}});
+  for (int i = 0; i < 100; ++i) g.push_back({2.5 + 0.01 * i, {double(i), 0, 0}});
   const auto gs = auto_sections(g, 1.0, 5);
   for (const Section& x : gs) EXPECT_TRUE(x.end > x.start);
   Samples gg = g;
