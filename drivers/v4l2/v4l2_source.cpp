@@ -383,7 +383,12 @@ std::string V4l2FrameSource::stream(const std::shared_ptr<Device>& dev) {
     const std::int64_t now = monotonic_ns();
     last_frame = now;
     if (b.index >= dev->buffers.size()) return dev->path + ": driver returned a bad buffer index";
-    if (have_seq && b.sequence > last_seq + 1) dropped_ += b.sequence - last_seq - 1;
+    // Frames the driver skipped: counted, and left as a gap in Frame::sequence
+    // (which, unlike the device's counter, keeps counting across reopens).
+    if (have_seq && b.sequence > last_seq + 1) {
+      dropped_ += b.sequence - last_seq - 1;
+      next_sequence_ += b.sequence - last_seq - 1;
+    }
     have_seq = true;
     last_seq = b.sequence;
     const auto& buf = dev->buffers[b.index];

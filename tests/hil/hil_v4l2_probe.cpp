@@ -214,9 +214,12 @@ class VividLoopback : public ::testing::Test {
       EXPECT_LE(f.timestamp_ns, r.t_end) << "frame " << i << " stamped in the future";
       if (i > 0) {
         EXPECT_GT(f.timestamp_ns, r.frames[i - 1].timestamp_ns) << "frame " << i;
-        EXPECT_EQ(f.sequence, r.frames[i - 1].sequence + 1) << "frame " << i;
+        EXPECT_GT(f.sequence, r.frames[i - 1].sequence) << "frame " << i;
       }
     }
+    // Every frame the driver skipped is a gap in Frame::sequence (frame.hpp).
+    const std::uint64_t span = r.frames.back().sequence - r.frames.front().sequence + 1;
+    EXPECT_EQ(span - r.frames.size(), r.stats.dropped);
   }
 
   // vivid numbers its frames by wall-clock ticks of the frame period and
