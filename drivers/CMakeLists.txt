@@ -4,6 +4,7 @@
 # wandrec_libcamera, wandrec_gpio, wandrec_serial), the one place its
 # hardware API is used.
 add_library(wandrec_drivers
+  clock.cpp
   frame.cpp
 )
 target_link_libraries(wandrec_drivers PUBLIC Threads::Threads)

@@ -12,17 +12,11 @@
 #include <gpiod.hpp>
 #include <stdexcept>
 
+#include "drivers/clock.hpp"
 #include "drivers/gpio/debounce.hpp"
 #include "drivers/gpio/gpio_lines.hpp"
 
 namespace wandrec::drivers {
-namespace {
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-}  // namespace
 
 struct GpioEventSource::Line {
   GpioButtonOptions options;

@@ -12,16 +12,9 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "drivers/clock.hpp"
+
 namespace wandrec::drivers {
-namespace {
-
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-}  // namespace
 
 void SerialOptions::validate() const {
   if (port.empty()) throw std::invalid_argument("serial.port: must not be empty");

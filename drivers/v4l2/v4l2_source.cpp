@@ -16,16 +16,11 @@
 #include <cstring>
 #include <vector>
 
+#include "drivers/clock.hpp"
 #include "drivers/v4l2/pixel_convert.hpp"
 
 namespace wandrec::drivers {
 namespace {
-
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 int xioctl(int fd, unsigned long request, void* arg) {
   int r;
