@@ -2,7 +2,6 @@
 
 #include <poll.h>
 #include <spdlog/spdlog.h>
-#include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -29,13 +28,10 @@ GpioEventSource::GpioEventSource(std::vector<GpioButtonOptions> buttons)
     : options_(std::move(buttons)) {
   if (options_.empty()) throw std::invalid_argument("buttons.gpio: no buttons configured");
   for (const auto& b : options_) b.validate();
-  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
 }
 
 GpioEventSource::~GpioEventSource() {
   stop();
-  ::close(wake_fd_);
 }
 
 std::string GpioEventSource::describe() const {
@@ -78,11 +74,9 @@ void GpioEventSource::start(EventSink& sink) {
 void GpioEventSource::stop() {
   if (thread_.joinable()) {
     stopping_ = true;
-    const std::uint64_t one = 1;
-    [[maybe_unused]] auto n = ::write(wake_fd_, &one, sizeof one);
+    wake_.signal();
     thread_.join();
-    std::uint64_t drain = 0;
-    [[maybe_unused]] auto m = ::read(wake_fd_, &drain, sizeof drain);
+    wake_.drain();
   }
   for (auto& l : lines_) {
     try {
@@ -98,7 +92,7 @@ void GpioEventSource::stop() {
 void GpioEventSource::run() {
   std::vector<pollfd> fds;
   for (const auto& l : lines_) fds.push_back({l->fd, POLLIN, 0});
-  fds.push_back({wake_fd_, POLLIN, 0});
+  fds.push_back({wake_.fd(), POLLIN, 0});
   auto report = [this](const Line& l, const Debouncer::Transition& t) {
     (t.level ? presses_ : releases_)++;
     sink_->push_event(ButtonEvent{t.timestamp_ns, l.options.button,

@@ -17,6 +17,7 @@
 
 #include "drivers/event_source.hpp"
 #include "drivers/gpio/gpio_options.hpp"
+#include "drivers/wake_fd.hpp"
 
 namespace wandrec::drivers {
 
@@ -47,7 +48,7 @@ class GpioEventSource final : public EventSource {
   std::vector<std::unique_ptr<Line>> lines_;
   EventSink* sink_ = nullptr;
   std::thread thread_;
-  int wake_fd_ = -1;
+  WakeFd wake_;  // stop() wakes the thread's poll
   std::atomic<bool> stopping_{false};
   std::atomic<std::uint64_t> edges_{0}, presses_{0}, releases_{0};
 };

@@ -2,7 +2,6 @@
 
 #include <poll.h>
 #include <spdlog/spdlog.h>
-#include <sys/eventfd.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -29,14 +28,11 @@ void SerialOptions::validate() const {
 WandLinkEventSource::WandLinkEventSource(std::unique_ptr<LinkPort> port, SerialOptions options)
     : port_(std::move(port)), options_(std::move(options)) {
   options_.validate();
-  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
 }
 
 WandLinkEventSource::~WandLinkEventSource() {
   stop();
   port_->close();
-  ::close(wake_fd_);
 }
 
 std::string WandLinkEventSource::describe() const {
@@ -58,11 +54,9 @@ void WandLinkEventSource::start(EventSink& sink) {
 void WandLinkEventSource::stop() {
   if (!thread_.joinable()) return;
   stopping_ = true;
-  const std::uint64_t one = 1;
-  [[maybe_unused]] auto n = ::write(wake_fd_, &one, sizeof one);
+  wake_.signal();
   thread_.join();
-  std::uint64_t drain = 0;
-  [[maybe_unused]] auto m = ::read(wake_fd_, &drain, sizeof drain);
+  wake_.drain();
   sink_ = nullptr;
 }
 
@@ -72,7 +66,7 @@ void WandLinkEventSource::set_error(std::string message) {
 }
 
 bool WandLinkEventSource::wait_or_stop(int ms) {
-  pollfd p{wake_fd_, POLLIN, 0};
+  pollfd p{wake_.fd(), POLLIN, 0};
   ::poll(&p, 1, ms);
   return !stopping_;
 }
@@ -129,7 +123,7 @@ void WandLinkEventSource::pump(int fd) {
   while (!stopping_) {
     const std::int64_t now = monotonic_ns();
     const std::int64_t left = silent ? 1'000'000'000 : last_valid + silence_ns - now;
-    std::array<pollfd, 2> p{{{fd, POLLIN, 0}, {wake_fd_, POLLIN, 0}}};
+    std::array<pollfd, 2> p{{{fd, POLLIN, 0}, {wake_.fd(), POLLIN, 0}}};
     const int timeout_ms =
         static_cast<int>(std::clamp<std::int64_t>(left / 1'000'000 + 1, 1, 1000));
     const int r = ::poll(p.data(), p.size(), timeout_ms);

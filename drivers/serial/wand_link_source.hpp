@@ -26,6 +26,7 @@
 #include "drivers/event_source.hpp"
 #include "drivers/serial/link_port.hpp"
 #include "drivers/serial/wand_link.hpp"
+#include "drivers/wake_fd.hpp"
 
 namespace wandrec {
 class TomlReader;
@@ -88,7 +89,7 @@ class WandLinkEventSource final : public EventSource {
   SerialOptions options_;
   EventSink* sink_ = nullptr;
   std::thread thread_;
-  int wake_fd_ = -1;  // eventfd: stop() wakes the reader's poll
+  WakeFd wake_;  // stop() wakes the thread's poll
   std::atomic<bool> stopping_{false};
   WandLinkParser parser_;       // reader thread only
   std::set<std::string> held_;  // buttons pressed and not released (reader thread)

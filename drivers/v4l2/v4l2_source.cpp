@@ -4,7 +4,6 @@
 #include <linux/videodev2.h>
 #include <poll.h>
 #include <spdlog/spdlog.h>
-#include <sys/eventfd.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -236,13 +235,10 @@ std::shared_ptr<V4l2FrameSource::Device> open_device(const V4l2Options& o) {
 
 V4l2FrameSource::V4l2FrameSource(V4l2Options options) : options_(std::move(options)) {
   options_.validate();
-  wake_fd_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
 }
 
 V4l2FrameSource::~V4l2FrameSource() {
   stop();
-  ::close(wake_fd_);
 }
 
 V4l2Negotiated V4l2FrameSource::probe(const V4l2Options& options) {
@@ -267,11 +263,9 @@ void V4l2FrameSource::start(FrameSink& sink) {
 void V4l2FrameSource::stop() {
   if (!thread_.joinable()) return;
   stopping_ = true;
-  const std::uint64_t one = 1;
-  [[maybe_unused]] auto n = ::write(wake_fd_, &one, sizeof one);
+  wake_.signal();
   thread_.join();
-  std::uint64_t drain = 0;
-  [[maybe_unused]] auto m = ::read(wake_fd_, &drain, sizeof drain);
+  wake_.drain();
   sink_ = nullptr;
 }
 
@@ -290,7 +284,7 @@ std::string V4l2FrameSource::describe() const {
 }
 
 bool V4l2FrameSource::wait_or_stop(int ms) {
-  pollfd p{wake_fd_, POLLIN, 0};
+  pollfd p{wake_.fd(), POLLIN, 0};
   ::poll(&p, 1, ms);
   return !stopping_;
 }
@@ -351,7 +345,7 @@ std::string V4l2FrameSource::stream(const std::shared_ptr<Device>& dev) {
   };
 
   while (!stopping_) {
-    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {wake_fd_, POLLIN, 0}}};
+    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {wake_.fd(), POLLIN, 0}}};
     const int r = ::poll(p.data(), p.size(), 500);
     if (r < 0 && errno != EINTR) return dev->path + ": poll: " + std::strerror(errno);
     if (stopping_) return "stopped";

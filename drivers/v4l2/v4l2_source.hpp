@@ -31,6 +31,7 @@
 
 #include "drivers/frame.hpp"
 #include "drivers/v4l2/v4l2_options.hpp"
+#include "drivers/wake_fd.hpp"
 
 namespace wandrec::drivers {
 
@@ -74,7 +75,7 @@ class V4l2FrameSource final : public FrameSource {
   FrameSink* sink_ = nullptr;
   std::shared_ptr<Device> first_;  // opened by start(), streamed by run()
   std::thread thread_;
-  int wake_fd_ = -1;
+  WakeFd wake_;  // stop() wakes the thread's poll
   std::atomic<bool> stopping_{false};
   mutable std::mutex mutex_;  // guards negotiated_
   std::optional<V4l2Negotiated> negotiated_;
