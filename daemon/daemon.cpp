@@ -406,14 +406,16 @@ struct Daemon::Impl {
   int run() {
     recover();
     if (uploader) uploader->start();
-    control->start();
     signals.async_wait([this](const std::error_code& ec, int sig) {
       if (ec) return;
       spdlog::info("signal {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
       shutdown();
     });
-    sources.frames->start(*tracking);
     sources.events->start(event_poster);
+    sources.frames->start(*tracking);
+    // Ready only now: a control request is answered, and READY=1 sent, once
+    // buttons and camera are live (a press before this would be lost).
+    control->start();
     spdlog::info("wandrecd ready: camera {}, buttons {}, control socket {}",
                  sources.frames->describe(), sources.events->describe(),
                  config.control_socket.string());

@@ -64,6 +64,7 @@ wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
 wandrec_hil_optional(GPIO wandrec_gpio)
 if(TARGET wandrecd)
   list(APPEND GPIO_DEFS WANDREC_HIL_WANDRECD="$<TARGET_FILE:wandrecd>")
+  list(APPEND GPIO_LIBS wandrec_daemon)  # control_request: is wandrecd ready?
 endif()
 wandrec_hil_group(NAME gpio PROBE hil_gpio_probe SOURCES hil_gpio_probe.cpp hil_util.cpp
                   LIBS ${GPIO_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${GPIO_DEFS}

@@ -20,6 +20,9 @@
 extern char** environ;
 
 #include "tests/hil/hil_util.hpp"
+#ifdef WANDREC_HIL_WANDRECD
+#include "daemon/control_client.hpp"
+#endif
 
 #if defined(HIL_HAVE_WANDREC_GPIO) && defined(WANDREC_HAVE_GPIOD)
 #include "drivers/gpio/gpio_buttons.hpp"
@@ -237,10 +240,6 @@ TEST_F(GpioSim, RecordLineStartsAndStopsATakeInWandrecd) {
 #ifndef WANDREC_HIL_WANDRECD
   GTEST_SKIP() << "wandrecd is not part of this build";
 #else
-  if (!wandrec::hil::env("WANDREC_HIL_WANDRECD_CHECK"))
-    GTEST_SKIP() << "off by default: in the guest wandrecd started the take of a record press "
-                    "only 13-45 s later, just before SIGTERM, as if its io loop were blocked "
-                    "(reported; WANDREC_HIL_WANDRECD_CHECK=1 runs this check)";
   const auto camera = wandrec::hil::env("WANDREC_HIL_VIVID_CAPTURE");
   if (!camera) GTEST_SKIP() << "no vivid camera in this guest";
   namespace fs = std::filesystem;
@@ -301,10 +300,25 @@ TEST_F(GpioSim, RecordLineStartsAndStopsATakeInWandrecd) {
     }
     return true;
   };
-  const bool up =
-      wandrec::hil::wait_until([&] { return fs::exists(work / "control.sock") || exited(); }, 60s);
+  // Ready = the control socket answers: wandrecd serves it only once its
+  // buttons and camera are live (the socket file itself exists earlier).
+  nlohmann::json ready_reply;
+  const bool up = wandrec::hil::wait_until(
+      [&] {
+        if (exited()) return true;
+        try {
+          ready_reply =
+              wandrec::daemon::control_request(work / "control.sock", {{"cmd", "status"}}, 1s);
+          return true;
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      60s);
   const bool running = up && !exited();
+  EXPECT_TRUE(running) << "wandrecd did not come up (see wandrecd.log)";
   if (running) {
+    EXPECT_EQ(ready_reply.value("state", ""), "idle") << ready_reply.dump();
     EXPECT_EQ(session_status(), "") << "a take exists before any press";
     click();
     const std::int64_t t_press = now_ns();

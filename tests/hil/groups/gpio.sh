@@ -15,8 +15,8 @@ echo 1 > $C/live || { echo "gpio-sim chip did not go live"; exit 1; }
 CHIP=$(cat $C/bank0/chip_name)
 export WANDREC_HIL_GPIO_CHIP=$CHIP WANDREC_HIL_GPIO_SYSFS=/sys/devices/platform/$(cat $C/dev_name)/$CHIP
 echo "gpio-sim: $CHIP at $WANDREC_HIL_GPIO_SYSFS"
-# a camera for the wandrecd check (opt-in): vivid's webcam input
-[ -n "$WANDREC_HIL_WANDRECD_CHECK" ] && modprobe vivid n_devs=1 node_types=0x1 num_inputs=1 input_types=0x0
+# a camera for the wandrecd check: vivid's webcam input
+modprobe vivid n_devs=1 node_types=0x1 num_inputs=1 input_types=0x0
 for d in /sys/class/video4linux/video*; do
   [ -e "$d" ] || continue
   case $(cat "$d/name") in *vid-cap) export WANDREC_HIL_VIVID_CAPTURE=/dev/${d##*/} ;; esac
