@@ -282,6 +282,15 @@ void LibcameraFrameSource::start(FrameSink& sink) {
     fail("camera offers " + got + " instead of " + options_.pixel_format +
          "; choose one of the pixel_format values in docs/config-drivers.md");
   }
+  if (sc.size !=
+      lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height))) {
+    // The camera model is calibrated for one size: refuse another one here
+    // rather than have the tracker reject every frame.
+    fail("asked " + std::to_string(options_.width) + "x" + std::to_string(options_.height) +
+         ", the camera offers " + sc.size.toString() +
+         " instead: set camera.libcamera.width/height to a size it delivers (with a camera model "
+         "calibrated for it)");
+  }
   if (status == lc::CameraConfiguration::Adjusted) {
     spdlog::warn("libcamera: {}: asked {} {}x{}, adjusted to {}", id, options_.pixel_format,
                  options_.width, options_.height, sc.toString());

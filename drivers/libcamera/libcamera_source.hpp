@@ -12,7 +12,9 @@
 //
 // Threads: start() configures on the caller's thread and throws
 // std::runtime_error naming camera and cause (no camera, format refused,
-// allocation failed). The sink is called on libcamera's completion thread.
+// a size other than the one asked — the camera model is calibrated for
+// one size —, allocation failed). Other adjustments (buffer count, stride)
+// are logged. The sink is called on libcamera's completion thread.
 // stop() stops the camera; after it returns no callback runs. Frames still
 // held keep the camera's buffers alive until released.
 #include <memory>

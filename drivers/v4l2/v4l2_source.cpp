@@ -163,9 +163,16 @@ std::shared_ptr<V4l2FrameSource::Device> open_device(const V4l2Options& o) {
   dev->neg.height = static_cast<int>(fmt.fmt.pix.height);
   dev->neg.bytesperline = static_cast<int>(fmt.fmt.pix.bytesperline);
   dev->neg.sizeimage = fmt.fmt.pix.sizeimage;
+  // The camera model is calibrated for one size: another one is an error
+  // here, not a tracker that rejects every frame later.
   if (dev->neg.width != o.width || dev->neg.height != o.height) {
-    spdlog::warn("v4l2: {}: asked {}x{}, driver gave {}x{}", path, o.width, o.height,
-                 dev->neg.width, dev->neg.height);
+    fail(path,
+         "asked " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+             ", the driver offers " + std::to_string(dev->neg.width) + "x" +
+             std::to_string(dev->neg.height) +
+             " instead: set camera.v4l2.width/height to a size the camera delivers (with a "
+             "camera model calibrated for it)",
+         0);
   }
   if (dev->neg.bytesperline == 0) {  // some drivers leave it 0 for packed formats
     dev->neg.bytesperline = dev->neg.width * (o.format == PixelFormat::Yuyv ? 2 : 1);

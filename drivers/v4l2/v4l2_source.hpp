@@ -15,7 +15,8 @@
 // failing ioctl or a stall of stall_ms is logged, counted in
 // SourceStats::errors, and the device is reopened with exponential backoff
 // until stop(). Only start() throws: when the options are invalid or the
-// first open/negotiation fails (V4l2Error, naming device and cause).
+// first open/negotiation fails (V4l2Error, naming device and cause; a
+// driver that offers another size than the one asked is such a failure).
 //
 // Threads: start() negotiates on the caller's thread, then one capture
 // thread runs the poll loop and calls the sink. stats(), negotiated() and

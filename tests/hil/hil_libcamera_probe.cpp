@@ -153,6 +153,36 @@ TEST_P(LibcameraVimc, FramesHaveTheConfiguredSizeFormatAndIncreasingTimestamps) 
 #endif
 }
 
+// vimc scales by 3, so libcamera adjusts 640x480 to 636x480: start()
+// refuses the adjusted size (the camera model is calibrated for one size)
+// and names it.
+TEST_P(LibcameraVimc, AdjustedSizeIsRefusedAtStart) {
+#ifdef HIL_LIBCAMERA
+  wandrec::drivers::LibcameraOptions o;
+  o.index = 0;
+  o.width = 640;
+  o.height = 480;
+  o.pixel_format = GetParam();
+  wandrec::drivers::LibcameraFrameSource src(o);
+  Collect sink;
+  try {
+    src.start(sink);
+    src.stop();
+    ADD_FAILURE() << "start() accepted 640x480 on vimc: " << src.describe();
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("asked 640x480, the camera offers 636x480 instead"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(sink.wait_for(1, 200ms)) << "frames came from a refused configuration";
+  // the camera was released: a size vimc takes as it is starts afterwards
+  o.width = 648;
+  wandrec::drivers::LibcameraFrameSource again(o);
+  EXPECT_NO_THROW(again.start(sink));
+  EXPECT_TRUE(sink.wait_for(1, 60s));
+  again.stop();
+#endif
+}
+
 INSTANTIATE_TEST_SUITE_P(Formats, LibcameraVimc, ::testing::Values("BGR888", "RGB888"));
 
 }  // namespace

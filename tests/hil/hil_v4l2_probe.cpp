@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <set>
 #include <thread>
@@ -208,10 +209,14 @@ class VividLoopback : public ::testing::Test {
 
   static void expect_clock(const Run& r) {
     ASSERT_FALSE(r.frames.empty());
+    const auto slack = static_cast<std::int64_t>(r.fps > 0 ? 1.5e9 / r.fps : 5e7);
     for (std::size_t i = 0; i < r.frames.size(); ++i) {
       const auto& f = r.frames[i];
       EXPECT_GE(f.timestamp_ns, r.t_start - 1'000'000'000) << "frame " << i << " stamped too early";
-      EXPECT_LE(f.timestamp_ns, r.t_end) << "frame " << i << " stamped in the future";
+      // vivid computes a stamp from its frame count and period, not from
+      // when it filled the buffer: ahead of the clock by up to a period
+      // when its thread runs late under emulation
+      EXPECT_LE(f.timestamp_ns, r.t_end + slack) << "frame " << i << " stamped in the future";
       if (i > 0) {
         EXPECT_GT(f.timestamp_ns, r.frames[i - 1].timestamp_ns) << "frame " << i;
         EXPECT_GT(f.sequence, r.frames[i - 1].sequence) << "frame " << i;
@@ -241,6 +246,48 @@ class VividLoopback : public ::testing::Test {
 
   std::string capture_, output_;
 };
+
+// A size the driver will not deliver is refused at start, naming what it
+// offers: the camera model is calibrated for one size.
+TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  // the first of these sizes the driver itself says it would change (with
+  // ccs_cap_mode=0, vivid.sh, it gives only its source size)
+  std::optional<std::pair<int, int>> asked, offered;
+  for (auto [w, h] : {std::pair{640, 480}, std::pair{1281, 721}, std::pair{8192, 8192}}) {
+    const auto got = wandrec::hil::try_capture_size(capture_, V4L2_PIX_FMT_GREY, w, h);
+    if (got != std::pair{w, h}) {
+      asked = std::pair{w, h};
+      offered = got;
+      break;
+    }
+  }
+  ASSERT_TRUE(asked) << "vivid takes every size tried as it is";
+  const auto size = [](std::pair<int, int> s) {
+    return std::to_string(s.first) + "x" + std::to_string(s.second);
+  };
+  wandrec::drivers::V4l2Options o;
+  o.device = capture_;
+  o.format = wandrec::drivers::PixelFormat::Gray8;
+  o.width = asked->first;
+  o.height = asked->second;
+  wandrec::drivers::V4l2FrameSource src(o);
+  CollectSink sink;
+  try {
+    src.start(sink);
+    src.stop();
+    ADD_FAILURE() << "start() accepted " << size(*asked) << ": " << src.describe();
+  } catch (const wandrec::drivers::V4l2Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(capture_), std::string::npos) << m;
+    EXPECT_NE(m.find("asked " + size(*asked) + ", the driver offers " + size(*offered)),
+              std::string::npos)
+        << m;
+    EXPECT_NE(m.find("camera.v4l2.width/height"), std::string::npos) << m;
+  }
+  EXPECT_EQ(sink.take().size(), 0u);
+#endif
+}
 
 TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
 #ifdef HIL_HAVE_WANDREC_V4L2

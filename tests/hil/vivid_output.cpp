@@ -143,4 +143,22 @@ void set_control_by_name(const std::string& device, const std::string& name, int
   if (r < 0) fail(device + ": setting '" + name + "'");
 }
 
+std::pair<int, int> try_capture_size(const std::string& device, std::uint32_t fourcc, int width,
+                                     int height) {
+  const int fd = ::open(device.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) fail("open " + device);
+  v4l2_format f{};
+  f.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  f.fmt.pix.width = static_cast<std::uint32_t>(width);
+  f.fmt.pix.height = static_cast<std::uint32_t>(height);
+  f.fmt.pix.pixelformat = fourcc;
+  f.fmt.pix.field = V4L2_FIELD_NONE;
+  const int r = xioctl(fd, VIDIOC_TRY_FMT, &f);
+  const int e = errno;
+  ::close(fd);
+  errno = e;
+  if (r < 0) fail(device + ": VIDIOC_TRY_FMT");
+  return {static_cast<int>(f.fmt.pix.width), static_cast<int>(f.fmt.pix.height)};
+}
+
 }  // namespace wandrec::hil

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace wandrec::hil {
@@ -53,5 +54,10 @@ class VividOutput {
 // Sets a control of a V4L2 device found by its name ("Loop Video"); throws
 // std::runtime_error when there is no such control or setting fails.
 void set_control_by_name(const std::string& device, const std::string& name, int value);
+
+// The size a capture device would give for `width`x`height` in `fourcc`
+// (VIDIOC_TRY_FMT: nothing is changed); throws std::runtime_error.
+std::pair<int, int> try_capture_size(const std::string& device, std::uint32_t fourcc, int width,
+                                     int height);
 
 }  // namespace wandrec::hil
