@@ -54,6 +54,12 @@ endif()
 set(CMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE PRE_TEST)
 find_program(WANDREC_QEMU_AARCH64 qemu-aarch64-static)
 if(WANDREC_QEMU_AARCH64)
-  # The arm64 libraries are installed multiarch under /, so / is the prefix.
-  set(CMAKE_CROSSCOMPILING_EMULATOR ${WANDREC_QEMU_AARCH64} -L /)
+  # The arm64 libraries are installed multiarch under /, so / is the prefix;
+  # the unpacked ones are found through the guest's LD_LIBRARY_PATH.
+  set(_wandrec_ld_path "")
+  foreach(dir usr/lib/${WANDREC_CROSS_TRIPLE} usr/lib usr/lib/ogdi/4.1)
+    list(APPEND _wandrec_ld_path "${WANDREC_ARM64_EXTRA_ROOT}/${dir}")
+  endforeach()
+  list(JOIN _wandrec_ld_path ":" _wandrec_ld_path)
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${WANDREC_QEMU_AARCH64} -L / -E LD_LIBRARY_PATH=${_wandrec_ld_path})
 endif()

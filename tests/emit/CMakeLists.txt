@@ -24,16 +24,12 @@ add_test(NAME emit_install_gltf_validator
 set_tests_properties(emit_install_gltf_validator PROPERTIES
                      FIXTURES_SETUP gltf_validator LABELS unit TIMEOUT 300)
 
-# Same as wandrec_add_test, plus the fixture on every discovered test.
-add_executable(test_emit_gltf test_emit_gltf.cpp)
-target_link_libraries(test_emit_gltf PRIVATE wandrec_emit nlohmann_json::nlohmann_json
-                                             GTest::gmock GTest::gtest_main)
+wandrec_add_test(NAME test_emit_gltf SOURCES test_emit_gltf.cpp
+                 LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit
+                 FIXTURES_REQUIRED gltf_validator)
 target_compile_definitions(test_emit_gltf PRIVATE
-  WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" WANDREC_BINARY_DIR="${PROJECT_BINARY_DIR}"
   WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}"
   WANDREC_GLTF_VALIDATOR_PREFIX="${WANDREC_GLTF_VALIDATOR_PREFIX}")
-gtest_discover_tests(test_emit_gltf DISCOVERY_TIMEOUT 60
-                     PROPERTIES LABELS unit TIMEOUT 120 FIXTURES_REQUIRED gltf_validator)
 
 # `wandrec process --emit` through the built CLI.
 if(TARGET wandrec)

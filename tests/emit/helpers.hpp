@@ -2,14 +2,13 @@
 // Small helpers of the emitter tests: a scratch directory in the build tree,
 // reading files, running an interpreter and capturing its output.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include "tests/support/programs.hpp"
 
 namespace wandrec::emit::testing {
 
@@ -35,33 +34,8 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   f << text;
 }
 
-struct CommandResult {
-  int status = -1;  // exit code, or -1 if it did not exit normally
-  std::string out;  // stdout (stderr is merged)
-};
-
-inline CommandResult run_command(const std::string& cmd) {
-  CommandResult r;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = ::pclose(p);
-  if (WIFEXITED(st)) r.status = WEXITSTATUS(st);
-  return r;
-}
-
-inline std::string shell_quote(const std::string& s) {
-  std::string o = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      o += "'\\''";
-    } else {
-      o += c;
-    }
-  }
-  return o + "'";
-}
+using wandrec::test::CommandResult;
+using wandrec::test::run_command;
+using wandrec::test::shell_quote;
 
 }  // namespace wandrec::emit::testing

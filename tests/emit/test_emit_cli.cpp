@@ -18,8 +18,7 @@ namespace wandrec::emit::testing {
 namespace {
 
 CommandResult wandrec_process(const std::string& args) {
-  return run_command(shell_quote(std::string(WANDREC_BINARY_DIR) + "/tools/wandrec") + " process " +
-                     args);
+  return run_command(wandrec::test::program_command("tools/wandrec") + " process " + args);
 }
 
 // A circle of radius 100 mm at 0.7 rad/s sampled at 30 Hz, 4 s.

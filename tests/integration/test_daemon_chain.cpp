@@ -18,9 +18,11 @@
 #include "daemon/journal.hpp"
 #include "pipeline/csv.hpp"
 #include "tests/integration/process_runner.hpp"
+#include "tests/support/programs.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using wandrec::test::program_argv;
 using wandrec::testing::Child;
 using wandrec::testing::read_file;
 using wandrec::testing::wait_until;
@@ -62,10 +64,10 @@ fs::path frames_dir() {
   }
   write_file(tmp / "trajectory.csv", csv);
   Child render(
-      {(kBin / "tools/wandrec").string(), "render", "--trajectory",
-       (tmp / "trajectory.csv").string(), "--cube", (kSrc / "config/cube-50mm.toml").string(),
-       "--camera", (kSrc / "config/camera-640x480.toml").string(), "--out",
-       (tmp / "frames").string(), "--supersample", "1"},
+      program_argv("tools/wandrec", {"render", "--trajectory", (tmp / "trajectory.csv").string(),
+                                     "--cube", (kSrc / "config/cube-50mm.toml").string(),
+                                     "--camera", (kSrc / "config/camera-640x480.toml").string(),
+                                     "--out", (tmp / "frames").string(), "--supersample", "1"}),
       tmp / "render.log");
   const auto rc = render.wait(120s);
   if (rc != 0) throw std::runtime_error("wandrec render failed: " + render.log_text());
@@ -131,7 +133,7 @@ class DaemonChain : public ::testing::Test {
   }
 
   std::unique_ptr<Child> daemon(const fs::path& config, const std::string& log, bool once = true) {
-    std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", config.string()};
+    std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", config.string()});
     if (once) argv.push_back("--once");
     return std::make_unique<Child>(argv, dir / log);
   }
@@ -139,9 +141,9 @@ class DaemonChain : public ::testing::Test {
   // Starts `wandrec receive`; returns it once it listens (port from its log).
   std::unique_ptr<Child> receiver(std::uint16_t& port, const std::string& log,
                                   std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv{
-        (kBin / "tools/wandrec").string(),   "receive", "--listen",
-        "127.0.0.1:" + std::to_string(port), "--dir",   (dir / "received").string()};
+    std::vector<std::string> argv =
+        program_argv("tools/wandrec", {"receive", "--listen", "127.0.0.1:" + std::to_string(port),
+                                       "--dir", (dir / "received").string()});
     argv.insert(argv.end(), extra.begin(), extra.end());
     auto c = std::make_unique<Child>(argv, dir / log);
     std::smatch m;
@@ -360,7 +362,7 @@ TEST_F(DaemonChain, MalformedConfigIsRejectedAndNothingIsTouched) {
     const fs::path cfg = dir / "wandrec.toml";
     write_file(cfg, text);
     for (bool check : {true, false}) {
-      std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", cfg.string()};
+      std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", cfg.string()});
       if (check) argv.push_back("--check-config");
       Child c(argv, dir / ("bad" + std::to_string(n++) + ".log"));
       EXPECT_EQ(c.wait(30s), 2) << c.log_text();
@@ -375,7 +377,7 @@ TEST_F(DaemonChain, MalformedConfigIsRejectedAndNothingIsTouched) {
 TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
   const auto cfg = write_config({.events = "t,button,action\n0.2,record,press\n0.9,record,push\n"});
   for (bool check : {true, false}) {
-    std::vector<std::string> argv{(kBin / "daemon/wandrecd").string(), "-c", cfg.string()};
+    std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", cfg.string()});
     if (check) argv.push_back("--check-config");
     Child c(argv, dir / (check ? "check.log" : "run.log"));
     EXPECT_EQ(c.wait(30s), 2) << c.log_text();
@@ -408,7 +410,7 @@ TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
   ASSERT_EQ(::stat(sock.c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0660u);
   auto cli = [&](const std::string& cmd, const std::string& log) {
-    Child c({(kBin / "tools/wandrec").string(), cmd, "--socket", sock.string()}, dir / log);
+    Child c(program_argv("tools/wandrec", {cmd, "--socket", sock.string()}), dir / log);
     const auto rc = c.wait(30s);
     return std::make_pair(rc.value_or(-1), c.log_text());
   };
@@ -468,8 +470,8 @@ TEST_F(DaemonChain, NotifiesSystemdReadyStatusWatchdogStopping) {
   timeval tv{0, 200000};
   ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   const auto config = write_config({.pace = "realtime"});
-  Child d({(kBin / "daemon/wandrecd").string(), "-c", config.string(), "--once"},
-          dir / "daemon.log", {"NOTIFY_SOCKET=" + sock.string(), "WATCHDOG_USEC=400000"});
+  Child d(program_argv("daemon/wandrecd", {"-c", config.string(), "--once"}), dir / "daemon.log",
+          {"NOTIFY_SOCKET=" + sock.string(), "WATCHDOG_USEC=400000"});
   std::vector<std::string> messages;
   const auto deadline = std::chrono::steady_clock::now() + 90s;
   while (std::chrono::steady_clock::now() < deadline) {

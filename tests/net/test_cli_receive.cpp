@@ -9,6 +9,7 @@
 
 #include "daemon/net/uploader.hpp"
 #include "net_test_util.hpp"
+#include "tests/support/programs.hpp"
 
 extern char** environ;
 
@@ -48,7 +49,7 @@ method crescent {
 class Child {
  public:
   Child(std::vector<std::string> args, const std::filesystem::path& stderr_file) {
-    args.insert(args.begin(), std::string(WANDREC_BINARY_DIR) + "/tools/wandrec");
+    args = wandrec::test::program_argv("tools/wandrec", std::move(args));
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -2,30 +2,21 @@
 // config file with command-line precedence, and errors naming the place.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/support/programs.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
-struct Outcome {
-  int status;
-  std::string out;
-};
+using Outcome = wandrec::test::CommandResult;
 Outcome run(const std::string& args) {
-  const std::string cmd =
-      std::string(WANDREC_BINARY_DIR) + "/tools/wandrec process " + args + " 2>&1";
-  Outcome r{0, {}};
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf{};
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
-  r.status = WEXITSTATUS(pclose(p));
-  return r;
+  return wandrec::test::run_command(wandrec::test::program_command("tools/wandrec") + " process " +
+                                    args);
 }
 const fs::path work = fs::path(WANDREC_BINARY_DIR) / "tests" / "cmd_process";
 

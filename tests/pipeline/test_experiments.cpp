@@ -119,9 +119,24 @@ TEST(Experiment2, CircleOutliersRemovedAndNoiseSmoothed) {
   EXPECT_LT(rms, 1.0);
   EXPECT_LT(rms, 0.3 * rms_noise);
   EXPECT_LT(worst, 2.5);
-  // It turns one way only: no inflection; 452 degrees of turn -> 4 angle keyframes.
+  // It turns one way only: no inflection. 322 steps of 1/30 s at 42 deg/s
+  // are 450.8 degrees of turn, 0.8 past the fifth multiple of R_K = 90:
+  // whether the fifth crossing comes before the last sample is up to the
+  // noise and the rounding (4 on x86-64, 5 on aarch64, whose compiler fuses
+  // multiply-adds). Determined: every angle keyframe turned just past R_K
+  // (by at most two 1.4-degree steps) from the keyframe before it.
   EXPECT_EQ(count(r.keyframes, KeyframeReason::Inflection), 0u);
-  EXPECT_EQ(count(r.keyframes, KeyframeReason::Angle), 4u);
+  const std::size_t angle_keyframes = count(r.keyframes, KeyframeReason::Angle);
+  EXPECT_GE(angle_keyframes, 4u);
+  EXPECT_LE(angle_keyframes, 5u);
+  for (std::size_t j = 1; j < r.keyframes.size(); ++j) {
+    if (r.keyframes[j].reason != KeyframeReason::Angle) continue;
+    const Eigen::Vector3d& a = r.keyframes[j - 1].s.v;
+    const Eigen::Vector3d& b = r.keyframes[j].s.v;
+    const double deg = std::acos(a.dot(b) / (a.norm() * b.norm())) * 180 / pi;
+    EXPECT_GT(deg, p.rk_deg) << "keyframe " << j;
+    EXPECT_LT(deg, p.rk_deg + 2.8) << "keyframe " << j;
+  }
   std::cout << "[exp2] input " << n << " outliers " << r.outlier_indices.size() << " keyframes "
             << r.keyframes.size() << " smoothed rms " << rms << " max " << worst
             << " mm (noise rms " << rms_noise << ") reproduction vs truth rms ";
