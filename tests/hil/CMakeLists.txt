@@ -57,9 +57,18 @@ wandrec_hil_group(NAME serial PROBE hil_serial_probe SOURCES hil_serial_probe.cp
                   LIBS ${SERIAL_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${SERIAL_DEFS})
 
 wandrec_hil_optional(V4L2 wandrec_v4l2 wandrec_tracker)
+if(TARGET wandrec AND TARGET wandrec_tracker)  # the cube frames come from `wandrec render`
+  list(APPEND V4L2_DEFS WANDREC_HIL_WANDREC_CLI="$<TARGET_FILE:wandrec>")
+  list(APPEND V4L2_LIBS OpenCV::imgcodecs)
+else()
+  list(REMOVE_ITEM V4L2_DEFS HIL_HAVE_WANDREC_TRACKER=1)
+endif()
 wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
                   SOURCES hil_v4l2_probe.cpp vivid_output.cpp hil_util.cpp
-                  LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS})
+                  LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS} WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET wandrec)
+  add_dependencies(hil_v4l2_probe wandrec)
+endif()
 
 wandrec_hil_optional(GPIO wandrec_gpio)
 if(TARGET wandrecd)

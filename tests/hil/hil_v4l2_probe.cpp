@@ -9,7 +9,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <optional>
 #include <random>
@@ -24,8 +27,11 @@
 #include "drivers/v4l2/v4l2_source.hpp"
 #endif
 #ifdef HIL_HAVE_WANDREC_TRACKER
+#include <opencv2/imgcodecs.hpp>
+
+#include "tracker/camera_model.hpp"
+#include "tracker/cube_model.hpp"
 #include "tracker/cube_tracker.hpp"
-#include "tracker/renderer.hpp"
 #endif
 
 namespace {
@@ -338,26 +344,29 @@ TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
 #endif
 }
 
-// Frames of the marker cube rendered at known poses (tracker/renderer.hpp,
-// what `wandrec render` draws) go through vivid and V4l2FrameSource; the
-// tracker's poses from the captured frames must match the rendered ground
-// truth.
+// Frames of the marker cube rendered by `wandrec render` (the CLI, run in the
+// guest from the build tree) at known poses go through vivid and
+// V4l2FrameSource; the tracker's poses from the captured frames must match
+// the rendered ground truth.
 TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
 #if defined(HIL_HAVE_WANDREC_V4L2) && !defined(HIL_HAVE_WANDREC_TRACKER)
   GTEST_SKIP() << "wandrec_tracker is not part of this build";
 #endif
 #if defined(HIL_HAVE_WANDREC_V4L2) && defined(HIL_HAVE_WANDREC_TRACKER)
   namespace tr = wandrec::tracker;
+  namespace fs = std::filesystem;
   // Accuracy bound for a noise-free 1280x720 view of a 50 mm cube at 35-45 cm.
   constexpr double kMaxPositionMm = 3.0;
   constexpr double kMaxAngleDeg = 1.5;
-  tr::CameraModel cam;
-  cam.width = kWidth;
-  cam.height = kHeight;
-  cam.fx = cam.fy = 1000.0;
-  cam.cx = (kWidth - 1) / 2.0;
-  cam.cy = (kHeight - 1) / 2.0;
-  const tr::CubeModel cube = tr::default_cube_model();
+  const fs::path work = "/tmp/wandrec-render";  // the guest's own /tmp
+  fs::remove_all(work);
+  fs::create_directories(work);
+  {
+    std::ofstream c(work / "camera.toml");
+    c << "width = " << kWidth << "\nheight = " << kHeight
+      << "\nfx = 1000.0\nfy = 1000.0\ncx = " << (kWidth - 1) / 2.0
+      << "\ncy = " << (kHeight - 1) / 2.0 << "\n";
+  }
   auto pose = [](double x, double y, double z, double deg, Eigen::Vector3d axis) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
@@ -367,16 +376,39 @@ TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
   const std::vector<Eigen::Isometry3d> truth = {
       pose(0, 0, 380, 35, {1, 1, 0}), pose(-60, 25, 420, -30, {0.2, 1, 0.3}),
       pose(50, -30, 360, 50, {1, -0.5, 0.2}), pose(20, 40, 450, 120, {0.3, 0.8, 1})};
-  const tr::Renderer renderer(cube, cam);
-  tr::RenderOptions ro;
-  ro.supersample = 1;  // rendering runs in the emulated guest: keep it cheap
+  {
+    std::ofstream t(work / "poses.csv");
+    t.precision(17);
+    t << "t,x,y,z,qw,qx,qy,qz\n";
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const Eigen::Vector3d p = truth[i].translation();
+      const Eigen::Quaterniond q(truth[i].linear());
+      t << 0.1 * static_cast<double>(i) << "," << p.x() << "," << p.y() << "," << p.z() << ","
+        << q.w() << "," << q.x() << "," << q.y() << "," << q.z() << "\n";
+    }
+  }
+  const std::string cube_file = WANDREC_SOURCE_DIR "/config/cube-50mm.toml";
+  // supersample 1: rendering runs in the emulated guest, keep it cheap
+  const std::string render = std::string("'" WANDREC_HIL_WANDREC_CLI "' render --trajectory ") +
+                             (work / "poses.csv").string() + " --cube '" + cube_file +
+                             "' --camera " + (work / "camera.toml").string() + " --out " +
+                             (work / "frames").string() + " --supersample 1 > " +
+                             (work / "render.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(render.c_str()), 0)
+      << "wandrec render failed: " << wandrec::hil::read_file((work / "render.log").string());
   std::vector<std::vector<std::uint8_t>> frames;
-  for (const auto& T : truth) {
-    const cv::Mat m = renderer.render(T, ro);
-    ASSERT_EQ(m.type(), CV_8UC1);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05zu.png", i);
+    const cv::Mat m = cv::imread((work / "frames" / name).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(m.empty()) << "wandrec render wrote no " << name;
+    ASSERT_EQ(m.cols, kWidth);
+    ASSERT_EQ(m.rows, kHeight);
     ASSERT_TRUE(m.isContinuous());
     frames.emplace_back(m.data, m.data + m.total());
   }
+  const tr::CubeModel cube = tr::load_cube_model(cube_file);
+  const tr::CameraModel cam = tr::load_camera_model(work / "camera.toml");
   CollectSink sink;
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, frames, 14, 4, sink);
   ASSERT_GT(r.frames.size(), kWarmup);

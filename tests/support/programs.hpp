@@ -38,7 +38,8 @@ inline std::string shell_quote(const std::string& s) {
 // The same as the start of a shell command, each word quoted.
 inline std::string program_command(const std::string& program) {
   std::string cmd;
-  for (const std::string& w : program_argv(program)) cmd += (cmd.empty() ? "" : " ") + shell_quote(w);
+  for (const std::string& w : program_argv(program))
+    cmd += (cmd.empty() ? "" : " ") + shell_quote(w);
   return cmd;
 }
 
