@@ -295,6 +295,44 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
 #endif
 }
 
+// An unplugged camera: vivid's "Disconnect" control unregisters its nodes
+// (every ioctl then fails with ENODEV) until the last open handle is
+// closed, when it registers them again. The source must count the loss,
+// close, reopen with backoff and capture on, numbering frames on.
+TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  wandrec::drivers::V4l2Options o;
+  o.device = capture_;
+  o.format = wandrec::drivers::PixelFormat::Gray8;
+  o.width = kWidth;
+  o.height = kHeight;
+  o.reopen_min_ms = 50;
+  o.reopen_max_ms = 400;
+  wandrec::drivers::V4l2FrameSource src(o);
+  CollectSink sink;
+  src.start(sink);
+  ASSERT_TRUE(sink.wait_for(5, 30s)) << "no frames before the unplug";
+  const std::size_t before = src.stats().frames;
+  EXPECT_EQ(src.stats().errors, 0u);
+  wandrec::hil::set_control_by_name(capture_, "Disconnect", 1);
+  const bool lost = wandrec::hil::wait_until([&] { return src.stats().errors >= 1; }, 30s);
+  const std::size_t at_loss = src.stats().frames;
+  const bool resumed = lost && sink.wait_for(at_loss + 10, 60s);
+  src.stop();
+  EXPECT_TRUE(lost) << "the unplug was not noticed (" << src.stats().frames << " frames)";
+  EXPECT_TRUE(resumed) << "capture did not resume after the reopen (" << src.stats().frames
+                       << " frames, " << at_loss << " at the loss)";
+  EXPECT_GE(at_loss, before);
+  const auto frames = sink.take();
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    EXPECT_GT(frames[i].sequence, frames[i - 1].sequence) << "frame " << i;
+    EXPECT_GT(frames[i].timestamp_ns, frames[i - 1].timestamp_ns) << "frame " << i;
+  }
+  std::cout << frames.size() << " frames, " << src.stats().errors << " device error(s), " << at_loss
+            << " frames before the loss\n";
+#endif
+}
+
 TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
 #ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
