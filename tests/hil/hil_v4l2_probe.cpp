@@ -369,6 +369,27 @@ TEST_F(VividLoopback, YuyvLumaMatchesTheWrittenY) {
 #endif
 }
 
+// NV12: the frame handed on is the luma plane itself (no copy); the
+// interleaved chroma plane after it must not leak into it.
+TEST_F(VividLoopback, Nv12LumaPlaneMatchesTheWrittenY) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  const auto luma = luma_patterns();
+  std::vector<std::vector<std::uint8_t>> nv12;
+  std::mt19937 rng(7);
+  for (const auto& y : luma) {
+    std::vector<std::uint8_t> f(y);
+    f.resize(y.size() * 3 / 2);
+    for (std::size_t i = y.size(); i < f.size(); ++i) f[i] = static_cast<std::uint8_t>(rng());
+    nv12.push_back(std::move(f));
+  }
+  CollectSink sink;
+  const Run r = run(V4L2_PIX_FMT_NV12, wandrec::drivers::PixelFormat::Nv12, nv12, 20, 4, sink);
+  expect_loopback(r.frames, luma);
+  expect_clock(r);
+  EXPECT_EQ(r.stats.errors, 0u);
+#endif
+}
+
 TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
 #ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
