@@ -333,6 +333,29 @@ TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
 #endif
 }
 
+// Controls from config reach the device: a manual gain switches autogain
+// off and sets the gain; an exposure vivid has no control for is left as it
+// is (logged) and capture starts all the same.
+TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
+#ifdef HIL_HAVE_WANDREC_V4L2
+  wandrec::drivers::V4l2Options o;
+  o.device = capture_;
+  o.format = wandrec::drivers::PixelFormat::Gray8;
+  o.width = kWidth;
+  o.height = kHeight;
+  o.gain = 42;
+  o.exposure_us = 8000;
+  wandrec::drivers::V4l2FrameSource src(o);
+  CollectSink sink;
+  src.start(sink);
+  EXPECT_TRUE(sink.wait_for(3, 30s)) << "no frames with the controls set";
+  EXPECT_EQ(wandrec::hil::get_control(capture_, V4L2_CID_AUTOGAIN), 0);
+  EXPECT_EQ(wandrec::hil::get_control(capture_, V4L2_CID_GAIN), 42);
+  src.stop();
+  EXPECT_EQ(src.stats().errors, 0u);
+#endif
+}
+
 TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
 #ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();

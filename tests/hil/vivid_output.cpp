@@ -143,6 +143,18 @@ void set_control_by_name(const std::string& device, const std::string& name, int
   if (r < 0) fail(device + ": setting '" + name + "'");
 }
 
+int get_control(const std::string& device, std::uint32_t id) {
+  const int fd = ::open(device.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) fail("open " + device);
+  v4l2_control c{id, 0};
+  const int r = xioctl(fd, VIDIOC_G_CTRL, &c);
+  const int e = errno;
+  ::close(fd);
+  errno = e;
+  if (r < 0) fail(device + ": VIDIOC_G_CTRL " + std::to_string(id));
+  return c.value;
+}
+
 std::pair<int, int> try_capture_size(const std::string& device, std::uint32_t fourcc, int width,
                                      int height) {
   const int fd = ::open(device.c_str(), O_RDWR | O_CLOEXEC);

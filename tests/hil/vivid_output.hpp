@@ -55,6 +55,10 @@ class VividOutput {
 // std::runtime_error when there is no such control or setting fails.
 void set_control_by_name(const std::string& device, const std::string& name, int value);
 
+// The current value of control `id` (V4L2_CID_GAIN) of a V4L2 device;
+// throws std::runtime_error.
+int get_control(const std::string& device, std::uint32_t id);
+
 // The size a capture device would give for `width`x`height` in `fourcc`
 // (VIDIOC_TRY_FMT: nothing is changed); throws std::runtime_error.
 std::pair<int, int> try_capture_size(const std::string& device, std::uint32_t fourcc, int width,
