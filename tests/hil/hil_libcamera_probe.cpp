@@ -183,6 +183,28 @@ TEST_P(LibcameraVimc, AdjustedSizeIsRefusedAtStart) {
 #endif
 }
 
+// Controls from config that vimc's pipeline does not offer (exposure time,
+// analogue gain, frame duration limits) are logged and left to the camera:
+// capture starts and runs all the same.
+TEST_P(LibcameraVimc, ControlsTheCameraLacksDoNotStopCapture) {
+#ifdef HIL_LIBCAMERA
+  wandrec::drivers::LibcameraOptions o;
+  o.index = 0;
+  o.width = 648;
+  o.height = 480;
+  o.pixel_format = GetParam();
+  o.exposure_us = 8000;
+  o.analogue_gain = 2.0;
+  o.frame_duration_us = std::pair<std::int64_t, std::int64_t>{20000, 40000};
+  wandrec::drivers::LibcameraFrameSource src(o);
+  Collect sink;
+  ASSERT_NO_THROW(src.start(sink));
+  EXPECT_TRUE(sink.wait_for(3, 60s));
+  src.stop();
+  EXPECT_EQ(src.stats().errors, 0u);
+#endif
+}
+
 INSTANTIATE_TEST_SUITE_P(Formats, LibcameraVimc, ::testing::Values("BGR888", "RGB888"));
 
 }  // namespace
