@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
@@ -235,8 +236,10 @@ TEST_F(GpioSim, LedLineFollowsTheStatePattern) {
 // The daemon itself on the same lines: wandrecd with [buttons.gpio] on the
 // simulated chip, [led] on the LED line and vivid's webcam as the camera.
 // A short press of the record line starts a take (session.json "recording",
-// LED steady on), a second press stops it (the session leaves "recording").
-TEST_F(GpioSim, RecordLineStartsAndStopsATakeInWandrecd) {
+// LED steady on), two presses of the mark line open and close a section
+// (2 marks), a second record press stops the take; a record press held past
+// long_press_ms discards the next take ("cancelled").
+TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
 #ifndef WANDREC_HIL_WANDRECD
   GTEST_SKIP() << "wandrecd is not part of this build";
 #else
@@ -275,17 +278,38 @@ TEST_F(GpioSim, RecordLineStartsAndStopsATakeInWandrecd) {
   ASSERT_EQ(posix_spawn(&pid, WANDREC_HIL_WANDRECD, &fa, nullptr, argv.data(), environ), 0);
   posix_spawn_file_actions_destroy(&fa);
   auto exited = [&] { return waitpid(pid, nullptr, WNOHANG) == pid; };
-  auto session_status = [&]() -> std::string {
+  // session id -> session.json of every session in the spool
+  auto sessions = [&] {
+    std::map<std::string, nlohmann::json> out;
     std::error_code ec;
     for (const auto& d : fs::directory_iterator(work / "spool" / "sessions", ec)) {
       try {
-        return nlohmann::json::parse(wandrec::hil::read_file((d.path() / "session.json").string()))
-            .value("status", "");
+        out[d.path().filename().string()] =
+            nlohmann::json::parse(wandrec::hil::read_file((d.path() / "session.json").string()));
       } catch (const std::exception&) {
-        return "?";
+        out[d.path().filename().string()] = nlohmann::json::object();  // being written
       }
     }
-    return "";
+    return out;
+  };
+  auto status_of = [&](const std::string& id) {
+    const auto all = sessions();
+    const auto it = all.find(id);
+    return it == all.end() ? std::string() : it->second.value("status", "");
+  };
+  // waits for a take that was not there before (`known` sessions)
+  auto new_take = [&](std::size_t known, std::chrono::seconds timeout) {
+    std::string id;
+    wandrec::hil::wait_until(
+        [&] {
+          const auto all = sessions();
+          if (all.size() <= known) return false;
+          for (const auto& [k, j] : all)
+            if (j.value("status", "") == "recording") id = k;
+          return !id.empty();
+        },
+        timeout);
+    return id;
   };
   auto click = [&] {
     press(0);
@@ -317,28 +341,53 @@ TEST_F(GpioSim, RecordLineStartsAndStopsATakeInWandrecd) {
       60s);
   const bool running = up && !exited();
   EXPECT_TRUE(running) << "wandrecd did not come up (see wandrecd.log)";
-  if (running) {
-    EXPECT_EQ(ready_reply.value("state", ""), "idle") << ready_reply.dump();
-    EXPECT_EQ(session_status(), "") << "a take exists before any press";
+  // the presses and what they must do (an ASSERT leaves the lambda, and
+  // wandrecd is still stopped below)
+  auto takes = [&] {
     click();
     const std::int64_t t_press = now_ns();
     // generous: the emulated guest tracks every frame in software
-    EXPECT_TRUE(wandrec::hil::wait_until([&] { return session_status() == "recording"; }, 45s))
-        << "the record press did not start a take";
+    const std::string first = new_take(0, 45s);
+    ASSERT_FALSE(first.empty()) << "the record press did not start a take";
     std::cout << "take started " << (now_ns() - t_press) / 1'000'000 << " ms after the press\n";
     EXPECT_TRUE(wandrec::hil::wait_until([&] { return value(1) == 1; }, 3s));
     EXPECT_TRUE(steady_on(400ms)) << "the LED is not steady on while recording";
-    std::this_thread::sleep_for(600ms);
+    // the mark line opens and closes a smoothing section
+    for (int i = 0; i < 2; ++i) {
+      press(2);
+      std::this_thread::sleep_for(150ms);
+      release(2);
+      std::this_thread::sleep_for(300ms);
+    }
     click();
     EXPECT_TRUE(wandrec::hil::wait_until(
         [&] {
-          const auto st = session_status();
+          const auto st = status_of(first);
           return !st.empty() && st != "recording";
         },
         45s))
-        << "the second press did not end the take (status " << session_status() << ")";
+        << "the second press did not end the take (status " << status_of(first) << ")";
     std::cout << "take ended " << (now_ns() - t_press) / 1'000'000 << " ms after the first press\n";
+    EXPECT_NE(status_of(first), "cancelled");
+    EXPECT_EQ(sessions()[first].value("marks", -1), 2) << sessions()[first].dump();
     EXPECT_FALSE(steady_on(2500ms)) << "the LED stays steady on after the take";
+    // a take ended by a long press (held past long_press_ms, 800 ms) is discarded
+    click();
+    const std::string second = new_take(1, 45s);
+    ASSERT_FALSE(second.empty()) << "the third press did not start a take";
+    // a pause a hand makes (a release and press within the 10 ms debounce
+    // window would be one bouncing contact, never released)
+    std::this_thread::sleep_for(300ms);
+    press(0);
+    std::this_thread::sleep_for(1200ms);
+    release(0);
+    EXPECT_TRUE(wandrec::hil::wait_until([&] { return status_of(second) == "cancelled"; }, 45s))
+        << "the long press did not cancel the take (status " << status_of(second) << ")";
+  };
+  if (running) {
+    EXPECT_EQ(ready_reply.value("state", ""), "idle") << ready_reply.dump();
+    EXPECT_TRUE(sessions().empty()) << "a take exists before any press";
+    takes();
     kill(pid, SIGTERM);
   }
   int status = 0;
