@@ -81,16 +81,23 @@ class LibcameraVimc : public ::testing::TestWithParam<const char*> {
 #endif
     if (!wandrec::hil::env("WANDREC_HIL_VIMC")) GTEST_SKIP() << "no vimc: not in the HIL guest";
   }
+#ifdef HIL_LIBCAMERA
+  // vimc's first camera at `width`x`height` in the test's pixel format.
+  static wandrec::drivers::LibcameraOptions options(int width, int height) {
+    wandrec::drivers::LibcameraOptions o;
+    o.index = 0;
+    o.width = width;
+    o.height = height;
+    o.pixel_format = GetParam();
+    return o;
+  }
+#endif
 };
 
 TEST_P(LibcameraVimc, FramesHaveTheConfiguredSizeFormatAndIncreasingTimestamps) {
 #ifdef HIL_LIBCAMERA
   constexpr int kW = 648, kH = 480;  // vimc scales x3: sides multiples of 6
-  wandrec::drivers::LibcameraOptions o;
-  o.index = 0;
-  o.width = kW;
-  o.height = kH;
-  o.pixel_format = GetParam();
+  wandrec::drivers::LibcameraOptions o = options(kW, kH);
   wandrec::drivers::LibcameraFrameSource src(o);
   Collect sink;
   const std::int64_t t0 = now_ns();
@@ -158,11 +165,7 @@ TEST_P(LibcameraVimc, FramesHaveTheConfiguredSizeFormatAndIncreasingTimestamps) 
 // and names it.
 TEST_P(LibcameraVimc, AdjustedSizeIsRefusedAtStart) {
 #ifdef HIL_LIBCAMERA
-  wandrec::drivers::LibcameraOptions o;
-  o.index = 0;
-  o.width = 640;
-  o.height = 480;
-  o.pixel_format = GetParam();
+  wandrec::drivers::LibcameraOptions o = options(640, 480);
   wandrec::drivers::LibcameraFrameSource src(o);
   Collect sink;
   try {
@@ -188,11 +191,7 @@ TEST_P(LibcameraVimc, AdjustedSizeIsRefusedAtStart) {
 // capture starts and runs all the same.
 TEST_P(LibcameraVimc, ControlsTheCameraLacksDoNotStopCapture) {
 #ifdef HIL_LIBCAMERA
-  wandrec::drivers::LibcameraOptions o;
-  o.index = 0;
-  o.width = 648;
-  o.height = 480;
-  o.pixel_format = GetParam();
+  wandrec::drivers::LibcameraOptions o = options(648, 480);
   o.exposure_us = 8000;
   o.analogue_gain = 2.0;
   o.frame_duration_us = std::pair<std::int64_t, std::int64_t>{20000, 40000};

@@ -126,6 +126,18 @@ class VividLoopback : public ::testing::Test {
     wandrec::hil::set_control_by_name(capture_, "OSD Text Mode", 2);  // no text over the picture
   }
 
+#ifdef HIL_HAVE_WANDREC_V4L2
+  // Capture options for vivid's capture device at the loopback size.
+  wandrec::drivers::V4l2Options options(wandrec::drivers::PixelFormat format) const {
+    wandrec::drivers::V4l2Options o;
+    o.device = capture_;
+    o.format = format;
+    o.width = kWidth;
+    o.height = kHeight;
+    return o;
+  }
+#endif
+
   // Writes `frames` (in the output's `fourcc`) and captures `count` frames in
   // `format` through V4l2FrameSource with `buffers` mmap buffers.
   struct Run {
@@ -144,11 +156,7 @@ class VividLoopback : public ::testing::Test {
     out.start(frames);
     EXPECT_TRUE(wandrec::hil::wait_until([&] { return out.frames_written() >= 2; }, 10s))
         << "vivid output never consumed a buffer: " << out.error();
-    wandrec::drivers::V4l2Options o;
-    o.device = capture_;
-    o.format = format;
-    o.width = kWidth;
-    o.height = kHeight;
+    wandrec::drivers::V4l2Options o = options(format);
     o.fps = 0;
     o.buffers = buffers;
     wandrec::drivers::V4l2FrameSource src(o);
@@ -272,9 +280,7 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
   const auto size = [](std::pair<int, int> s) {
     return std::to_string(s.first) + "x" + std::to_string(s.second);
   };
-  wandrec::drivers::V4l2Options o;
-  o.device = capture_;
-  o.format = wandrec::drivers::PixelFormat::Gray8;
+  wandrec::drivers::V4l2Options o = options(wandrec::drivers::PixelFormat::Gray8);
   o.width = asked->first;
   o.height = asked->second;
   wandrec::drivers::V4l2FrameSource src(o);
@@ -301,11 +307,7 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
 // close, reopen with backoff and capture on, numbering frames on.
 TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
 #ifdef HIL_HAVE_WANDREC_V4L2
-  wandrec::drivers::V4l2Options o;
-  o.device = capture_;
-  o.format = wandrec::drivers::PixelFormat::Gray8;
-  o.width = kWidth;
-  o.height = kHeight;
+  wandrec::drivers::V4l2Options o = options(wandrec::drivers::PixelFormat::Gray8);
   o.reopen_min_ms = 50;
   o.reopen_max_ms = 400;
   wandrec::drivers::V4l2FrameSource src(o);
@@ -338,11 +340,7 @@ TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
 // is (logged) and capture starts all the same.
 TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
 #ifdef HIL_HAVE_WANDREC_V4L2
-  wandrec::drivers::V4l2Options o;
-  o.device = capture_;
-  o.format = wandrec::drivers::PixelFormat::Gray8;
-  o.width = kWidth;
-  o.height = kHeight;
+  wandrec::drivers::V4l2Options o = options(wandrec::drivers::PixelFormat::Gray8);
   o.gain = 42;
   o.exposure_us = 8000;
   wandrec::drivers::V4l2FrameSource src(o);
