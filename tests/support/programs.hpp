@@ -7,6 +7,7 @@
 // emulator command, its words separated by '|', or empty.
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <string>
