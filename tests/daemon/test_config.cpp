@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/config.hpp"
+#include "tests/support/config_errors.hpp"
 
 using namespace wandrec::daemon;
 namespace fs = std::filesystem;
@@ -22,12 +23,7 @@ file = "events.csv"
 )";
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_config(text, "w.toml", "/base");
-  } catch (const wandrec::ConfigError& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return wandrec::test::config_error_of([&] { parse_config(text, "w.toml", "/base"); });
 }
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include "drivers/gpio/debounce.hpp"
 #include "drivers/gpio/gpio_options.hpp"
 #include "drivers/gpio/led_pattern.hpp"
+#include "tests/support/config_errors.hpp"
 
 using namespace wandrec::drivers;
 
@@ -192,12 +193,8 @@ TEST(GpioOptions, BadButtonConfigNamesKeyAndPlace) {
     auto t = wandrec::parse_toml_text(text, "x.toml");
     wandrec::TomlReader root(t, "x.toml");
     auto gpio = root.table("buttons")->table("gpio");
-    try {
-      gpio_buttons_from_toml(*gpio);
-      ADD_FAILURE() << "no error for " << text;
-    } catch (const wandrec::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    const std::string e = wandrec::test::config_error_of([&] { gpio_buttons_from_toml(*gpio); });
+    EXPECT_NE(e.find(needle), std::string::npos) << e << " (for " << text << ")";
   };
   expect_error("[buttons.gpio]\nrecord = { line = 1, line_name = \"A\" }\n",
                "buttons.gpio.record.line: give line or line_name");

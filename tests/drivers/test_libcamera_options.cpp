@@ -8,6 +8,7 @@
 #include "drivers/libcamera/libcamera_options.hpp"
 #ifdef WANDREC_HAVE_LIBCAMERA
 #include "drivers/libcamera/libcamera_source.hpp"
+#include "tests/support/config_errors.hpp"
 #endif
 
 using namespace wandrec::drivers;
@@ -42,12 +43,8 @@ TEST(LibcameraOptions, BadValuesNameKeyAndPlace) {
     auto t = wandrec::parse_toml_text(text, "x.toml");
     wandrec::TomlReader root(t, "x.toml");
     auto l = root.table("libcamera");
-    try {
-      libcamera_options_from_toml(*l);
-      ADD_FAILURE() << "no error for " << text;
-    } catch (const wandrec::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    const std::string e = wandrec::test::config_error_of([&] { libcamera_options_from_toml(*l); });
+    EXPECT_NE(e.find(needle), std::string::npos) << e << " (for " << text << ")";
   };
   expect_error("[libcamera]\npixel_format = \"MJPEG\"\n", "x.toml:2:16: libcamera.pixel_format");
   expect_error("[libcamera]\nframe_duration_us = [5]\n", "expected 2 numbers");

@@ -13,6 +13,7 @@
 #include "drivers/v4l2/pixel_convert.hpp"
 #include "drivers/v4l2/v4l2_options.hpp"
 #include "drivers/v4l2/v4l2_source.hpp"
+#include "tests/support/config_errors.hpp"
 
 using namespace wandrec::drivers;
 
@@ -174,12 +175,8 @@ TEST(V4l2Options, BadValuesNameKeyAndPlace) {
     auto t = wandrec::parse_toml_text(text, "x.toml");
     wandrec::TomlReader root(t, "x.toml");
     auto v = root.table("v4l2");
-    try {
-      v4l2_options_from_toml(*v);
-      ADD_FAILURE() << "no error for " << text;
-    } catch (const wandrec::ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    }
+    const std::string e = wandrec::test::config_error_of([&] { v4l2_options_from_toml(*v); });
+    EXPECT_NE(e.find(needle), std::string::npos) << e << " (for " << text << ")";
   };
   expect_error("[v4l2]\nformat = \"RGB3\"\n", "x.toml:2:10: v4l2.format: unknown pixel format");
   expect_error("[v4l2]\nwidth = 4\n", "v4l2.width: must be 16..8192 (got 4)");

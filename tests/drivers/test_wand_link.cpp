@@ -10,6 +10,7 @@
 #include "common/toml_reader.hpp"
 #include "drivers/serial/wand_link.hpp"
 #include "drivers/serial/wand_link_source.hpp"
+#include "tests/support/config_errors.hpp"
 
 using namespace wandrec::drivers;
 
@@ -171,13 +172,9 @@ TEST(SerialOptions, FromTomlReadsKeysAndRejectsBadOnes) {
 
   auto bad = wandrec::parse_toml_text("[serial]\nbaud = 0\n", "b.toml");
   wandrec::TomlReader broot(bad, "b.toml");
-  try {
-    auto br = broot.table("serial");
-    serial_options_from_toml(*br);
-    FAIL() << "expected ConfigError";
-  } catch (const wandrec::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("b.toml:2:8: serial.baud"), std::string::npos) << e.what();
-  }
+  auto br = broot.table("serial");
+  const std::string e = wandrec::test::config_error_of([&] { serial_options_from_toml(*br); });
+  EXPECT_NE(e.find("b.toml:2:8: serial.baud"), std::string::npos) << e;
   auto typo = wandrec::parse_toml_text("[serial]\nbuad = 9600\n", "c.toml");
   wandrec::TomlReader troot(typo, "c.toml");
   auto tr = troot.table("serial");

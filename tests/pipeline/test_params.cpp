@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/params.hpp"
+#include "tests/support/config_errors.hpp"
 
 using namespace wandrec::pipeline;
 using namespace std::string_view_literals;
@@ -15,12 +16,7 @@ Params from_text(const std::string& text) {
   return params_from_toml(*t);
 }
 std::string error_of(const std::string& text) {
-  try {
-    from_text(text);
-  } catch (const wandrec::ConfigError& e) {
-    return e.what();
-  }
-  return "no error";
+  return wandrec::test::config_error_of([&] { from_text(text); });
 }
 }  // namespace
 

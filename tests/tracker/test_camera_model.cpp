@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/config_errors.hpp"
 #include "tracker/camera_model.hpp"
 
 namespace wandrec::tracker {
@@ -16,12 +17,7 @@ CameraModel parse(const std::string& text) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse(text);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "no error";
+  return wandrec::test::config_error_of([&] { parse(text); });
 }
 
 const char* kBase = "width = 640\nheight = 480\nfx = 600\nfy = 600\ncx = 319.5\ncy = 239.5\n";

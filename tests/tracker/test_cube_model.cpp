@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/config_errors.hpp"
 #include "tracker/cube_model.hpp"
 
 namespace wandrec::tracker {
@@ -17,12 +18,7 @@ CubeModel parse(const std::string& text) {
 }
 
 std::string error_of(const std::string& text) {
-  try {
-    parse(text);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "no error";
+  return wandrec::test::config_error_of([&] { parse(text); });
 }
 
 TEST(CubeModel, ShippedWandIsTheStandardCube) {

@@ -1,0 +1,21 @@
+#pragma once
+// Error-message checks of configuration readers: the message of the
+// wandrec::ConfigError that `fn` throws ("file:line:col: key: what"), or
+// "no error" when it throws none.
+#include <string>
+
+#include "common/toml_reader.hpp"
+
+namespace wandrec::test {
+
+template <class Fn>
+std::string config_error_of(Fn&& fn) {
+  try {
+    fn();
+  } catch (const wandrec::ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace wandrec::test
