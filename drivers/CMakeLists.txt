@@ -6,7 +6,7 @@
 add_library(wandrec_drivers
   clock.cpp
   frame.cpp
-  wake_fd.cpp
+  stop_signal.cpp
 )
 target_link_libraries(wandrec_drivers PUBLIC Threads::Threads)
 

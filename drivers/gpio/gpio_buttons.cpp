@@ -67,16 +67,14 @@ void GpioEventSource::start(EventSink& sink) {
     spdlog::info("gpio: {} requested, level now {}", b.describe(), level ? "active" : "inactive");
   }
   sink_ = &sink;
-  stopping_ = false;
   thread_ = std::thread([this] { run(); });
 }
 
 void GpioEventSource::stop() {
   if (thread_.joinable()) {
-    stopping_ = true;
-    wake_.signal();
+    stop_.request();
     thread_.join();
-    wake_.drain();
+    stop_.reset();
   }
   for (auto& l : lines_) {
     try {
@@ -92,13 +90,13 @@ void GpioEventSource::stop() {
 void GpioEventSource::run() {
   std::vector<pollfd> fds;
   for (const auto& l : lines_) fds.push_back({l->fd, POLLIN, 0});
-  fds.push_back({wake_.fd(), POLLIN, 0});
+  fds.push_back({stop_.fd(), POLLIN, 0});
   auto report = [this](const Line& l, const Debouncer::Transition& t) {
     (t.level ? presses_ : releases_)++;
     sink_->push_event(ButtonEvent{t.timestamp_ns, l.options.button,
                                   t.level ? ButtonAction::Press : ButtonAction::Release});
   };
-  while (!stopping_) {
+  while (!stop_.requested()) {
     // Sleep until an edge, stop, or the earliest debounce deadline.
     int timeout_ms = -1;
     const std::int64_t now = monotonic_ns();
@@ -115,7 +113,7 @@ void GpioEventSource::run() {
       sink_->end_of_stream(std::string("gpio poll: ") + std::strerror(errno));
       return;
     }
-    if (stopping_) return;
+    if (stop_.requested()) return;
     for (std::size_t i = 0; i < lines_.size(); ++i) {
       Line& l = *lines_[i];
       if (fds[i].revents & (POLLERR | POLLHUP | POLLNVAL)) {

@@ -17,7 +17,7 @@
 
 #include "drivers/event_source.hpp"
 #include "drivers/gpio/gpio_options.hpp"
-#include "drivers/wake_fd.hpp"
+#include "drivers/stop_signal.hpp"
 
 namespace wandrec::drivers {
 
@@ -48,8 +48,7 @@ class GpioEventSource final : public EventSource {
   std::vector<std::unique_ptr<Line>> lines_;
   EventSink* sink_ = nullptr;
   std::thread thread_;
-  WakeFd wake_;  // stop() wakes the thread's poll
-  std::atomic<bool> stopping_{false};
+  StopSignal stop_;
   std::atomic<std::uint64_t> edges_{0}, presses_{0}, releases_{0};
 };
 

@@ -47,16 +47,14 @@ WandLinkStats WandLinkEventSource::stats() const {
 void WandLinkEventSource::start(EventSink& sink) {
   if (thread_.joinable()) throw std::logic_error("WandLinkEventSource: already started");
   sink_ = &sink;
-  stopping_ = false;
   thread_ = std::thread([this] { run(); });
 }
 
 void WandLinkEventSource::stop() {
   if (!thread_.joinable()) return;
-  stopping_ = true;
-  wake_.signal();
+  stop_.request();
   thread_.join();
-  wake_.drain();
+  stop_.reset();
   sink_ = nullptr;
 }
 
@@ -65,16 +63,10 @@ void WandLinkEventSource::set_error(std::string message) {
   stats_.last_error = std::move(message);
 }
 
-bool WandLinkEventSource::wait_or_stop(int ms) {
-  pollfd p{wake_.fd(), POLLIN, 0};
-  ::poll(&p, 1, ms);
-  return !stopping_;
-}
-
 void WandLinkEventSource::run() {
   int backoff = options_.reopen_min_ms;
   std::string last_open_error;
-  while (!stopping_) {
+  while (!stop_.requested()) {
     int fd = -1;
     try {
       fd = port_->open();
@@ -88,7 +80,7 @@ void WandLinkEventSource::run() {
         spdlog::warn("wand link: {} (retrying every <= {} ms)", e.what(), options_.reopen_max_ms);
         last_open_error = e.what();
       }
-      if (!wait_or_stop(backoff)) break;
+      if (!stop_.sleep(backoff)) break;
       backoff = std::min(backoff * 2, options_.reopen_max_ms);
       continue;
     }
@@ -103,14 +95,14 @@ void WandLinkEventSource::run() {
     pump(fd);
     port_->close();
     parser_.reset();
-    if (!stopping_) release_held(monotonic_ns());
+    if (!stop_.requested()) release_held(monotonic_ns());
     {
       std::lock_guard lock(mutex_);
       stats_.connected = false;
       stats_.parser = parser_.counters();
     }
-    if (stopping_) break;
-    if (!wait_or_stop(backoff)) break;
+    if (stop_.requested()) break;
+    if (!stop_.sleep(backoff)) break;
   }
 }
 
@@ -120,10 +112,10 @@ void WandLinkEventSource::pump(int fd) {
   std::int64_t last_valid = monotonic_ns();
   bool silent = false;
   const std::int64_t silence_ns = static_cast<std::int64_t>(options_.silence_ms) * 1'000'000;
-  while (!stopping_) {
+  while (!stop_.requested()) {
     const std::int64_t now = monotonic_ns();
     const std::int64_t left = silent ? 1'000'000'000 : last_valid + silence_ns - now;
-    std::array<pollfd, 2> p{{{fd, POLLIN, 0}, {wake_.fd(), POLLIN, 0}}};
+    std::array<pollfd, 2> p{{{fd, POLLIN, 0}, {stop_.fd(), POLLIN, 0}}};
     const int timeout_ms =
         static_cast<int>(std::clamp<std::int64_t>(left / 1'000'000 + 1, 1, 1000));
     const int r = ::poll(p.data(), p.size(), timeout_ms);
@@ -131,7 +123,7 @@ void WandLinkEventSource::pump(int fd) {
       set_error(std::string("poll: ") + std::strerror(errno));
       return;
     }
-    if (stopping_ || (p[1].revents & POLLIN)) return;
+    if (stop_.requested() || (p[1].revents & POLLIN)) return;
     bool vanished = false;
     std::string why;
     if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) {

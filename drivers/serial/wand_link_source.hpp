@@ -14,7 +14,6 @@
 // Threads: start() spawns the reader; sink and on_imu are called on it.
 // stats() may be called from any thread. stop() joins the reader (after it
 // returns no callback runs); the destructor calls stop() and closes the port.
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -26,7 +25,7 @@
 #include "drivers/event_source.hpp"
 #include "drivers/serial/link_port.hpp"
 #include "drivers/serial/wand_link.hpp"
-#include "drivers/wake_fd.hpp"
+#include "drivers/stop_signal.hpp"
 
 namespace wandrec {
 class TomlReader;
@@ -79,8 +78,7 @@ class WandLinkEventSource final : public EventSource {
 
  private:
   void run();
-  bool wait_or_stop(int ms);  // false when stop was requested
-  void pump(int fd);          // returns when the port vanished or on stop
+  void pump(int fd);  // returns when the port vanished or on stop
   void dispatch(std::vector<WandLinkMessage>& msgs);
   void release_held(std::int64_t now_ns);
   void set_error(std::string message);
@@ -89,8 +87,7 @@ class WandLinkEventSource final : public EventSource {
   SerialOptions options_;
   EventSink* sink_ = nullptr;
   std::thread thread_;
-  WakeFd wake_;  // stop() wakes the thread's poll
-  std::atomic<bool> stopping_{false};
+  StopSignal stop_;
   WandLinkParser parser_;       // reader thread only
   std::set<std::string> held_;  // buttons pressed and not released (reader thread)
   mutable std::mutex mutex_;    // guards stats_

@@ -263,16 +263,14 @@ void V4l2FrameSource::start(FrameSink& sink) {
     negotiated_ = first_->neg;
   }
   sink_ = &sink;
-  stopping_ = false;
   thread_ = std::thread([this] { run(); });
 }
 
 void V4l2FrameSource::stop() {
   if (!thread_.joinable()) return;
-  stopping_ = true;
-  wake_.signal();
+  stop_.request();
   thread_.join();
-  wake_.drain();
+  stop_.reset();
   sink_ = nullptr;
 }
 
@@ -290,17 +288,11 @@ std::string V4l2FrameSource::describe() const {
   return "V4L2 " + (n ? n->describe() : options_.device_path() + " (not open)");
 }
 
-bool V4l2FrameSource::wait_or_stop(int ms) {
-  pollfd p{wake_.fd(), POLLIN, 0};
-  ::poll(&p, 1, ms);
-  return !stopping_;
-}
-
 void V4l2FrameSource::run() {
   std::shared_ptr<Device> dev = std::move(first_);
   int backoff = options_.reopen_min_ms;
   std::string last_cause;
-  while (!stopping_) {
+  while (!stop_.requested()) {
     if (!dev) {
       try {
         dev = open_device(options_);
@@ -312,7 +304,7 @@ void V4l2FrameSource::run() {
                        options_.reopen_max_ms);
           last_cause = e.what();
         }
-        if (!wait_or_stop(backoff)) break;
+        if (!stop_.sleep(backoff)) break;
         backoff = std::min(backoff * 2, options_.reopen_max_ms);
         continue;
       }
@@ -323,10 +315,10 @@ void V4l2FrameSource::run() {
     const std::string why = stream(dev);
     dev->stream_off();
     dev.reset();  // unmapped and closed once no frame holds a buffer
-    if (stopping_) break;
+    if (stop_.requested()) break;
     ++errors_;
     spdlog::error("v4l2: {}; closing and reopening", why);
-    if (!wait_or_stop(backoff)) break;
+    if (!stop_.sleep(backoff)) break;
   }
   if (dev) dev->stream_off();
 }
@@ -351,11 +343,11 @@ std::string V4l2FrameSource::stream(const std::shared_ptr<Device>& dev) {
     return pool.back();
   };
 
-  while (!stopping_) {
-    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {wake_.fd(), POLLIN, 0}}};
+  while (!stop_.requested()) {
+    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {stop_.fd(), POLLIN, 0}}};
     const int r = ::poll(p.data(), p.size(), 500);
     if (r < 0 && errno != EINTR) return dev->path + ": poll: " + std::strerror(errno);
-    if (stopping_) return "stopped";
+    if (stop_.requested()) return "stopped";
     if (r == 0 || !(p[0].revents & (POLLIN | POLLERR | POLLHUP | POLLNVAL))) {
       if (options_.stall_ms > 0 &&
           monotonic_ns() - last_frame > static_cast<std::int64_t>(options_.stall_ms) * 1'000'000) {

@@ -31,8 +31,8 @@
 #include <thread>
 
 #include "drivers/frame.hpp"
+#include "drivers/stop_signal.hpp"
 #include "drivers/v4l2/v4l2_options.hpp"
-#include "drivers/wake_fd.hpp"
 
 namespace wandrec::drivers {
 
@@ -68,7 +68,6 @@ class V4l2FrameSource final : public FrameSource {
 
  private:
   void run();
-  bool wait_or_stop(int ms);
   // Streams from `dev` until it fails (returns the reason) or stop.
   std::string stream(const std::shared_ptr<Device>& dev);
 
@@ -76,8 +75,7 @@ class V4l2FrameSource final : public FrameSource {
   FrameSink* sink_ = nullptr;
   std::shared_ptr<Device> first_;  // opened by start(), streamed by run()
   std::thread thread_;
-  WakeFd wake_;  // stop() wakes the thread's poll
-  std::atomic<bool> stopping_{false};
+  StopSignal stop_;
   mutable std::mutex mutex_;  // guards negotiated_
   std::optional<V4l2Negotiated> negotiated_;
   std::atomic<std::uint64_t> frames_{0}, dropped_{0}, errors_{0};

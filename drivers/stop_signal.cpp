@@ -1,5 +1,6 @@
-#include "drivers/wake_fd.hpp"
+#include "drivers/stop_signal.hpp"
 
+#include <poll.h>
 #include <sys/eventfd.h>
 #include <unistd.h>
 
@@ -11,22 +12,30 @@
 
 namespace wandrec::drivers {
 
-WakeFd::WakeFd() : fd_(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK)) {
+StopSignal::StopSignal() : fd_(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK)) {
   if (fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
 }
 
-WakeFd::~WakeFd() {
+StopSignal::~StopSignal() {
   ::close(fd_);
 }
 
-void WakeFd::signal() {
+void StopSignal::request() {
+  requested_ = true;
   const std::uint64_t one = 1;
   [[maybe_unused]] auto n = ::write(fd_, &one, sizeof one);
 }
 
-void WakeFd::drain() {
+bool StopSignal::sleep(int ms) {
+  pollfd p{fd_, POLLIN, 0};
+  ::poll(&p, 1, ms);
+  return !requested_;
+}
+
+void StopSignal::reset() {
   std::uint64_t count = 0;
   [[maybe_unused]] auto n = ::read(fd_, &count, sizeof count);
+  requested_ = false;
 }
 
 }  // namespace wandrec::drivers
