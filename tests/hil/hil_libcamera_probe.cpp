@@ -23,49 +23,10 @@ namespace {
 using namespace std::chrono_literals;
 using wandrec::hil::now_ns;
 
-struct Captured {
-  int width = 0, height = 0, stride = 0;
-  wandrec::drivers::PixelFormat format{};
-  std::int64_t timestamp_ns = 0;
-  std::uint64_t sequence = 0;
-  std::vector<std::uint8_t> luma;  // width bytes per row
-  bool size_ok = false;            // data covers height rows of stride
-};
+using wandrec::hil::CapturedFrame;
+using wandrec::hil::FrameCollector;
 
-class Collect final : public wandrec::drivers::FrameSink {
- public:
-  void push_frame(const wandrec::drivers::Frame& f) override {
-    Captured c{f.width, f.height, f.stride, f.format, f.timestamp_ns, f.sequence, {}, false};
-    c.size_ok = f.width > 0 && f.height > 0 && f.stride >= f.width &&
-                f.data.size() >= static_cast<std::size_t>(f.stride) * (f.height - 1) + f.width;
-    if (c.size_ok) {
-      c.luma.resize(static_cast<std::size_t>(f.width) * f.height);
-      for (int y = 0; y < f.height; ++y)
-        std::memcpy(c.luma.data() + static_cast<std::size_t>(y) * f.width,
-                    f.data.data() + static_cast<std::size_t>(y) * f.stride, f.width);
-    }
-    {
-      std::lock_guard lock(mutex_);
-      frames_.push_back(std::move(c));
-    }
-    cv_.notify_all();
-  }
-  bool wait_for(std::size_t n, std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mutex_);
-    return cv_.wait_for(lock, timeout, [&] { return frames_.size() >= n; });
-  }
-  std::vector<Captured> take() {
-    std::lock_guard lock(mutex_);
-    return std::move(frames_);
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::vector<Captured> frames_;
-};
-
-double mean(const Captured& f, int x0, int x1, int y0, int y1) {
+double mean(const CapturedFrame& f, int x0, int x1, int y0, int y1) {
   double s = 0;
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) s += f.luma[static_cast<std::size_t>(y) * f.width + x];
@@ -99,7 +60,7 @@ TEST_P(LibcameraVimc, FramesHaveTheConfiguredSizeFormatAndIncreasingTimestamps) 
   constexpr int kW = 648, kH = 480;  // vimc scales x3: sides multiples of 6
   wandrec::drivers::LibcameraOptions o = options(kW, kH);
   wandrec::drivers::LibcameraFrameSource src(o);
-  Collect sink;
+  FrameCollector sink;
   const std::int64_t t0 = now_ns();
   src.start(sink);
   const bool all = sink.wait_for(8, 60s);
@@ -167,7 +128,7 @@ TEST_P(LibcameraVimc, AdjustedSizeIsRefusedAtStart) {
 #ifdef HIL_LIBCAMERA
   wandrec::drivers::LibcameraOptions o = options(640, 480);
   wandrec::drivers::LibcameraFrameSource src(o);
-  Collect sink;
+  FrameCollector sink;
   try {
     src.start(sink);
     src.stop();
@@ -196,7 +157,7 @@ TEST_P(LibcameraVimc, ControlsTheCameraLacksDoNotStopCapture) {
   o.analogue_gain = 2.0;
   o.frame_duration_us = std::pair<std::int64_t, std::int64_t>{20000, 40000};
   wandrec::drivers::LibcameraFrameSource src(o);
-  Collect sink;
+  FrameCollector sink;
   ASSERT_NO_THROW(src.start(sink));
   EXPECT_TRUE(sink.wait_for(3, 60s));
   src.stop();

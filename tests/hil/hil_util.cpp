@@ -1,6 +1,7 @@
 #include "tests/hil/hil_util.hpp"
 
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <sstream>
@@ -92,6 +93,37 @@ bool EventCollector::wait_for(const std::string& button, drivers::ButtonAction a
       if (e.button == button && e.action == action) return true;
     return false;
   });
+}
+
+void FrameCollector::push_frame(const drivers::Frame& f) {
+  CapturedFrame c{f.width, f.height, f.stride, f.format, f.timestamp_ns, f.sequence, {}, false};
+  c.size_ok = f.width > 0 && f.height > 0 && f.stride >= f.width &&
+              f.data.size() >= static_cast<std::size_t>(f.stride) * (f.height - 1) + f.width;
+  if (c.size_ok) {
+    c.luma.resize(static_cast<std::size_t>(f.width) * f.height);
+    for (int y = 0; y < f.height; ++y)
+      std::memcpy(c.luma.data() + static_cast<std::size_t>(y) * f.width,
+                  f.data.data() + static_cast<std::size_t>(y) * f.stride, f.width);
+  }
+  std::size_t n;
+  {
+    std::lock_guard lock(mutex_);
+    frames_.push_back(std::move(c));
+    n = frames_.size();
+  }
+  cv_.notify_all();
+  if (slow_every_ > 0 && n % static_cast<std::size_t>(slow_every_) == 0)
+    std::this_thread::sleep_for(slow_);
+}
+
+bool FrameCollector::wait_for(std::size_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  return cv_.wait_for(lock, timeout, [&] { return frames_.size() >= n; });
+}
+
+std::vector<CapturedFrame> FrameCollector::take() {
+  std::lock_guard lock(mutex_);
+  return std::move(frames_);
 }
 
 }  // namespace wandrec::hil

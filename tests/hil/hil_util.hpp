@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "drivers/event_source.hpp"
+#include "drivers/frame.hpp"
 
 namespace wandrec::hil {
 
@@ -48,6 +49,37 @@ class EventCollector final : public drivers::EventSink {
   mutable std::condition_variable cv_;
   std::vector<drivers::ButtonEvent> events_;
   std::string end_reason_;
+};
+
+// A frame as FrameCollector keeps it: the luma copied row by row (width
+// bytes a row, no padding) when the data covers the frame (size_ok).
+struct CapturedFrame {
+  int width = 0, height = 0, stride = 0;
+  drivers::PixelFormat format{};
+  std::int64_t timestamp_ns = 0;
+  std::uint64_t sequence = 0;
+  std::vector<std::uint8_t> luma;
+  bool size_ok = false;  // data covers height rows of stride
+};
+
+// Collects frames from any FrameSource, on the source's thread.
+class FrameCollector final : public drivers::FrameSink {
+ public:
+  // Every `slow_every`-th frame the sink blocks for `slow` (0: never): the
+  // driver runs out of buffers and has to drop.
+  explicit FrameCollector(int slow_every = 0, std::chrono::milliseconds slow = {})
+      : slow_every_(slow_every), slow_(slow) {}
+  void push_frame(const drivers::Frame& f) override;
+  // Waits until at least `n` frames arrived; false on timeout.
+  bool wait_for(std::size_t n, std::chrono::milliseconds timeout);
+  std::vector<CapturedFrame> take();
+
+ private:
+  int slow_every_;
+  std::chrono::milliseconds slow_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<CapturedFrame> frames_;
 };
 
 }  // namespace wandrec::hil

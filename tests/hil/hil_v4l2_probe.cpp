@@ -56,60 +56,8 @@ std::vector<std::vector<std::uint8_t>> luma_patterns() {
   return out;
 }
 
-struct Captured {
-  std::vector<std::uint8_t> luma;  // width bytes per row, no padding
-  std::int64_t timestamp_ns = 0;
-  std::uint64_t sequence = 0;
-  int width = 0, height = 0;
-  wandrec::drivers::PixelFormat format{};
-};
-
-class CollectSink final : public wandrec::drivers::FrameSink {
- public:
-  // Every `slow_every`-th frame the sink blocks for `slow`: the driver runs
-  // out of buffers and has to drop.
-  explicit CollectSink(int slow_every = 0, std::chrono::milliseconds slow = 0ms)
-      : slow_every_(slow_every), slow_(slow) {}
-  void push_frame(const wandrec::drivers::Frame& f) override {
-    Captured c;
-    c.width = f.width;
-    c.height = f.height;
-    c.format = f.format;
-    c.timestamp_ns = f.timestamp_ns;
-    c.sequence = f.sequence;
-    if (f.width > 0 && f.height > 0 && f.stride >= f.width &&
-        f.data.size() >= static_cast<std::size_t>(f.stride) * (f.height - 1) + f.width) {
-      c.luma.resize(static_cast<std::size_t>(f.width) * f.height);
-      for (int y = 0; y < f.height; ++y)
-        std::memcpy(c.luma.data() + static_cast<std::size_t>(y) * f.width,
-                    f.data.data() + static_cast<std::size_t>(y) * f.stride, f.width);
-    }
-    std::size_t n;
-    {
-      std::lock_guard lock(mutex_);
-      frames_.push_back(std::move(c));
-      n = frames_.size();
-    }
-    cv_.notify_all();
-    if (slow_every_ > 0 && n % static_cast<std::size_t>(slow_every_) == 0)
-      std::this_thread::sleep_for(slow_);
-  }
-  bool wait_for(std::size_t n, std::chrono::milliseconds timeout) {
-    std::unique_lock lock(mutex_);
-    return cv_.wait_for(lock, timeout, [&] { return frames_.size() >= n; });
-  }
-  std::vector<Captured> take() {
-    std::lock_guard lock(mutex_);
-    return std::move(frames_);
-  }
-
- private:
-  int slow_every_;
-  std::chrono::milliseconds slow_;
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::vector<Captured> frames_;
-};
+using wandrec::hil::CapturedFrame;
+using wandrec::hil::FrameCollector;
 
 class VividLoopback : public ::testing::Test {
  protected:
@@ -141,7 +89,7 @@ class VividLoopback : public ::testing::Test {
   // Writes `frames` (in the output's `fourcc`) and captures `count` frames in
   // `format` through V4l2FrameSource with `buffers` mmap buffers.
   struct Run {
-    std::vector<Captured> frames;
+    std::vector<CapturedFrame> frames;
     wandrec::drivers::SourceStats stats;
     std::int64_t t_start = 0, t_end = 0;
     double fps = 0;
@@ -150,7 +98,7 @@ class VividLoopback : public ::testing::Test {
 #ifdef HIL_HAVE_WANDREC_V4L2
   Run run(std::uint32_t fourcc, wandrec::drivers::PixelFormat format,
           const std::vector<std::vector<std::uint8_t>>& frames, std::size_t count, int buffers,
-          CollectSink& sink) {
+          FrameCollector& sink) {
     Run r;
     wandrec::hil::VividOutput out(output_, kWidth, kHeight, fourcc);
     out.start(frames);
@@ -187,13 +135,13 @@ class VividLoopback : public ::testing::Test {
 
   // Every frame after the warm-up must be one of the written luma patterns.
   // Index of the pattern `f` equals byte for byte, or -1.
-  static int which(const Captured& f, const std::vector<std::vector<std::uint8_t>>& luma) {
+  static int which(const CapturedFrame& f, const std::vector<std::vector<std::uint8_t>>& luma) {
     for (std::size_t k = 0; k < luma.size(); ++k)
       if (f.luma == luma[k]) return static_cast<int>(k);
     return -1;
   }
 
-  static void expect_loopback(const std::vector<Captured>& frames,
+  static void expect_loopback(const std::vector<CapturedFrame>& frames,
                               const std::vector<std::vector<std::uint8_t>>& luma) {
     ASSERT_GT(frames.size(), kWarmup + 5);
     std::set<int> seen;
@@ -284,7 +232,7 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
   o.width = asked->first;
   o.height = asked->second;
   wandrec::drivers::V4l2FrameSource src(o);
-  CollectSink sink;
+  FrameCollector sink;
   try {
     src.start(sink);
     src.stop();
@@ -311,7 +259,7 @@ TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
   o.reopen_min_ms = 50;
   o.reopen_max_ms = 400;
   wandrec::drivers::V4l2FrameSource src(o);
-  CollectSink sink;
+  FrameCollector sink;
   src.start(sink);
   ASSERT_TRUE(sink.wait_for(5, 30s)) << "no frames before the unplug";
   const std::size_t before = src.stats().frames;
@@ -344,7 +292,7 @@ TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
   o.gain = 42;
   o.exposure_us = 8000;
   wandrec::drivers::V4l2FrameSource src(o);
-  CollectSink sink;
+  FrameCollector sink;
   src.start(sink);
   EXPECT_TRUE(sink.wait_for(3, 30s)) << "no frames with the controls set";
   EXPECT_EQ(wandrec::hil::get_control(capture_, V4L2_CID_AUTOGAIN), 0);
@@ -357,7 +305,7 @@ TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
 TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
 #ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
-  CollectSink sink;
+  FrameCollector sink;
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 20, 4, sink);
   std::cout << "negotiated: " << r.negotiated << ", " << r.frames.size() << " frames, "
             << r.stats.dropped << " dropped\n";
@@ -382,7 +330,7 @@ TEST_F(VividLoopback, YuyvLumaMatchesTheWrittenY) {
     }
     yuyv.push_back(std::move(f));
   }
-  CollectSink sink;
+  FrameCollector sink;
   const Run r = run(V4L2_PIX_FMT_YUYV, wandrec::drivers::PixelFormat::Yuyv, yuyv, 20, 4, sink);
   expect_loopback(r.frames, luma);
   expect_clock(r);
@@ -403,7 +351,7 @@ TEST_F(VividLoopback, Nv12LumaPlaneMatchesTheWrittenY) {
     for (std::size_t i = y.size(); i < f.size(); ++i) f[i] = static_cast<std::uint8_t>(rng());
     nv12.push_back(std::move(f));
   }
-  CollectSink sink;
+  FrameCollector sink;
   const Run r = run(V4L2_PIX_FMT_NV12, wandrec::drivers::PixelFormat::Nv12, nv12, 20, 4, sink);
   expect_loopback(r.frames, luma);
   expect_clock(r);
@@ -414,7 +362,7 @@ TEST_F(VividLoopback, Nv12LumaPlaneMatchesTheWrittenY) {
 TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
 #ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
-  CollectSink sink(4, 120ms);  // two buffers, a sink that stalls for ~7 frame periods
+  FrameCollector sink(4, 120ms);  // two buffers, a sink that stalls for ~7 frame periods
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 24, 2, sink);
   std::cout << r.frames.size() << " frames at " << r.fps << " fps, " << r.stats.dropped
             << " dropped\n";
@@ -489,7 +437,7 @@ TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
   }
   const tr::CubeModel cube = tr::load_cube_model(cube_file);
   const tr::CameraModel cam = tr::load_camera_model(work / "camera.toml");
-  CollectSink sink;
+  FrameCollector sink;
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, frames, 14, 4, sink);
   ASSERT_GT(r.frames.size(), kWarmup);
   tr::CubeTracker tracker(cube, cam, tr::DetectorSettings{});
