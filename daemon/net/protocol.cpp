@@ -139,20 +139,32 @@ std::optional<DecodeError> read_name(Cursor& c, const char* field, std::size_t m
   return std::nullopt;
 }
 
+// The session id and file name fields. Strict (upload, ack): both must be
+// valid names, and once read they name the frame in later errors (sid,
+// name). An error reply echoes whatever it was sent: any bytes, and its
+// own errors stay unnamed.
+std::optional<DecodeError> read_ids(Cursor& c, bool strict, std::string& session_id,
+                                    std::string& file, std::string& sid, std::string& name) {
+  if (auto e = read_name(c, "session id", kMaxSessionIdLength,
+                         strict ? ErrorCode::BadSessionId : ErrorCode::Malformed, !strict,
+                         session_id, sid, name))
+    return e;
+  if (strict) sid = session_id;
+  if (auto e =
+          read_name(c, "file name", kMaxNameLength,
+                    strict ? ErrorCode::BadName : ErrorCode::Malformed, !strict, file, sid, name))
+    return e;
+  if (strict) name = file;
+  return std::nullopt;
+}
+
 using BodyResult = std::variant<Frame, DecodeError>;
 
 BodyResult decode_upload(std::string_view frame, const Limits& limits) {
   Cursor c(frame, kHeaderSize);
   Upload u;
   std::string sid, name;
-  if (auto e = read_name(c, "session id", kMaxSessionIdLength, ErrorCode::BadSessionId, false,
-                         u.session_id, sid, name))
-    return *e;
-  sid = u.session_id;
-  if (auto e =
-          read_name(c, "file name", kMaxNameLength, ErrorCode::BadName, false, u.name, sid, name))
-    return *e;
-  name = u.name;
+  if (auto e = read_ids(c, true, u.session_id, u.name, sid, name)) return *e;
   WANDREC_NEED(c, 8, "payload size");
   const std::size_t size_at = c.pos();
   const std::uint64_t size = c.be(8);
@@ -196,14 +208,7 @@ BodyResult decode_ack(std::string_view frame) {
   Cursor c(frame, kHeaderSize);
   Ack a;
   std::string sid, name;
-  if (auto e = read_name(c, "session id", kMaxSessionIdLength, ErrorCode::BadSessionId, false,
-                         a.session_id, sid, name))
-    return *e;
-  sid = a.session_id;
-  if (auto e =
-          read_name(c, "file name", kMaxNameLength, ErrorCode::BadName, false, a.name, sid, name))
-    return *e;
-  name = a.name;
+  if (auto e = read_ids(c, true, a.session_id, a.name, sid, name)) return *e;
   WANDREC_NEED(c, 32, "SHA-256");
   a.sha256 = c.hash();
   WANDREC_NEED(c, 1, "ack status");
@@ -227,12 +232,7 @@ BodyResult decode_error(std::string_view frame) {
   r.code = static_cast<ErrorCode>(c.be(2));
   WANDREC_NEED(c, 8, "error offset");
   r.offset = c.be(8);
-  if (auto e = read_name(c, "session id", kMaxSessionIdLength, ErrorCode::Malformed, true,
-                         r.session_id, sid, name))
-    return *e;
-  if (auto e =
-          read_name(c, "file name", kMaxNameLength, ErrorCode::Malformed, true, r.name, sid, name))
-    return *e;
+  if (auto e = read_ids(c, false, r.session_id, r.name, sid, name)) return *e;
   WANDREC_NEED(c, 2, "message length");
   const std::size_t len_at = c.pos();
   const auto len = static_cast<std::size_t>(c.be(2));
