@@ -146,11 +146,12 @@ struct Daemon::Impl {
   }
 
   void show_state() {
-    notify->status(status_line());
+    const Activity a = activity();
+    notify->status(status_line(a));
 #ifdef WANDREC_HAVE_GPIOD
     if (led) {
       drivers::LedState l = drivers::LedState::Idle;
-      switch (state()) {
+      switch (a.state) {
         case RecorderState::Idle: l = drivers::LedState::Idle; break;
         case RecorderState::Recording: l = drivers::LedState::Recording; break;
         case RecorderState::Processing: l = drivers::LedState::Processing; break;
@@ -249,18 +250,26 @@ struct Daemon::Impl {
     return outbox ? outbox->pending_count() : 0;
   }
 
-  RecorderState state() const {
-    return recorder_state(recorder->take_open(), worker->busy(), pending_uploads());
+  // What the recorder is doing, from one look at the worker queue and the
+  // outbox (a directory scan).
+  struct Activity {
+    RecorderState state;
+    std::size_t processing, uploads;
+  };
+  Activity activity() const {
+    const std::size_t p = worker->busy(), u = pending_uploads();
+    return {recorder_state(recorder->take_open(), p, u), p, u};
   }
 
   nlohmann::json status_json() {
+    const Activity a = activity();
     nlohmann::json s;
     s["ok"] = true;
-    s["state"] = to_string(state());
+    s["state"] = to_string(a.state);
     s["session"] = recorder->take_open() ? recorder->session() : "";
     s["samples"] = recorder->take_open() ? recorder->samples() : 0;
-    s["processing_queue"] = worker->busy();
-    s["pending_uploads"] = pending_uploads();
+    s["processing_queue"] = a.processing;
+    s["pending_uploads"] = a.uploads;
     {
       std::lock_guard lock(progress_mu);
       s["progress"] = {{"processing", processing_progress}, {"upload", upload_progress}};
@@ -316,15 +325,14 @@ struct Daemon::Impl {
             {"error", "unknown command \"" + cmd + "\" (known: status, start, stop, sessions)"}};
   }
 
-  std::string status_line() {
-    std::string line = to_string(state());
+  std::string status_line(const Activity& a) {
+    std::string line = to_string(a.state);
     if (recorder->take_open()) {
       line += " session " + recorder->session() + ", " + std::to_string(recorder->samples()) +
               " samples";
     }
-    const std::size_t p = worker->busy(), u = pending_uploads();
-    if (p) line += ", " + std::to_string(p) + " to process";
-    if (u) line += ", " + std::to_string(u) + " files to upload";
+    if (a.processing) line += ", " + std::to_string(a.processing) + " to process";
+    if (a.uploads) line += ", " + std::to_string(a.uploads) + " files to upload";
     return line;
   }
 
@@ -420,7 +428,7 @@ struct Daemon::Impl {
                  sources.frames->describe(), sources.events->describe(),
                  config.control_socket.string());
     notify->ready();
-    notify->status(status_line());
+    notify->status(status_line(activity()));
     arm_tick();
     io.run();
     // io stopped: the worker finishes its job, the uploader its frame.
