@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "drivers/clock.hpp"
+
 namespace wandrec::daemon {
 
 Recorder::Recorder(asio::io_context& io, SessionStore& store, ButtonMap buttons,
@@ -21,12 +23,6 @@ Recorder::~Recorder() {
       spdlog::error("journal of {}: {}", session_, e.what());
     }
   }
-}
-
-std::int64_t Recorder::now_ns() const {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
 }
 
 void Recorder::on_event(const drivers::ButtonEvent& e) {
@@ -50,14 +46,14 @@ void Recorder::on_pose(std::int64_t ts_ns, const Eigen::Vector3d& p, const Eigen
 }
 
 std::string Recorder::start_now() {
-  const std::int64_t ts = std::max(now_ns(), last_ts_);
+  const std::int64_t ts = std::max(drivers::monotonic_ns(), last_ts_);
   apply(machine_.force_start(ts), "stop");
   return machine_.take_open() ? session_ : std::string();
 }
 
 std::string Recorder::stop_now(const std::string& reason) {
   const std::string id = machine_.take_open() ? session_ : std::string();
-  apply(machine_.force_stop(std::max(now_ns(), last_ts_)), reason);
+  apply(machine_.force_stop(std::max(drivers::monotonic_ns(), last_ts_)), reason);
   return id;
 }
 
@@ -146,7 +142,7 @@ void Recorder::arm_sync() {
       error_ = e.what();
       spdlog::error("{}", e.what());
     }
-    apply(machine_.on_time(now_ns()), "long-press");
+    apply(machine_.on_time(drivers::monotonic_ns()), "long-press");
     if (journal_) arm_sync();
   });
 }

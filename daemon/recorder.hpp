@@ -51,7 +51,6 @@ class Recorder {
   void begin(std::int64_t ts);
   void end(std::int64_t ts, bool cancelled, const std::string& reason);
   void arm_sync();
-  std::int64_t now_ns() const;
 
   asio::io_context& io_;
   SessionStore& store_;

@@ -1,19 +1,28 @@
 #include "drivers/replay/replay_clock.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <thread>
+
+#include "drivers/clock.hpp"
 
 namespace wandrec::drivers {
 
 std::int64_t ReplayClock::origin_ns() {
   std::lock_guard lock(mu_);
   if (!origin_set_) {
-    origin_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                  std::chrono::steady_clock::now().time_since_epoch())
-                  .count();
+    origin_ = monotonic_ns();
     origin_set_ = true;
   }
   return origin_;
+}
+
+void ReplayClock::sleep_until(std::int64_t ts_ns, const std::atomic<bool>& stop) {
+  for (std::int64_t now = monotonic_ns(); !stop && now < ts_ns; now = monotonic_ns()) {
+    std::this_thread::sleep_for(
+        std::chrono::nanoseconds(std::min<std::int64_t>(ts_ns - now, 50'000'000)));
+  }
 }
 
 std::int64_t ReplayClock::rel_ns(double t) {

@@ -38,6 +38,9 @@ class ReplayClock {
   std::int64_t to_ns(double t);
   // t in ns relative to the origin (the merge below works on these).
   static std::int64_t rel_ns(double t);
+  // Realtime pace: sleeps until CLOCK_MONOTONIC reaches ts_ns, in steps of
+  // at most 50 ms so that `stop` is honoured promptly.
+  static void sleep_until(std::int64_t ts_ns, const std::atomic<bool>& stop);
 
   // --- fast-pace merge (no-ops at Realtime pace); times are rel_ns() ---
   // Called once at construction of each source taking part in the merge.

@@ -1,7 +1,5 @@
 #include "drivers/replay/replay_event_source.hpp"
 
-#include <chrono>
-
 #include "drivers/replay/csv_fields.hpp"
 
 namespace wandrec::drivers {
@@ -76,14 +74,7 @@ void ReplayEventSource::run(EventSink& sink) {
     const ReplayEvent& e = events_[i];
     const std::int64_t ts = clock_->to_ns(e.t);
     if (clock_->pace() == ReplayPace::Realtime) {
-      while (!stop_) {
-        const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             std::chrono::steady_clock::now().time_since_epoch())
-                             .count();
-        if (now >= ts) break;
-        std::this_thread::sleep_for(
-            std::chrono::nanoseconds(std::min<std::int64_t>(ts - now, 50'000'000)));
-      }
+      ReplayClock::sleep_until(ts, stop_);
     } else {
       clock_->event_wait(ReplayClock::rel_ns(e.t), stop_);
     }

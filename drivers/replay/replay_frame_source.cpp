@@ -1,6 +1,5 @@
 #include "drivers/replay/replay_frame_source.hpp"
 
-#include <chrono>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -76,15 +75,7 @@ void ReplayFrameSource::run(FrameSink& sink) {
     if (stop_) break;
     const std::int64_t ts = clock_->to_ns(e.t);
     if (clock_->pace() == ReplayPace::Realtime) {
-      // Sleep in short steps so that stop() is honoured promptly.
-      while (!stop_) {
-        const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                             std::chrono::steady_clock::now().time_since_epoch())
-                             .count();
-        if (now >= ts) break;
-        std::this_thread::sleep_for(
-            std::chrono::nanoseconds(std::min<std::int64_t>(ts - now, 50'000'000)));
-      }
+      ReplayClock::sleep_until(ts, stop_);
       if (stop_) break;
     }
     auto image = std::make_shared<cv::Mat>(cv::imread(e.file.string(), cv::IMREAD_GRAYSCALE));
