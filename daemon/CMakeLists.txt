@@ -1,8 +1,6 @@
 # wandrecd and its library. The daemon is the only module that links all others.
 # daemon/net/ (wandrec_net: upload protocol, outbox, uploader, receiver) is its own library.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/net/CMakeLists.txt)
-  add_subdirectory(net)
-endif()
+add_subdirectory(net)
 
 # Hardware-free core of the recorder: journal, take state machine.
 add_library(wandrec_daemon_core

@@ -59,7 +59,7 @@ TEST(CubeTracker, MovingTrajectoryAccuracyAt640x480WithNoise) {
             << " mm, max " << worst << " mm; orientation RMS " << arms << " deg, max " << aworst
             << " deg\n";
   EXPECT_EQ(tracked, kFrames);
-  EXPECT_LT(rms, 1.0);  // the target at 0.5 m for a 50 mm cube
+  EXPECT_LT(rms, 1.0);  // the accuracy goal at 0.5 m for a 50 mm cube
   EXPECT_LT(worst, 2.0);
   EXPECT_LT(arms, 0.5);
   EXPECT_LT(aworst, 1.0);
