@@ -1,7 +1,10 @@
 # wandrec — recorder daemon for a handheld AprilTag-cube wand.
 # Top-level build: options, dependencies, then one subdirectory per module.
 cmake_minimum_required(VERSION 3.25)
-project(wandrec VERSION 0.1.0 LANGUAGES C CXX)
+# Licence: MIT (LICENSE; why in docs/dependencies.md).
+project(wandrec VERSION 0.1.0
+        DESCRIPTION "Recorder daemon for a handheld AprilTag-cube wand (MIT licence)"
+        LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
