@@ -7,6 +7,7 @@ add_library(wandrec_pipeline
   keyframes.cpp
   metrics.cpp
   orientation.cpp
+  orientation_smoothing.cpp
   outliers.cpp
   params.cpp
   process.cpp

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "pipeline/bezier.hpp"
+#include "pipeline/orientation.hpp"
 
 namespace wandrec::pipeline {
 namespace {
@@ -117,12 +118,21 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
     }
   }
   k.push_back(make(s, s.size() - 1, KeyframeReason::Last));
-  refine_keyframes(s, k, p.tolerance_mm);
+  refine_keyframes(s, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
   return k;
 }
 
 void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm) {
-  if (!(tolerance_mm > 0.0) || k.size() < 2) return;
+  refine_keyframes(s, k, ErrorBound{tolerance_mm, 0.0});
+}
+
+void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
+  const bool pos = bound.position_mm > 0.0;
+  const bool ang = bound.angle_deg > 0.0;
+  if (!(pos || ang) || k.size() < 2) return;
+  // Each error as a fraction of its bound; a sample is over when > 1.
+  const double inv_p = pos ? 1.0 / bound.position_mm : 0.0;
+  const double inv_a = ang ? 180.0 / (std::numbers::pi * bound.angle_deg) : 0.0;
   Keyframes out;
   out.reserve(k.size());
   // Depth-first split of each segment at its worst sample.
@@ -135,10 +145,12 @@ void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm) {
     while (!stack.empty()) {
       const Span sp = stack.back();
       stack.pop_back();
-      double worst = tolerance_mm;
+      double worst = 1.0;
       std::size_t at = 0;
       for (std::size_t i = sp.a.index + 1; i < sp.b.index; ++i) {
-        const double e = (evaluate_segment(sp.a.s, sp.b.s, s[i].t).p - s[i].p).norm();
+        const CurvePoint c = evaluate_segment(sp.a.s, sp.b.s, s[i].t);
+        double e = (c.p - s[i].p).norm() * inv_p;
+        if (ang) e = std::max(e, angle_between(c.q, s[i].q) * inv_a);
         if (e > worst) {
           worst = e;
           at = i;

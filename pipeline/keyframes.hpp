@@ -15,8 +15,8 @@
 //    last keyframe of any kind.
 //  - First and last samples always.
 //  - Optional error bound: keyframes are added (greedily, at the worst
-//    sample) until the Bezier reproduction is within `tolerance_mm` of every
-//    optimised sample.
+//    sample) until the Bezier reproduction is within `tolerance_mm` and
+//    `angle_tolerance_deg` of every optimised sample.
 #include <vector>
 
 #include "pipeline/params.hpp"
@@ -31,8 +31,17 @@ std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
 // The whole of step 2 on samples with velocities. Needs >= 1 sample.
 Keyframes extract_keyframes(const Samples& s, const Params& p);
 
-// Adds ErrorBound keyframes until every sample is within tolerance_mm of the
-// reproduction (no-op when tolerance_mm <= 0). `k` must be sorted by index.
+// The error bound: largest distance (mm) and rotation angle (degrees) of the
+// reproduction from any sample; 0 turns that part off.
+struct ErrorBound {
+  double position_mm = 0.0;
+  double angle_deg = 0.0;
+};
+
+// Adds ErrorBound keyframes, each at the sample worst relative to its bound,
+// until every sample is within the bound of the reproduction (no-op when both
+// parts are off). `k` must be sorted by index.
+void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound);
 void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm);
 
 }  // namespace wandrec::pipeline

@@ -95,6 +95,9 @@ void validate(const Params& p) {
   if (!(p.tolerance_mm >= 0.0) || !std::isfinite(p.tolerance_mm)) {
     bad("tolerance", "must be >= 0 mm (0 = off)");
   }
+  if (!(p.angle_tolerance_deg >= 0.0 && p.angle_tolerance_deg < 180.0)) {
+    bad("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
+  }
 }
 
 Params params_from_toml(wandrec::TomlReader& r) {
@@ -164,6 +167,10 @@ Params params_from_toml(wandrec::TomlReader& r) {
   }
   p.tolerance_mm = r.get("tolerance", p.tolerance_mm);
   if (!(p.tolerance_mm >= 0.0)) r.fail("tolerance", "must be >= 0 mm (0 = off)");
+  p.angle_tolerance_deg = r.get("angle_tolerance_deg", p.angle_tolerance_deg);
+  if (!(p.angle_tolerance_deg >= 0.0 && p.angle_tolerance_deg < 180.0)) {
+    r.fail("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
+  }
   p.world = r.get("world", p.world);
   r.finish();
   return p;
@@ -185,6 +192,7 @@ nlohmann::json params_to_json(const Params& p) {
   j["inflection"] = to_string(p.inflection);
   j["inflection_tolerance"] = p.inflection_tolerance_deg;
   j["tolerance"] = p.tolerance_mm;
+  j["angle_tolerance_deg"] = p.angle_tolerance_deg;
   j["world"] = p.world;
   return j;
 }

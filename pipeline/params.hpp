@@ -45,6 +45,7 @@ struct Params {
   InflectionTest inflection = InflectionTest::Turn;
   double inflection_tolerance_deg = 1e-3;  // turns below this are "straight"
   double tolerance_mm = 0.0;               // error bound; 0 = off (paper's method only)
+  double angle_tolerance_deg = 0.0;        // angular error bound, degrees; 0 = off
   bool world = false;                      // keep world coordinates instead of start-relative
 };
 

@@ -44,6 +44,13 @@ Result process(const Samples& in, const Params& params) {
     sections = auto_sections(r.optimized, params.section_length_s, params.section_degree);
   }
   r.sections = smooth(r.optimized, sections, {params.joint_continuity, params.smooth_orientation});
+  for (const SectionFit& f : r.sections) {
+    if (f.orientation_unsmoothed == 0) continue;
+    r.warnings.push_back("orientation turns more than a quarter turn between samples in section " +
+                         format_double(f.section.start) + ":" + format_double(f.section.end) +
+                         "; " + std::to_string(f.orientation_unsmoothed) +
+                         " orientations left unsmoothed");
+  }
 
   r.relative = !params.world;
   r.origin = r.optimized.front().p;

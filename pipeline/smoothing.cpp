@@ -9,6 +9,7 @@
 
 #include "common/number_format.hpp"
 #include "pipeline/orientation.hpp"
+#include "pipeline/orientation_smoothing.hpp"
 #include "pipeline/velocity.hpp"
 
 namespace wandrec::pipeline {
@@ -290,8 +291,18 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
       }
       chain.push_back(pc);
     }
-    fit_chain(s, chain, opt.orientation, report);
+    fit_chain(s, chain, false, report);
     j = e + 1;
+  }
+  if (opt.orientation) {
+    std::vector<OrientationSpan> spans;
+    for (const SectionFit& f : report) {
+      spans.push_back({f.first, f.count, f.section.degree, f.joined_to_next >= 0});
+    }
+    const OrientationSmoothing o = smooth_orientations(s, spans);
+    for (std::size_t k = 0; k < report.size(); ++k) {
+      report[k].orientation_unsmoothed = o.unsmoothed[k];
+    }
   }
   // Samples outside all sections keep eq. 1 velocities computed from the
   // (possibly smoothed) neighbours.

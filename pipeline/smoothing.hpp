@@ -15,11 +15,9 @@
 // sparse augmented (KKT) system [I R 0; R' 0 C'; 0 C 0] solved by sparse LU,
 // linear in the number of sections. Overlapping sections are an error.
 //
-// Orientation (when enabled) is fitted in the same sections on the tangent
-// space at the chain's mean orientation: w_i = log(q_mean^-1 q_i) (rotation
-// vectors), a polynomial per component with the same constraints, and
-// q = q_mean exp(w(t)), unit by construction. Valid while the rotation stays
-// within 180 degrees of the chain mean.
+// Orientation (when enabled) is fitted in the same sections, each cut into
+// pieces with a local chart and blended across joints, so any number of
+// turns is smoothed correctly (orientation_smoothing.hpp).
 #include <string>
 #include <vector>
 
@@ -40,6 +38,7 @@ struct SectionFit {
   std::size_t count = 0;         // number of samples fitted
   int joined_to_next = -1;       // continuity order of the joint to the next section, -1 = none
   double rms_residual_mm = 0.0;  // RMS distance between input and fit in this section
+  std::size_t orientation_unsmoothed = 0;  // samples whose orientation turned too fast to smooth
 };
 
 // Smooths `s` in place (positions, orientations, velocities). Section times

@@ -22,7 +22,7 @@ struct ProcessOptions {
   std::string in;
   std::string out;
   std::string config;
-  std::optional<double> rd, rk, tolerance, section_length, inflection_tolerance;
+  std::optional<double> rd, rk, tolerance, angle_tolerance, section_length, inflection_tolerance;
   std::optional<int> section_degree, joint_continuity;
   std::optional<std::string> inflection;
   std::vector<std::string> sections;
@@ -45,6 +45,7 @@ pipeline::Params make_params(const ProcessOptions& o) {
     if (o.rd) p.rd_mm_s = *o.rd;
     if (o.rk) p.rk_deg = *o.rk;
     if (o.tolerance) p.tolerance_mm = *o.tolerance;
+    if (o.angle_tolerance) p.angle_tolerance_deg = *o.angle_tolerance;
     if (o.section_length) p.section_length_s = *o.section_length;
     if (o.section_degree) p.section_degree = *o.section_degree;
     if (o.joint_continuity) p.joint_continuity = *o.joint_continuity;
@@ -73,6 +74,11 @@ void print_summary(const pipeline::Result& r, const std::string& out) {
             << " mm, max " << format_double(m.vs_optimized.position_mm.max) << " mm\n"
             << "error vs input:     rms " << format_double(m.vs_input.position_mm.rms)
             << " mm, max " << format_double(m.vs_input.position_mm.max) << " mm\n"
+            << "orientation error vs optimized: rms "
+            << format_double(m.vs_optimized.orientation_deg.rms) << " deg, max "
+            << format_double(m.vs_optimized.orientation_deg.max) << " deg; vs input: rms "
+            << format_double(m.vs_input.orientation_deg.rms) << " deg, max "
+            << format_double(m.vs_input.orientation_deg.max) << " deg\n"
             << "wrote " << out << "/{optimized.csv,keyframes.csv,reproduced.csv,report.json}\n";
   for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
 }
@@ -157,6 +163,9 @@ const bool registered = register_command("process", [](CLI::App& app) {
   sub->add_option("--tolerance", o->tolerance,
                   "error bound in mm: add keyframes until the curve is this close to every "
                   "optimised sample (default 0 = off)");
+  sub->add_option("--angle-tolerance", o->angle_tolerance,
+                  "angular error bound in degrees: add keyframes until the curve's orientation "
+                  "is this close to every optimised sample (default 0 = off)");
   sub->add_flag("--world", o->world, "keep world coordinates (default: relative to the start)");
   sub->add_flag("--no-orientation-smoothing", o->no_orientation_smoothing,
                 "leave orientations unsmoothed");

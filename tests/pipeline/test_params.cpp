@@ -109,9 +109,9 @@ TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
   p.sections = {{0.5, 1.5, 4}};
   p.tolerance_mm = 2.0;
   const nlohmann::json j = params_to_json(p);
-  for (const char* k :
-       {"rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
-        "smooth_orientation", "inflection", "inflection_tolerance", "tolerance", "world"}) {
+  for (const char* k : {"rd", "rk", "sections", "section_length", "section_degree",
+                        "joint_continuity", "smooth_orientation", "inflection",
+                        "inflection_tolerance", "tolerance", "angle_tolerance_deg", "world"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   // The JSON form is also valid TOML content for the same keys.

@@ -1,0 +1,180 @@
+#include "pipeline/orientation_smoothing.hpp"
+
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "pipeline/orientation.hpp"
+#include "pipeline/smoothing.hpp"
+
+namespace wandrec::pipeline {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+// A piece is halved while a sample of its own lies further than this from its
+// centre; the overlap into the neighbours (a quarter of the shorter piece)
+// then stays within kChartSpanDeg.
+constexpr double kSplitDeg = 2.0 * kChartSpanDeg / 3.0;
+constexpr std::size_t kMinPiece = 4;
+
+struct Piece {
+  std::size_t first = 0, count = 0;  // samples owned
+  int degree = 0;
+  bool raw = false;                   // too fast to smooth: samples kept
+  std::size_t span = 0;               // index of its span
+  double lo = 0.0, hi = 0.0;          // owned time range [lo, hi)
+  std::size_t wfirst = 0;             // first sample of the fit window
+  std::vector<Eigen::Quaterniond> q;  // fitted orientation at window samples
+};
+
+double spread_from_middle(const Samples& s, std::size_t first, std::size_t count) {
+  const Eigen::Quaterniond& c = s[first + count / 2].q;
+  double m = 0.0;
+  for (std::size_t i = first; i < first + count; ++i) m = std::max(m, angle_between(c, s[i].q));
+  return m;
+}
+
+void split(const Samples& s, std::size_t first, std::size_t count, int degree,
+           std::size_t span_count, std::size_t span, std::vector<Piece>& out) {
+  const bool wide = spread_from_middle(s, first, count) > kSplitDeg * kDeg;
+  if (wide && count >= 2 * kMinPiece) {
+    const std::size_t left = count / 2;
+    split(s, first, left, degree, span_count, span, out);
+    split(s, first + left, count - left, degree, span_count, span, out);
+    return;
+  }
+  Piece p;
+  p.first = first;
+  p.count = count;
+  p.span = span;
+  p.raw = wide && spread_from_middle(s, first, count) > 2.0 * kSplitDeg * kDeg;
+  // A split piece is a fraction of its section: give it the same share of the
+  // section's degree (at least 2), so splitting does not loosen the fit.
+  const double share = static_cast<double>(count) / static_cast<double>(span_count);
+  p.degree = count == span_count
+                 ? degree
+                 : std::min(degree, std::max(2, static_cast<int>(std::ceil(degree * share))));
+  out.push_back(std::move(p));
+}
+
+Eigen::Quaterniond centre(const Samples& s, std::size_t first, std::size_t count) {
+  Eigen::Quaterniond c = s[first + count / 2].q.normalized();
+  for (int iter = 0; iter < 3; ++iter) {
+    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+    for (std::size_t i = first; i < first + count; ++i)
+      acc += quaternion_log(c.conjugate() * s[i].q);
+    c = (c * quaternion_exp(acc / static_cast<double>(count))).normalized();
+  }
+  return c;
+}
+
+// Least-squares polynomial in the chart at the piece's centre over the
+// window [wfirst, wlast).
+void fit(const Samples& s, Piece& p, std::size_t wlast, OrientationSmoothing& stats) {
+  const auto n = static_cast<Eigen::Index>(wlast - p.wfirst);
+  const int d = std::min(p.degree, static_cast<int>(n) - 1);
+  const Eigen::Quaterniond c = centre(s, p.first, p.count);
+  const double t0 = s[p.wfirst].t, t1 = s[wlast - 1].t;
+  const double mid = 0.5 * (t0 + t1), half = std::max(0.5 * (t1 - t0), 1e-12);
+  Eigen::MatrixXd A(n, d + 1), B(n, 3);
+  std::vector<double> basis(static_cast<std::size_t>(d + 1));
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const Sample& x = s[p.wfirst + static_cast<std::size_t>(r)];
+    legendre_basis((x.t - mid) / half, d, 0, basis.data());
+    for (int k = 0; k <= d; ++k) A(r, k) = basis[static_cast<std::size_t>(k)];
+    const Eigen::Vector3d w = quaternion_log(c.conjugate() * x.q);
+    stats.max_chart_deg = std::max(stats.max_chart_deg, w.norm() / kDeg);
+    B.row(r) = w.transpose();
+  }
+  const Eigen::MatrixXd coef = A.householderQr().solve(B);
+  const Eigen::MatrixXd w = A * coef;
+  p.q.resize(static_cast<std::size_t>(n));
+  for (Eigen::Index r = 0; r < n; ++r) {
+    p.q[static_cast<std::size_t>(r)] = (c * quaternion_exp(w.row(r).transpose())).normalized();
+  }
+}
+
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * x * (x * (6.0 * x - 15.0) + 10.0);
+}
+
+void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_t span0,
+                  OrientationSmoothing& stats) {
+  std::vector<Piece> pieces;
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    const OrientationSpan& sp = chain[k];
+    if (sp.count > 0) split(s, sp.first, sp.count, sp.degree, sp.count, span0 + k, pieces);
+  }
+  if (pieces.empty()) return;
+  const std::size_t cfirst = pieces.front().first;
+  const std::size_t cend = pieces.back().first + pieces.back().count;
+  // Owned time ranges: joints half-way between the neighbouring samples.
+  for (std::size_t j = 0; j < pieces.size(); ++j) {
+    Piece& p = pieces[j];
+    p.lo = j == 0 ? s[p.first].t : pieces[j - 1].hi;
+    p.hi = j + 1 == pieces.size() ? s[p.first + p.count - 1].t
+                                  : 0.5 * (s[p.first + p.count - 1].t + s[p.first + p.count].t);
+  }
+  // Overlap half-width at the joint after piece j.
+  std::vector<double> h(pieces.size(), 0.0);
+  for (std::size_t j = 0; j + 1 < pieces.size(); ++j) {
+    h[j] = 0.25 * std::min(pieces[j].hi - pieces[j].lo, pieces[j + 1].hi - pieces[j + 1].lo);
+  }
+  auto index_at = [&](double t) {  // first sample of the chain with time >= t
+    const auto it = std::lower_bound(s.begin() + static_cast<std::ptrdiff_t>(cfirst),
+                                     s.begin() + static_cast<std::ptrdiff_t>(cend), t,
+                                     [](const Sample& a, double v) { return a.t < v; });
+    return static_cast<std::size_t>(it - s.begin());
+  };
+  for (std::size_t j = 0; j < pieces.size(); ++j) {
+    Piece& p = pieces[j];
+    ++stats.pieces;
+    const std::size_t wfirst = j == 0 ? p.first : index_at(p.lo - h[j - 1]);
+    const std::size_t wlast = j + 1 == pieces.size()
+                                  ? p.first + p.count
+                                  : index_at(std::nextafter(p.hi + h[j], INFINITY));
+    p.wfirst = wfirst;
+    if (p.raw) {
+      p.q.clear();
+      for (std::size_t i = wfirst; i < wlast; ++i) p.q.push_back(s[i].q);
+      stats.unsmoothed[p.span] += p.count;
+    } else {
+      fit(s, p, wlast, stats);
+    }
+  }
+  for (std::size_t j = 0; j < pieces.size(); ++j) {
+    const Piece& p = pieces[j];
+    for (std::size_t i = p.first; i < p.first + p.count; ++i) {
+      const double t = s[i].t;
+      auto at = [&](const Piece& x) { return x.q[i - x.wfirst]; };
+      Eigen::Quaterniond q = at(p);
+      if (j + 1 < pieces.size() && t > p.hi - h[j]) {
+        q = q.slerp(smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])), at(pieces[j + 1]));
+      } else if (j > 0 && t < p.lo + h[j - 1]) {
+        const double w = smoothstep((t - (p.lo - h[j - 1])) / (2.0 * h[j - 1]));
+        q = at(pieces[j - 1]).slerp(w, q);
+      }
+      s[i].q = q.normalized();
+    }
+  }
+}
+
+}  // namespace
+
+OrientationSmoothing smooth_orientations(Samples& s, std::span<const OrientationSpan> spans) {
+  OrientationSmoothing stats;
+  stats.unsmoothed.assign(spans.size(), 0);
+  // Chains are disjoint and each computes all its fits before writing any.
+  std::size_t j = 0;
+  while (j < spans.size()) {
+    std::size_t e = j;
+    while (e + 1 < spans.size() && spans[e].joined) ++e;
+    smooth_chain(s, spans.subspan(j, e - j + 1), j, stats);
+    j = e + 1;
+  }
+  return stats;
+}
+
+}  // namespace wandrec::pipeline
