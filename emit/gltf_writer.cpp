@@ -6,12 +6,14 @@
 // sits under a frame node placed at the origin, so the scene shows world
 // positions (origin + p for relative paths, p for absolute ones).
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <vector>
 
 #include "emit/emit.hpp"
-#include "emit/text.hpp"
 #include "wandrec/version.hpp"
 
 namespace wandrec::emit {
@@ -66,10 +68,22 @@ std::string base64(const std::string& in) {
   return out;
 }
 
-// JSON number of a float32 value: the shortest text of the double equal to
-// it, which reads back to the same float (so accessor min/max match the data).
-std::string fnum(float f) {
-  return detail::num(static_cast<double>(f));
+// A JSON number of a finite double, -0 written as 0 (as format_double does
+// for the text outputs). nlohmann writes the shortest text that reads back
+// to the same double.
+double number(double v) {
+  if (!std::isfinite(v)) throw std::domain_error("glTF: value is not finite");
+  return v == 0.0 ? 0.0 : v;
+}
+
+// A JSON number of a float32 value: the double equal to it, whose shortest
+// text reads back to the same float (so accessor min/max match the data).
+double fnum(float f) {
+  return number(static_cast<double>(f));
+}
+
+nlohmann::ordered_json vec3(const Eigen::Vector3d& v) {
+  return nlohmann::ordered_json::array({number(v.x()), number(v.y()), number(v.z())});
 }
 
 // Segment k -> k+1 of our curve (pipeline/bezier.hpp) as the cubic
@@ -144,65 +158,64 @@ std::string render_gltf(const EmitInput& in) {
   }
   const std::size_t rot_len = blob.size() - times_len - trans_len;
 
-  using detail::json_string;
-  using detail::num;
   const Eigen::Vector3d origin_m = in.origin * kMetresPerMm;
   const Eigen::Vector3d& p0_m = value.front();
   const auto& q0 = K.front().s.q;
-  const std::size_t node = 1;
-  std::string o;
-  o += "{\n";
-  o += "  \"asset\": {\"version\": \"2.0\", \"generator\": " +
-       json_string(std::string("wandrec ") + wandrec::kVersion) + "},\n";
-  o += "  \"extras\": {\"name\": " + json_string(in.name) +
-       ", \"source\": " + json_string(in.source) +
-       ", \"units\": \"glTF metres and seconds; recorded in mm\", \"origin_mm\": [" +
-       detail::join3(in.origin) + "], \"relative\": " + (in.relative ? "true" : "false") +
-       ", \"time_offset_s\": " + num(t_first) + "},\n";
-  o += "  \"scene\": 0,\n";
-  o += "  \"scenes\": [{\"name\": " + json_string(in.name) + ", \"nodes\": [0]}],\n";
-  o += "  \"nodes\": [\n";
-  o += "    {\"name\": " + json_string(in.name + "_origin") + ", \"translation\": [" +
-       detail::join3(origin_m) + "], \"children\": [1]},\n";
-  o += "    {\"name\": " + json_string(in.name) + ", \"translation\": [" +
-       fnum(static_cast<float>(p0_m.x())) + ", " + fnum(static_cast<float>(p0_m.y())) + ", " +
-       fnum(static_cast<float>(p0_m.z())) + "], \"rotation\": [" + num(q0.x()) + ", " +
-       num(q0.y()) + ", " + num(q0.z()) + ", " + num(q0.w()) + "]}\n";
-  o += "  ],\n";
-  o += "  \"animations\": [{\"name\": " + json_string(in.name) + ",\n";
-  o += "    \"samplers\": [\n";
-  o += std::string("      {\"input\": 0, \"output\": 1, \"interpolation\": \"") +
-       (cubic ? "CUBICSPLINE" : "STEP") + "\"},\n";
-  o += std::string("      {\"input\": 0, \"output\": 2, \"interpolation\": \"") +
-       (cubic ? "LINEAR" : "STEP") + "\"}\n";
-  o += "    ],\n";
-  o += "    \"channels\": [\n";
-  o += "      {\"sampler\": 0, \"target\": {\"node\": " + std::to_string(node) +
-       ", \"path\": \"translation\"}},\n";
-  o += "      {\"sampler\": 1, \"target\": {\"node\": " + std::to_string(node) +
-       ", \"path\": \"rotation\"}}\n";
-  o += "    ]\n";
-  o += "  }],\n";
-  o += "  \"accessors\": [\n";
-  o += "    {\"bufferView\": 0, \"componentType\": 5126, \"count\": " + std::to_string(n) +
-       ", \"type\": \"SCALAR\", \"min\": [" + fnum(tmin) + "], \"max\": [" + fnum(tmax) + "]},\n";
-  o += "    {\"bufferView\": 1, \"componentType\": 5126, \"count\": " +
-       std::to_string(cubic ? 3 * n : n) + ", \"type\": \"VEC3\"},\n";
-  o += "    {\"bufferView\": 2, \"componentType\": 5126, \"count\": " + std::to_string(n) +
-       ", \"type\": \"VEC4\"}\n";
-  o += "  ],\n";
-  o += "  \"bufferViews\": [\n";
-  o += "    {\"buffer\": 0, \"byteOffset\": 0, \"byteLength\": " + std::to_string(times_len) +
-       "},\n";
-  o += "    {\"buffer\": 0, \"byteOffset\": " + std::to_string(times_len) +
-       ", \"byteLength\": " + std::to_string(trans_len) + "},\n";
-  o += "    {\"buffer\": 0, \"byteOffset\": " + std::to_string(times_len + trans_len) +
-       ", \"byteLength\": " + std::to_string(rot_len) + "}\n";
-  o += "  ],\n";
-  o += "  \"buffers\": [{\"byteLength\": " + std::to_string(blob.size()) +
-       ", \"uri\": \"data:application/octet-stream;base64," + base64(blob.data()) + "\"}]\n";
-  o += "}\n";
-  return o;
+  const int node = 1;
+  using Json = nlohmann::ordered_json;  // members in the order a reader expects them
+  const Json extras = {{"name", in.name},
+                       {"source", in.source},
+                       {"units", "glTF metres and seconds; recorded in mm"},
+                       {"origin_mm", vec3(in.origin)},
+                       {"relative", in.relative},
+                       {"time_offset_s", number(t_first)}};
+  const Json nodes = Json::array(
+      {{{"name", in.name + "_origin"},
+        {"translation", vec3(origin_m)},
+        {"children", Json::array({node})}},
+       {{"name", in.name},
+        {"translation",
+         Json::array({fnum(static_cast<float>(p0_m.x())), fnum(static_cast<float>(p0_m.y())),
+                      fnum(static_cast<float>(p0_m.z()))})},
+        {"rotation",
+         Json::array({number(q0.x()), number(q0.y()), number(q0.z()), number(q0.w())})}}});
+  const Json samplers =
+      Json::array({{{"input", 0}, {"output", 1}, {"interpolation", cubic ? "CUBICSPLINE" : "STEP"}},
+                   {{"input", 0}, {"output", 2}, {"interpolation", cubic ? "LINEAR" : "STEP"}}});
+  const Json channels =
+      Json::array({{{"sampler", 0}, {"target", {{"node", node}, {"path", "translation"}}}},
+                   {{"sampler", 1}, {"target", {{"node", node}, {"path", "rotation"}}}}});
+  constexpr int kFloat = 5126;  // componentType FLOAT
+  const Json accessors =
+      Json::array({{{"bufferView", 0},
+                    {"componentType", kFloat},
+                    {"count", n},
+                    {"type", "SCALAR"},
+                    {"min", Json::array({fnum(tmin)})},
+                    {"max", Json::array({fnum(tmax)})}},
+                   {{"bufferView", 1},
+                    {"componentType", kFloat},
+                    {"count", cubic ? 3 * n : n},
+                    {"type", "VEC3"}},
+                   {{"bufferView", 2}, {"componentType", kFloat}, {"count", n}, {"type", "VEC4"}}});
+  const Json views = Json::array(
+      {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", times_len}},
+       {{"buffer", 0}, {"byteOffset", times_len}, {"byteLength", trans_len}},
+       {{"buffer", 0}, {"byteOffset", times_len + trans_len}, {"byteLength", rot_len}}});
+  const Json doc = {
+      {"asset", {{"version", "2.0"}, {"generator", std::string("wandrec ") + wandrec::kVersion}}},
+      {"extras", extras},
+      {"scene", 0},
+      {"scenes", Json::array({{{"name", in.name}, {"nodes", Json::array({0})}}})},
+      {"nodes", nodes},
+      {"animations",
+       Json::array({{{"name", in.name}, {"samplers", samplers}, {"channels", channels}}})},
+      {"accessors", accessors},
+      {"bufferViews", views},
+      {"buffers",
+       Json::array({{{"byteLength", blob.size()},
+                     {"uri", "data:application/octet-stream;base64," + base64(blob.data())}}})}};
+  return doc.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace wandrec::emit
