@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "drivers/libcamera/libcamera_compat.hpp"
+#include "drivers/luma.hpp"
 
 namespace wandrec::drivers {
 
@@ -74,7 +75,7 @@ struct LibcameraFrameSource::State : std::enable_shared_from_this<State> {
   bool have_seq = false;
   unsigned last_seq = 0;
   std::uint64_t next_seq = 0;
-  std::vector<std::shared_ptr<std::vector<std::uint8_t>>> pool;
+  BufferPool pool;  // luma of converted formats
 
   ~State() {
     {
@@ -99,18 +100,6 @@ struct LibcameraFrameSource::State : std::enable_shared_from_this<State> {
     if (!running) return;
     req->reuse(lc::Request::ReuseBuffers);
     if (camera->queueRequest(req) < 0) ++errors;
-  }
-
-  std::shared_ptr<std::vector<std::uint8_t>> take_buffer(std::size_t size) {
-    for (auto& p : pool) {
-      if (p.use_count() == 1) {
-        p->resize(size);
-        return p;
-      }
-    }
-    pool.push_back(std::make_shared<std::vector<std::uint8_t>>(size));
-    if (pool.size() > 8) pool.erase(pool.begin());
-    return pool.back();
   }
 
   void on_complete(lc::Request* req);
@@ -154,57 +143,37 @@ void LibcameraFrameSource::State::on_complete(lc::Request* req) {
   have_seq = true;
   last_seq = md.sequence;
 
-  Frame f;
-  f.format = PixelFormat::Gray8;
-  f.width = neg.width;
-  f.height = neg.height;
-  f.sequence = next_seq++;
+  Frame raw;
+  raw.width = neg.width;
+  raw.height = neg.height;
+  raw.stride = neg.stride;
+  raw.data = planes.at(fb)[0];
+  raw.sequence = next_seq++;
   const auto stamp = req->metadata().get(lc::controls::SensorTimestamp);
-  f.timestamp_ns = stamp ? *stamp : static_cast<std::int64_t>(md.timestamp);
-  const auto& pl = planes.at(fb);
-  const std::size_t w = static_cast<std::size_t>(neg.width);
-  const std::size_t h = static_cast<std::size_t>(neg.height);
-  const std::size_t stride = static_cast<std::size_t>(neg.stride);
+  raw.timestamp_ns = stamp ? *stamp : static_cast<std::int64_t>(md.timestamp);
   const std::string& fmt = neg.pixel_format;
-  if (fmt == "YUV420" || fmt == "NV12" || fmt == "R8") {
-    if (pl[0].size() < stride * h) {
-      ++errors;
-      requeue(req);
-      return;
-    }
-    f.stride = neg.stride;
-    f.data = pl[0].subspan(0, stride * h);
-    f.keepalive =
-        std::shared_ptr<const void>(pl[0].data(), [self, req](const void*) { self->requeue(req); });
-  } else {
-    const int bpp = fmt == "YUYV" ? 2 : 3;
-    if (pl[0].size() < stride * (h - 1) + w * bpp) {
-      ++errors;
-      requeue(req);
-      return;
-    }
-    auto out = take_buffer(w * h);
-    for (std::size_t y = 0; y < h; ++y) {
-      const std::uint8_t* s = pl[0].data() + y * stride;
-      std::uint8_t* d = out->data() + y * w;
-      if (bpp == 2) {
-        for (std::size_t x = 0; x < w; ++x) d[x] = s[2 * x];
-      } else {
-        // libcamera's RGB888 is stored B,G,R in memory, BGR888 R,G,B.
-        const bool bgr_in_memory = fmt == "RGB888";
-        for (std::size_t x = 0; x < w; ++x) {
-          const std::uint8_t* p = s + 3 * x;
-          const int r = bgr_in_memory ? p[2] : p[0];
-          const int b = bgr_in_memory ? p[0] : p[2];
-          d[x] = static_cast<std::uint8_t>((77 * r + 150 * p[1] + 29 * b + 128) >> 8);
-        }
-      }
-    }
-    requeue(req);
-    f.stride = neg.width;
-    f.data = std::span<const std::uint8_t>(*out);
-    f.keepalive = out;
+  // YUV420, NV12 and R8 lead with the luma plane: passed on without a copy,
+  // the last holder of the frame requeues the request. Converted formats
+  // requeue at once.
+  const bool zero_copy = fmt == "YUV420" || fmt == "NV12" || fmt == "R8";
+  raw.format = fmt == "R8"     ? PixelFormat::Gray8
+               : zero_copy     ? PixelFormat::Nv12
+               : fmt == "YUYV" ? PixelFormat::Yuyv
+                               : PixelFormat::Rgb24;
+  if (zero_copy) {
+    raw.keepalive = std::shared_ptr<const void>(raw.data.data(),
+                                                [self, req](const void*) { self->requeue(req); });
   }
+  Frame f;
+  try {
+    // libcamera's RGB888 is stored B,G,R in memory, BGR888 R,G,B.
+    f = fmt == "RGB888" ? bgr24_to_luma(raw, pool) : to_luma(raw, pool);
+  } catch (const std::invalid_argument&) {
+    ++errors;
+    if (!zero_copy) requeue(req);
+    return;
+  }
+  if (!zero_copy) requeue(req);
   ++frames;
   sink->push_frame(f);
 }

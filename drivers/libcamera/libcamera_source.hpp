@@ -6,7 +6,7 @@
 // requests with mapped buffers are recycled. YUV420, NV12 and R8 frames
 // point into the mapped buffer (no copy): the request is requeued when the
 // last holder of the frame's keepalive lets go. YUYV/RGB888/BGR888 are
-// converted to luma and requeued at once. Timestamps are the request's
+// converted to luma (drivers/luma.hpp) and requeued at once. Timestamps are the request's
 // SensorTimestamp (CLOCK_MONOTONIC), or the buffer's when absent; gaps in
 // the buffers' sequence numbers count as drops.
 //

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "drivers/clock.hpp"
-#include "drivers/v4l2/pixel_convert.hpp"
+#include "drivers/luma.hpp"
 
 namespace wandrec::drivers {
 namespace {
@@ -88,6 +88,15 @@ struct V4l2FrameSource::Device {
   }
 };
 
+// Per-stream state of the capture thread, from one open to its failure.
+struct V4l2FrameSource::Stream {
+  std::shared_ptr<Device> dev;
+  std::int64_t last_frame_ns = 0;  // dequeue time of the last buffer
+  bool have_seq = false;
+  std::uint32_t last_seq = 0;
+  bool warned_stamps = false;
+};
+
 namespace {
 
 void set_control(int fd, const std::string& path, std::uint32_t id, const char* name, int value) {
@@ -107,133 +116,167 @@ void set_control(int fd, const std::string& path, std::uint32_t id, const char* 
   }
 }
 
-std::shared_ptr<V4l2FrameSource::Device> open_device(const V4l2Options& o) {
-  auto dev = std::make_shared<V4l2FrameSource::Device>();
-  dev->path = o.device_path();
-  const std::string& path = dev->path;
-  dev->fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-  if (dev->fd < 0) fail(path, "cannot open");
-  const int fd = dev->fd;
+// The steps of opening a device, in order. Each throws V4l2Error naming the
+// device and what it refused.
 
+void open_fd(V4l2FrameSource::Device& dev) {
+  dev.fd = ::open(dev.path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (dev.fd < 0) fail(dev.path, "cannot open");
+}
+
+// A single-planar streaming capture device; records driver and card.
+void check_capabilities(V4l2FrameSource::Device& dev) {
   v4l2_capability cap{};
-  if (xioctl(fd, VIDIOC_QUERYCAP, &cap) < 0) fail(path, "not a V4L2 device (VIDIOC_QUERYCAP)");
+  if (xioctl(dev.fd, VIDIOC_QUERYCAP, &cap) < 0) {
+    fail(dev.path, "not a V4L2 device (VIDIOC_QUERYCAP)");
+  }
   const std::uint32_t caps =
       (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
-    fail(path,
+    fail(dev.path,
          (caps & V4L2_CAP_VIDEO_CAPTURE_MPLANE)
              ? "multi-planar capture only; this driver needs a single-planar device"
              : "not a video capture device",
          0);
   }
-  if (!(caps & V4L2_CAP_STREAMING)) fail(path, "no streaming I/O", 0);
-  dev->neg.path = path;
-  dev->neg.driver = reinterpret_cast<const char*>(cap.driver);
-  dev->neg.card = reinterpret_cast<const char*>(cap.card);
+  if (!(caps & V4L2_CAP_STREAMING)) fail(dev.path, "no streaming I/O", 0);
+  dev.neg.driver = reinterpret_cast<const char*>(cap.driver);
+  dev.neg.card = reinterpret_cast<const char*>(cap.card);
+}
 
-  // The format must be offered by the device.
-  const std::uint32_t want = fourcc_of(o.format);
+void check_format_offered(const V4l2FrameSource::Device& dev, std::uint32_t want) {
   std::string offered;
   bool found = false;
   v4l2_fmtdesc d{};
   d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  for (; xioctl(fd, VIDIOC_ENUM_FMT, &d) == 0; ++d.index) {
+  for (; xioctl(dev.fd, VIDIOC_ENUM_FMT, &d) == 0; ++d.index) {
     offered += (offered.empty() ? "" : " ") + fourcc_to_string(d.pixelformat);
     found = found || d.pixelformat == want;
   }
   if (!found) {
-    fail(path,
+    fail(dev.path,
          "pixel format " + fourcc_to_string(want) +
              " not offered (device offers: " + (offered.empty() ? "none" : offered) + ")",
          0);
   }
+}
 
+// Sets format and size; the driver must keep both.
+void set_format(V4l2FrameSource::Device& dev, const V4l2Options& o) {
+  const std::uint32_t want = fourcc_of(o.format);
+  check_format_offered(dev, want);
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   fmt.fmt.pix.width = static_cast<std::uint32_t>(o.width);
   fmt.fmt.pix.height = static_cast<std::uint32_t>(o.height);
   fmt.fmt.pix.pixelformat = want;
   fmt.fmt.pix.field = V4L2_FIELD_NONE;
-  if (xioctl(fd, VIDIOC_S_FMT, &fmt) < 0) fail(path, "VIDIOC_S_FMT");
+  if (xioctl(dev.fd, VIDIOC_S_FMT, &fmt) < 0) fail(dev.path, "VIDIOC_S_FMT");
   if (fmt.fmt.pix.pixelformat != want) {
-    fail(path, "driver switched the format to " + fourcc_to_string(fmt.fmt.pix.pixelformat), 0);
+    fail(dev.path, "driver switched the format to " + fourcc_to_string(fmt.fmt.pix.pixelformat), 0);
   }
-  dev->neg.format = o.format;
-  dev->neg.width = static_cast<int>(fmt.fmt.pix.width);
-  dev->neg.height = static_cast<int>(fmt.fmt.pix.height);
-  dev->neg.bytesperline = static_cast<int>(fmt.fmt.pix.bytesperline);
-  dev->neg.sizeimage = fmt.fmt.pix.sizeimage;
+  dev.neg.format = o.format;
+  dev.neg.width = static_cast<int>(fmt.fmt.pix.width);
+  dev.neg.height = static_cast<int>(fmt.fmt.pix.height);
+  dev.neg.bytesperline = static_cast<int>(fmt.fmt.pix.bytesperline);
+  dev.neg.sizeimage = fmt.fmt.pix.sizeimage;
   // The camera model is calibrated for one size: another one is an error
   // here, not a tracker that rejects every frame later.
-  if (dev->neg.width != o.width || dev->neg.height != o.height) {
-    fail(path,
+  if (dev.neg.width != o.width || dev.neg.height != o.height) {
+    fail(dev.path,
          "asked " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-             ", the driver offers " + std::to_string(dev->neg.width) + "x" +
-             std::to_string(dev->neg.height) +
+             ", the driver offers " + std::to_string(dev.neg.width) + "x" +
+             std::to_string(dev.neg.height) +
              " instead: set camera.v4l2.width/height to a size the camera delivers (with a "
              "camera model calibrated for it)",
          0);
   }
-  if (dev->neg.bytesperline == 0) {  // some drivers leave it 0 for packed formats
-    dev->neg.bytesperline = dev->neg.width * (o.format == PixelFormat::Yuyv ? 2 : 1);
+  if (dev.neg.bytesperline == 0) {  // some drivers leave it 0 for packed formats
+    dev.neg.bytesperline = dev.neg.width * (o.format == PixelFormat::Yuyv ? 2 : 1);
   }
+}
 
+// Asks for o.fps when the driver lets us, then records the rate in effect.
+void set_frame_rate(V4l2FrameSource::Device& dev, const V4l2Options& o) {
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (o.fps > 0 && xioctl(fd, VIDIOC_G_PARM, &parm) == 0 &&
+  if (o.fps > 0 && xioctl(dev.fd, VIDIOC_G_PARM, &parm) == 0 &&
       (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME)) {
     parm.parm.capture.timeperframe = {1, static_cast<std::uint32_t>(o.fps)};
-    if (xioctl(fd, VIDIOC_S_PARM, &parm) < 0) {
-      spdlog::warn("v4l2: {}: cannot set {} fps: {}", path, o.fps, std::strerror(errno));
+    if (xioctl(dev.fd, VIDIOC_S_PARM, &parm) < 0) {
+      spdlog::warn("v4l2: {}: cannot set {} fps: {}", dev.path, o.fps, std::strerror(errno));
     }
   } else if (o.fps > 0) {
-    spdlog::warn("v4l2: {}: frame rate not settable; using the driver's", path);
+    spdlog::warn("v4l2: {}: frame rate not settable; using the driver's", dev.path);
   }
   parm = {};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(fd, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0) {
-    dev->neg.fps = static_cast<double>(parm.parm.capture.timeperframe.denominator) /
-                   parm.parm.capture.timeperframe.numerator;
+  if (xioctl(dev.fd, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0) {
+    dev.neg.fps = static_cast<double>(parm.parm.capture.timeperframe.denominator) /
+                  parm.parm.capture.timeperframe.numerator;
   }
+}
 
+// Manual exposure and gain when configured; unsupported controls are logged.
+void set_exposure_and_gain(const V4l2FrameSource::Device& dev, const V4l2Options& o) {
   if (o.exposure_us) {
-    set_control(fd, path, V4L2_CID_EXPOSURE_AUTO, "exposure_auto (manual)", V4L2_EXPOSURE_MANUAL);
-    set_control(fd, path, V4L2_CID_EXPOSURE_ABSOLUTE, "exposure_absolute (100 us)",
+    set_control(dev.fd, dev.path, V4L2_CID_EXPOSURE_AUTO, "exposure_auto (manual)",
+                V4L2_EXPOSURE_MANUAL);
+    set_control(dev.fd, dev.path, V4L2_CID_EXPOSURE_ABSOLUTE, "exposure_absolute (100 us)",
                 std::max(1, *o.exposure_us / 100));
   }
   if (o.gain) {
-    set_control(fd, path, V4L2_CID_AUTOGAIN, "autogain (off)", 0);
-    set_control(fd, path, V4L2_CID_GAIN, "gain", *o.gain);
+    set_control(dev.fd, dev.path, V4L2_CID_AUTOGAIN, "autogain (off)", 0);
+    set_control(dev.fd, dev.path, V4L2_CID_GAIN, "gain", *o.gain);
   }
+}
 
+// Requests and maps the mmap buffers; notes whether their stamps are monotonic.
+void map_buffers(V4l2FrameSource::Device& dev, const V4l2Options& o) {
   v4l2_requestbuffers req{};
   req.count = static_cast<std::uint32_t>(o.buffer_count());
   req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   req.memory = V4L2_MEMORY_MMAP;
-  if (xioctl(fd, VIDIOC_REQBUFS, &req) < 0) fail(path, "VIDIOC_REQBUFS (mmap)");
-  if (req.count < 2) fail(path, "driver granted " + std::to_string(req.count) + " buffers", 0);
-  dev->buffers.resize(req.count);
+  if (xioctl(dev.fd, VIDIOC_REQBUFS, &req) < 0) fail(dev.path, "VIDIOC_REQBUFS (mmap)");
+  if (req.count < 2) fail(dev.path, "driver granted " + std::to_string(req.count) + " buffers", 0);
+  dev.buffers.resize(req.count);
   for (unsigned i = 0; i < req.count; ++i) {
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     b.index = i;
-    if (xioctl(fd, VIDIOC_QUERYBUF, &b) < 0) fail(path, "VIDIOC_QUERYBUF");
-    void* p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd, b.m.offset);
-    if (p == MAP_FAILED) fail(path, "mmap");
-    dev->buffers[i] = {p, b.length};
+    if (xioctl(dev.fd, VIDIOC_QUERYBUF, &b) < 0) fail(dev.path, "VIDIOC_QUERYBUF");
+    void* p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, dev.fd, b.m.offset);
+    if (p == MAP_FAILED) fail(dev.path, "mmap");
+    dev.buffers[i] = {p, b.length};
     if (i == 0) {
-      dev->neg.monotonic_timestamps =
+      dev.neg.monotonic_timestamps =
           (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
     }
   }
-  dev->neg.buffers = static_cast<int>(req.count);
-  for (unsigned i = 0; i < req.count; ++i) {
-    if (!dev->queue(i)) fail(path, "VIDIOC_QBUF");
+  dev.neg.buffers = static_cast<int>(req.count);
+}
+
+void start_streaming(V4l2FrameSource::Device& dev) {
+  for (unsigned i = 0; i < dev.buffers.size(); ++i) {
+    if (!dev.queue(i)) fail(dev.path, "VIDIOC_QBUF");
   }
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(fd, VIDIOC_STREAMON, &type) < 0) fail(path, "VIDIOC_STREAMON");
-  dev->streaming = true;
+  if (xioctl(dev.fd, VIDIOC_STREAMON, &type) < 0) fail(dev.path, "VIDIOC_STREAMON");
+  dev.streaming = true;
+}
+
+std::shared_ptr<V4l2FrameSource::Device> open_device(const V4l2Options& o) {
+  auto dev = std::make_shared<V4l2FrameSource::Device>();
+  dev->path = o.device_path();
+  dev->neg.path = dev->path;
+  open_fd(*dev);
+  check_capabilities(*dev);
+  set_format(*dev, o);
+  set_frame_rate(*dev, o);
+  set_exposure_and_gain(*dev, o);
+  map_buffers(*dev, o);
+  start_streaming(*dev);
   spdlog::info("v4l2: negotiated {}", dev->neg.describe());
   return dev;
 }
@@ -324,140 +367,125 @@ void V4l2FrameSource::run() {
 }
 
 std::string V4l2FrameSource::stream(const std::shared_ptr<Device>& dev) {
-  const V4l2Negotiated neg = dev->neg;
-  bool have_seq = false;
-  std::uint32_t last_seq = 0;
-  std::int64_t last_frame = monotonic_ns();
-  bool warned_stamps = false;
-  DecodedGray decoded;
-  std::vector<std::shared_ptr<std::vector<std::uint8_t>>> pool;  // luma for YUYV/MJPG
-  auto take_buffer = [&pool](std::size_t size) {
-    for (auto& p : pool) {
-      if (p.use_count() == 1) {
-        p->resize(size);
-        return p;
-      }
-    }
-    pool.push_back(std::make_shared<std::vector<std::uint8_t>>(size));
-    if (pool.size() > 8) pool.erase(pool.begin());  // a sink hoarding frames: let them go
-    return pool.back();
-  };
-
+  Stream st{dev, monotonic_ns()};
   while (!stop_.requested()) {
-    std::array<pollfd, 2> p{{{dev->fd, POLLIN, 0}, {stop_.fd(), POLLIN, 0}}};
-    const int r = ::poll(p.data(), p.size(), 500);
-    if (r < 0 && errno != EINTR) return dev->path + ": poll: " + std::strerror(errno);
-    if (stop_.requested()) return "stopped";
-    if (r == 0 || !(p[0].revents & (POLLIN | POLLERR | POLLHUP | POLLNVAL))) {
-      if (options_.stall_ms > 0 &&
-          monotonic_ns() - last_frame > static_cast<std::int64_t>(options_.stall_ms) * 1'000'000) {
-        return dev->path + ": no frame for " + std::to_string(options_.stall_ms) + " ms (stalled)";
-      }
-      continue;
-    }
+    std::string why;
     v4l2_buffer b{};
-    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    b.memory = V4L2_MEMORY_MMAP;
-    if (xioctl(dev->fd, VIDIOC_DQBUF, &b) < 0) {
-      const int e = errno;
-      if (e == EAGAIN) {
-        if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL))
-          return dev->path + ": device error (poll)";
-        continue;
-      }
-      return dev->path + (device_lost(e) ? ": device lost: " : ": VIDIOC_DQBUF: ") +
-             std::strerror(e);
-    }
-    const std::int64_t now = monotonic_ns();
-    last_frame = now;
-    if (b.index >= dev->buffers.size()) return dev->path + ": driver returned a bad buffer index";
-    // Frames the driver skipped: counted, and left as a gap in Frame::sequence
-    // (which, unlike the device's counter, keeps counting across reopens).
-    if (have_seq && b.sequence > last_seq + 1) {
-      dropped_ += b.sequence - last_seq - 1;
-      next_sequence_ += b.sequence - last_seq - 1;
-    }
-    have_seq = true;
-    last_seq = b.sequence;
-    const auto& buf = dev->buffers[b.index];
-    const std::size_t used =
-        std::min<std::size_t>(b.bytesused ? b.bytesused : buf.length, buf.length);
-    const std::size_t luma_size = static_cast<std::size_t>(neg.bytesperline) * neg.height;
-    // GREY/NV12 need the luma plane, YUYV its bytesperline rows (2 bytes a pixel).
-    const bool truncated = neg.format != PixelFormat::Mjpeg && used < luma_size;
-    if ((b.flags & V4L2_BUF_FLAG_ERROR) || truncated) {
-      ++errors_;
-      dev->queue(b.index);
+    if (!next_buffer(st, b, why)) {
+      if (!why.empty()) return why;
       continue;
     }
-    Frame f;
-    f.format = PixelFormat::Gray8;
-    f.sequence = next_sequence_++;
-    if (neg.monotonic_timestamps) {
-      f.timestamp_ns = static_cast<std::int64_t>(b.timestamp.tv_sec) * 1'000'000'000 +
-                       static_cast<std::int64_t>(b.timestamp.tv_usec) * 1000;
-    } else {
-      if (!warned_stamps)
-        spdlog::warn("v4l2: {}: timestamps not monotonic; using dequeue time", dev->path);
-      warned_stamps = true;
-      f.timestamp_ns = now;
+    count_sequence(st, b.sequence);
+    if (auto f = luma_frame(st, b)) {
+      ++frames_;
+      sink_->push_frame(*f);
     }
-    const auto* bytes = static_cast<const std::uint8_t*>(buf.start);
-    bool ok = true;
-    switch (neg.format) {
-      case PixelFormat::Gray8:
-      case PixelFormat::Nv12: {
-        // Zero copy: the frame holds the buffer; the last holder requeues it.
-        f.width = neg.width;
-        f.height = neg.height;
-        f.stride = neg.bytesperline;
-        f.data = std::span(bytes, luma_size);
-        const unsigned index = b.index;
-        std::shared_ptr<Device> owner = dev;
-        f.keepalive = std::shared_ptr<const void>(
-            bytes, [owner, index](const void*) { owner->requeue(index); });
-        break;
-      }
-      case PixelFormat::Yuyv: {
-        auto out = take_buffer(static_cast<std::size_t>(neg.width) * neg.height);
-        yuyv_to_gray(std::span(bytes, used), neg.width, neg.height, neg.bytesperline, out->data(),
-                     neg.width);
-        dev->queue(b.index);
-        f.width = neg.width;
-        f.height = neg.height;
-        f.stride = neg.width;
-        f.data = std::span<const std::uint8_t>(*out);
-        f.keepalive = out;
-        break;
-      }
-      case PixelFormat::Mjpeg: {
-        std::string error;
-        ok = mjpeg_to_gray(std::span(bytes, used), decoded, error);
-        dev->queue(b.index);
-        if (!ok) {
-          ++errors_;
-          spdlog::debug("v4l2: {}: frame {} dropped: {}", dev->path, b.sequence, error);
-          break;
-        }
-        auto out = take_buffer(decoded.pixels.size());
-        std::copy(decoded.pixels.begin(), decoded.pixels.end(), out->begin());
-        f.width = decoded.width;
-        f.height = decoded.height;
-        f.stride = decoded.width;
-        f.data = std::span<const std::uint8_t>(*out);
-        f.keepalive = out;
-        break;
-      }
-      case PixelFormat::Rgb24:
-        ok = false;
-        dev->queue(b.index);
-        break;
-    }
-    if (!ok) continue;
-    ++frames_;
-    sink_->push_frame(f);
   }
   return "stopped";
+}
+
+bool V4l2FrameSource::next_buffer(Stream& st, v4l2_buffer& b, std::string& why) {
+  Device& dev = *st.dev;
+  std::array<pollfd, 2> p{{{dev.fd, POLLIN, 0}, {stop_.fd(), POLLIN, 0}}};
+  const int r = ::poll(p.data(), p.size(), 500);
+  if (r < 0 && errno != EINTR) {
+    why = dev.path + ": poll: " + std::strerror(errno);
+    return false;
+  }
+  if (stop_.requested()) {
+    why = "stopped";
+    return false;
+  }
+  if (r == 0 || !(p[0].revents & (POLLIN | POLLERR | POLLHUP | POLLNVAL))) {
+    if (options_.stall_ms > 0 && monotonic_ns() - st.last_frame_ns >
+                                     static_cast<std::int64_t>(options_.stall_ms) * 1'000'000) {
+      why = dev.path + ": no frame for " + std::to_string(options_.stall_ms) + " ms (stalled)";
+    }
+    return false;
+  }
+  b = {};
+  b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  b.memory = V4L2_MEMORY_MMAP;
+  if (xioctl(dev.fd, VIDIOC_DQBUF, &b) < 0) {
+    const int e = errno;
+    if (e != EAGAIN) {
+      why = dev.path + (device_lost(e) ? ": device lost: " : ": VIDIOC_DQBUF: ") + std::strerror(e);
+    } else if (p[0].revents & (POLLERR | POLLHUP | POLLNVAL)) {
+      why = dev.path + ": device error (poll)";
+    }
+    return false;
+  }
+  st.last_frame_ns = monotonic_ns();
+  if (b.index >= dev.buffers.size()) {
+    why = dev.path + ": driver returned a bad buffer index";
+    return false;
+  }
+  return true;
+}
+
+// Frames the driver skipped: counted, and left as a gap in Frame::sequence
+// (which, unlike the device's counter, keeps counting across reopens).
+void V4l2FrameSource::count_sequence(Stream& st, std::uint32_t device_sequence) {
+  if (st.have_seq && device_sequence > st.last_seq + 1) {
+    dropped_ += device_sequence - st.last_seq - 1;
+    next_sequence_ += device_sequence - st.last_seq - 1;
+  }
+  st.have_seq = true;
+  st.last_seq = device_sequence;
+}
+
+std::optional<Frame> V4l2FrameSource::luma_frame(Stream& st, const v4l2_buffer& b) {
+  const std::shared_ptr<Device>& dev = st.dev;
+  const V4l2Negotiated& neg = dev->neg;
+  const auto& buf = dev->buffers[b.index];
+  const std::size_t used =
+      std::min<std::size_t>(b.bytesused ? b.bytesused : buf.length, buf.length);
+  // GREY/NV12 need the luma plane, YUYV its bytesperline rows (2 bytes a pixel).
+  const std::size_t plane = static_cast<std::size_t>(neg.bytesperline) * neg.height;
+  const bool truncated = neg.format != PixelFormat::Mjpeg && used < plane;
+  if ((b.flags & V4L2_BUF_FLAG_ERROR) || truncated) {
+    ++errors_;
+    dev->queue(b.index);
+    return std::nullopt;
+  }
+  Frame raw;
+  raw.width = neg.width;
+  raw.height = neg.height;
+  raw.stride = neg.bytesperline;
+  raw.format = neg.format;
+  raw.data = std::span(static_cast<const std::uint8_t*>(buf.start), used);
+  raw.sequence = next_sequence_++;
+  raw.timestamp_ns = capture_time(st, b);
+  // GREY and NV12 are passed on without a copy: the frame holds the buffer
+  // and its last holder requeues it. Converted formats requeue at once.
+  const bool zero_copy = neg.format == PixelFormat::Gray8 || neg.format == PixelFormat::Nv12;
+  if (zero_copy) {
+    const unsigned index = b.index;
+    std::shared_ptr<Device> owner = dev;
+    raw.keepalive = std::shared_ptr<const void>(
+        buf.start, [owner, index](const void*) { owner->requeue(index); });
+  }
+  std::optional<Frame> luma;
+  try {
+    luma = to_luma(raw, pool_);
+  } catch (const std::invalid_argument& e) {
+    ++errors_;
+    spdlog::debug("v4l2: {}: frame {} dropped: {}", dev->path, b.sequence, e.what());
+  }
+  if (!zero_copy) dev->queue(b.index);
+  return luma;
+}
+
+std::int64_t V4l2FrameSource::capture_time(Stream& st, const v4l2_buffer& b) {
+  if (st.dev->neg.monotonic_timestamps) {
+    return static_cast<std::int64_t>(b.timestamp.tv_sec) * 1'000'000'000 +
+           static_cast<std::int64_t>(b.timestamp.tv_usec) * 1000;
+  }
+  if (!st.warned_stamps) {
+    spdlog::warn("v4l2: {}: timestamps not monotonic; using dequeue time", st.dev->path);
+  }
+  st.warned_stamps = true;
+  return st.last_frame_ns;
 }
 
 }  // namespace wandrec::drivers

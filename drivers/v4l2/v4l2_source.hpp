@@ -5,7 +5,9 @@
 // Formats: GREY and NV12 frames point into the mmap buffer itself (no
 // copy); the buffer goes back to the driver when the last holder of the
 // frame's keepalive lets go. YUYV is copied to luma, MJPG decoded to luma
-// (pixel_convert.hpp); their buffer is requeued at once. Every Frame is
+// (drivers/luma.hpp, into the source's BufferPool); their mmap buffer is
+// requeued at once, a frame that does not convert is counted as an error
+// and dropped. Every Frame is
 // PixelFormat::Gray8 with the device's buffer timestamp (CLOCK_MONOTONIC;
 // dequeue time when the driver's stamps are not monotonic) and a sequence
 // number continuous across reopens; gaps in the driver's sequence numbers
@@ -30,9 +32,12 @@
 #include <string>
 #include <thread>
 
+#include "drivers/buffer_pool.hpp"
 #include "drivers/frame.hpp"
 #include "drivers/stop_signal.hpp"
 #include "drivers/v4l2/v4l2_options.hpp"
+
+struct v4l2_buffer;  // <linux/videodev2.h>
 
 namespace wandrec::drivers {
 
@@ -70,6 +75,16 @@ class V4l2FrameSource final : public FrameSource {
   void run();
   // Streams from `dev` until it fails (returns the reason) or stop.
   std::string stream(const std::shared_ptr<Device>& dev);
+  // The steps of one loop of stream().
+  struct Stream;
+  // Waits for and dequeues a buffer: false with `why` empty to try again,
+  // false with `why` set when the device failed or stop was asked.
+  bool next_buffer(Stream& st, v4l2_buffer& b, std::string& why);
+  void count_sequence(Stream& st, std::uint32_t device_sequence);
+  // The dequeued buffer as a luma frame, or nullopt (counted) when it is
+  // damaged or does not convert.
+  std::optional<Frame> luma_frame(Stream& st, const v4l2_buffer& b);
+  std::int64_t capture_time(Stream& st, const v4l2_buffer& b);
 
   V4l2Options options_;
   FrameSink* sink_ = nullptr;
@@ -80,6 +95,7 @@ class V4l2FrameSource final : public FrameSource {
   std::optional<V4l2Negotiated> negotiated_;
   std::atomic<std::uint64_t> frames_{0}, dropped_{0}, errors_{0};
   std::uint64_t next_sequence_ = 0;  // capture thread
+  BufferPool pool_;                  // luma of converted formats
 };
 
 }  // namespace wandrec::drivers

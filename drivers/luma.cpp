@@ -1,0 +1,172 @@
+#include "drivers/luma.hpp"
+
+#include <jpeglib.h>
+
+#include <algorithm>
+#include <csetjmp>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+namespace wandrec::drivers {
+namespace {
+
+[[noreturn]] void reject(PixelFormat format, const std::string& problem) {
+  throw std::invalid_argument(to_string(format) + " frame: " + problem);
+}
+
+// Bytes the first plane needs: height rows of `stride`, the last one only
+// as long as its pixels.
+void check_geometry(const Frame& f, int bytes_per_pixel) {
+  if (f.width <= 0 || f.height <= 0 || f.stride < f.width * bytes_per_pixel) {
+    reject(f.format, "size " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                         " stride " + std::to_string(f.stride) + " is not valid");
+  }
+  const std::size_t need = static_cast<std::size_t>(f.stride) * (f.height - 1) +
+                           static_cast<std::size_t>(f.width) * bytes_per_pixel;
+  if (f.data.size() < need) {
+    reject(f.format, "holds " + std::to_string(f.data.size()) + " bytes, " +
+                         std::to_string(f.width) + "x" + std::to_string(f.height) + " stride " +
+                         std::to_string(f.stride) + " needs " + std::to_string(need));
+  }
+}
+
+// The frame's metadata over a pooled buffer of width*height bytes.
+Frame pooled_frame(const Frame& f, int width, int height,
+                   std::shared_ptr<std::vector<std::uint8_t>> buffer) {
+  Frame out;
+  out.width = width;
+  out.height = height;
+  out.stride = width;
+  out.format = PixelFormat::Gray8;
+  out.data = std::span<const std::uint8_t>(*buffer);
+  out.timestamp_ns = f.timestamp_ns;
+  out.sequence = f.sequence;
+  out.keepalive = std::move(buffer);
+  return out;
+}
+
+Frame yuyv_luma(const Frame& f, BufferPool& pool) {
+  check_geometry(f, 2);
+  auto buffer = pool.take(static_cast<std::size_t>(f.width) * f.height);
+  for (int y = 0; y < f.height; ++y) {
+    const std::uint8_t* s = f.data.data() + static_cast<std::size_t>(y) * f.stride;
+    std::uint8_t* d = buffer->data() + static_cast<std::size_t>(y) * f.width;
+    for (int x = 0; x < f.width; ++x) d[x] = s[2 * x];
+  }
+  return pooled_frame(f, f.width, f.height, std::move(buffer));
+}
+
+// `red` and `blue` are the byte offsets of those channels in a pixel.
+Frame rgb_luma(const Frame& f, BufferPool& pool, int red, int blue) {
+  check_geometry(f, 3);
+  auto buffer = pool.take(static_cast<std::size_t>(f.width) * f.height);
+  for (int y = 0; y < f.height; ++y) {
+    const std::uint8_t* s = f.data.data() + static_cast<std::size_t>(y) * f.stride;
+    std::uint8_t* d = buffer->data() + static_cast<std::size_t>(y) * f.width;
+    for (int x = 0; x < f.width; ++x) {
+      const std::uint8_t* p = s + 3 * x;
+      d[x] = static_cast<std::uint8_t>((77 * p[red] + 150 * p[1] + 29 * p[blue] + 128) >> 8);
+    }
+  }
+  return pooled_frame(f, f.width, f.height, std::move(buffer));
+}
+
+// libjpeg reports fatal errors through error_exit, which must not return:
+// jump back to the decode call. Only trivially destructible state lives
+// between setjmp and longjmp (the output vector is the caller's).
+struct JpegError {
+  jpeg_error_mgr mgr;
+  std::jmp_buf jump;
+  char message[JMSG_LENGTH_MAX];
+};
+
+void on_error_exit(j_common_ptr cinfo) {
+  auto* err = reinterpret_cast<JpegError*>(cinfo->err);
+  (*cinfo->err->format_message)(cinfo, err->message);
+  std::longjmp(err->jump, 1);
+}
+
+void on_message(j_common_ptr cinfo, int level) {
+  auto* err = reinterpret_cast<JpegError*>(cinfo->err);
+  if (level < 0 && err->mgr.num_warnings++ == 0) {
+    (*cinfo->err->format_message)(cinfo, err->message);
+  }
+}
+
+// Decodes to grayscale into `out` (resized to width*height). Returns an
+// empty string or what is wrong with the image.
+std::string decode_jpeg_gray(std::span<const std::uint8_t> jpeg, std::vector<std::uint8_t>& out,
+                             int& width, int& height) {
+  if (jpeg.size() < 4) return std::to_string(jpeg.size()) + " bytes is no JPEG";
+  jpeg_decompress_struct cinfo{};
+  JpegError err{};
+  cinfo.err = jpeg_std_error(&err.mgr);
+  err.mgr.error_exit = on_error_exit;
+  err.mgr.emit_message = on_message;
+  if (setjmp(err.jump)) {
+    jpeg_destroy_decompress(&cinfo);
+    return std::string("JPEG does not decode: ") + err.message;
+  }
+  jpeg_create_decompress(&cinfo);
+  jpeg_mem_src(&cinfo, jpeg.data(), static_cast<unsigned long>(jpeg.size()));
+  jpeg_read_header(&cinfo, TRUE);
+  if (cinfo.image_width == 0 || cinfo.image_height == 0 ||
+      cinfo.image_width > static_cast<unsigned>(kMaxJpegSide) ||
+      cinfo.image_height > static_cast<unsigned>(kMaxJpegSide)) {
+    std::snprintf(err.message, sizeof err.message, "JPEG size %ux%u out of range (1..%d)",
+                  cinfo.image_width, cinfo.image_height, kMaxJpegSide);
+    jpeg_destroy_decompress(&cinfo);
+    return err.message;
+  }
+  cinfo.out_color_space = JCS_GRAYSCALE;
+  jpeg_start_decompress(&cinfo);
+  width = static_cast<int>(cinfo.output_width);
+  height = static_cast<int>(cinfo.output_height);
+  out.resize(static_cast<std::size_t>(width) * height);
+  while (cinfo.output_scanline < cinfo.output_height) {
+    JSAMPROW row = out.data() + static_cast<std::size_t>(cinfo.output_scanline) * width;
+    jpeg_read_scanlines(&cinfo, &row, 1);
+  }
+  jpeg_finish_decompress(&cinfo);
+  const bool warned = err.mgr.num_warnings > 0;
+  jpeg_destroy_decompress(&cinfo);
+  if (warned) return std::string("JPEG damaged: ") + err.message;
+  return {};
+}
+
+Frame mjpeg_luma(const Frame& f, BufferPool& pool) {
+  auto buffer = pool.take(0);
+  int width = 0;
+  int height = 0;
+  const std::string problem = decode_jpeg_gray(f.data, *buffer, width, height);
+  if (!problem.empty()) reject(f.format, problem);
+  return pooled_frame(f, width, height, std::move(buffer));
+}
+
+}  // namespace
+
+Frame to_luma(const Frame& frame, BufferPool& pool) {
+  switch (frame.format) {
+    case PixelFormat::Gray8: check_geometry(frame, 1); return frame;
+    case PixelFormat::Nv12: {
+      check_geometry(frame, 1);
+      Frame view = frame;
+      view.format = PixelFormat::Gray8;
+      view.data = frame.data.first(
+          std::min(frame.data.size(), static_cast<std::size_t>(frame.stride) * frame.height));
+      return view;
+    }
+    case PixelFormat::Yuyv: return yuyv_luma(frame, pool);
+    case PixelFormat::Rgb24: return rgb_luma(frame, pool, 0, 2);
+    case PixelFormat::Mjpeg: return mjpeg_luma(frame, pool);
+  }
+  reject(frame.format, "unknown pixel format");
+}
+
+Frame bgr24_to_luma(const Frame& frame, BufferPool& pool) {
+  if (frame.format != PixelFormat::Rgb24) reject(frame.format, "not a 3-byte-per-pixel format");
+  return rgb_luma(frame, pool, 2, 0);
+}
+
+}  // namespace wandrec::drivers
