@@ -35,6 +35,7 @@ wandrec_find_cmake(Threads Threads::Threads libc6-dev)
 wandrec_find_pkgconfig(APRILTAG apriltag libapriltag-dev)
 wandrec_find_pkgconfig(SYSTEMD libsystemd libsystemd-dev)
 wandrec_find_pkgconfig(LIBJPEG libjpeg libjpeg62-turbo-dev)
+wandrec_find_pkgconfig(MOSQUITTO libmosquitto libmosquitto-dev)
 
 # Standalone Asio is header-only and ships no CMake or pkg-config file.
 find_path(ASIO_INCLUDE_DIR asio.hpp)

@@ -10,3 +10,8 @@ target_link_libraries(wandrec_net PUBLIC wandrec_common wandrec_asio spdlog::spd
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(receiver.cpp uploader.cpp PROPERTIES COMPILE_OPTIONS -Wno-mismatched-new-delete)
 endif()
+
+# wandrec_mqtt: publishing to an MQTT broker (libmosquitto), retained QoS 1
+# with reconnects; a library of its own, so only its users link libmosquitto.
+add_library(wandrec_mqtt mqtt_publisher.cpp)
+target_link_libraries(wandrec_mqtt PRIVATE PkgConfig::MOSQUITTO)

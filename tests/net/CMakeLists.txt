@@ -1,5 +1,6 @@
 # wandrec_net: protocol, outbox and store (unit); uploader against the
-# receiver over loopback and the `wandrec receive` CLI (integration).
+# receiver over loopback and the `wandrec receive` CLI, the MQTT publisher
+# against a real broker (integration).
 wandrec_add_test(NAME test_net_unit
                  SOURCES test_protocol.cpp test_protocol_fuzz.cpp test_outbox.cpp test_file_store.cpp
                          test_backoff.cpp
@@ -9,3 +10,6 @@ wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cp
 wandrec_add_test(NAME test_net_cli SOURCES test_cli_receive.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
 add_dependencies(test_net_cli wandrec)
+# MqttPublisher against a real mosquitto started on a loopback port.
+wandrec_add_test(NAME test_net_mqtt SOURCES test_mqtt_publisher.cpp
+                 LIBS wandrec_mqtt wandrec_asio PkgConfig::MOSQUITTO LABELS integration TIMEOUT 60)
