@@ -37,9 +37,9 @@ struct MqttPublisher::State {
   std::uint64_t connections = 0;
   std::uint64_t generation = 0;  // connection losses so far
   std::uint64_t resends = 0;
-  std::string refused;           // the broker's CONNACK refusal, if any
-  std::set<int> pending;         // message ids a publish_retained() waits for
-  std::set<int> acked;           // ... of which the broker acknowledged these
+  std::string refused;    // the broker's CONNACK refusal, if any
+  std::set<int> pending;  // message ids a publish_retained() waits for
+  std::set<int> acked;    // ... of which the broker acknowledged these
 
   static State& of(void* self) { return *static_cast<State*>(self); }
   static void on_connect(mosquitto*, void* self, int rc) {
@@ -74,8 +74,8 @@ MqttPublisher::MqttPublisher(MqttOptions options) : state_(std::make_unique<Stat
   s.options = std::move(options);
   s.broker = s.options.host + ":" + std::to_string(s.options.port);
   init_library();
-  s.client = mosquitto_new(s.options.client_id.empty() ? nullptr : s.options.client_id.c_str(),
-                           true, &s);
+  s.client =
+      mosquitto_new(s.options.client_id.empty() ? nullptr : s.options.client_id.c_str(), true, &s);
   if (!s.client) {
     throw MqttError("cannot create an MQTT client for " + s.broker + ": " + std::strerror(errno));
   }
@@ -113,7 +113,8 @@ void MqttPublisher::publish_retained(const std::string& topic, std::string_view 
   }
   if (payload.empty()) {
     // an empty retained message is MQTT's way to delete the topic's message
-    throw MqttError("MQTT message for \"" + topic + "\" is empty (it would clear the retained message)");
+    throw MqttError("MQTT message for \"" + topic +
+                    "\" is empty (it would clear the retained message)");
   }
   if (payload.size() > kMaxPayload) {
     throw MqttError("MQTT message for \"" + topic + "\" is " + std::to_string(payload.size()) +
@@ -142,8 +143,8 @@ void MqttPublisher::publish_retained(const std::string& topic, std::string_view 
       // is pending (libmosquitto's thread calls back without its own locks
       // that mosquitto_publish takes).
       int mid = 0;
-      const int rc = mosquitto_publish(s.client, &mid, topic.c_str(), static_cast<int>(payload.size()),
-                                       payload.data(), 1, true);
+      const int rc = mosquitto_publish(s.client, &mid, topic.c_str(),
+                                       static_cast<int>(payload.size()), payload.data(), 1, true);
       if (rc == MOSQ_ERR_SUCCESS) {
         if (sent_in != kNotSent) ++s.resends;
         sent_in = s.generation;
@@ -162,9 +163,9 @@ void MqttPublisher::publish_retained(const std::string& topic, std::string_view 
       if (acked) return;
       throw MqttError("MQTT broker " + s.broker + " did not acknowledge \"" + topic + "\" within " +
                       std::to_string(s.options.publish_timeout.count()) + " ms (" +
-                      (s.connected           ? "connected"
-                       : s.refused.empty()   ? "not connected"
-                                             : "connection refused: " + s.refused) +
+                      (s.connected         ? "connected"
+                       : s.refused.empty() ? "not connected"
+                                           : "connection refused: " + s.refused) +
                       ")");
     }
   }

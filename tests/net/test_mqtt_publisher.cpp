@@ -2,8 +2,6 @@
 // messages reach a subscriber that comes later, byte for byte; a publish
 // while the broker is down waits for the reconnect and is delivered; no
 // broker, bad topics and empty payloads give errors that name them.
-#include "daemon/net/mqtt_publisher.hpp"
-
 #include <gtest/gtest.h>
 #include <mosquitto.h>
 
@@ -12,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "daemon/net/mqtt_publisher.hpp"
 #include "tests/net/mosquitto_broker.hpp"
 #include "tests/net/net_test_util.hpp"
 
@@ -45,7 +44,8 @@ std::map<std::string, Received> collect(std::uint16_t port, const std::string& f
   });
   mosquitto_message_callback_set(sub, [](mosquitto*, void* self, const mosquitto_message* msg) {
     Received& r = static_cast<Context*>(self)->got[msg->topic];
-    r.payload.assign(static_cast<const char*>(msg->payload), static_cast<std::size_t>(msg->payloadlen));
+    r.payload.assign(static_cast<const char*>(msg->payload),
+                     static_cast<std::size_t>(msg->payloadlen));
     r.qos = msg->qos;
     r.retain = msg->retain;
     ++r.count;
@@ -79,7 +79,8 @@ MqttOptions options_for(const MosquittoBroker& broker) {
 TEST(MqttPublisher, RetainedQos1MessagesReachALaterSubscriberByteForByte) {
   TempDir dir("mqtt-retained");
   MosquittoBroker broker(dir.path);
-  const std::string take = test::pattern(std::size_t{300} * 1024, 7);  // every byte value, NULs included
+  const std::string take =
+      test::pattern(std::size_t{300} * 1024, 7);  // every byte value, NULs included
   const std::string summary = R"({"name":"take","keyframes":12})";
   {
     MqttPublisher pub(options_for(broker));
