@@ -2,23 +2,34 @@
 # daemon/net/ (wandrec_net: upload protocol, outbox, uploader, receiver) is its own library.
 add_subdirectory(net)
 
-# Hardware-free core of the recorder: journal, take state machine.
+# Hardware-free core of the recorder: journal, take state machine, take
+# life cycle, what a journal means for the pipeline.
 add_library(wandrec_daemon_core
   crc32.cpp
   journal.cpp
   take_machine.cpp
+  take_record.cpp
+  take_samples.cpp
 )
-target_link_libraries(wandrec_daemon_core PUBLIC wandrec_common wandrec_drivers Eigen3::Eigen)
+target_link_libraries(wandrec_daemon_core
+  PUBLIC wandrec_common wandrec_drivers wandrec_pipeline Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-# The daemon assembled: config, sources, tracker stage, recorder, processing,
-# control socket, systemd notification, logging.
+# The daemon assembled: config, sources, the stage graph (graph/), recorder,
+# processing, control socket, systemd notification, logging.
 add_library(wandrec_daemon
   config.cpp
   config_check.cpp
   control_client.cpp
+  control_commands.cpp
   control_server.cpp
   daemon.cpp
+  graph/graph.cpp
+  graph/latest_frame_slot.cpp
+  graph/luma_converter.cpp
+  graph/recorder_inbox.cpp
+  graph/tracker_sink.cpp
   gray_convert.cpp
+  led_state.cpp
   logging.cpp
   processing_worker.cpp
   recorder.cpp
@@ -26,7 +37,6 @@ add_library(wandrec_daemon
   session_processor.cpp
   session_store.cpp
   sources.cpp
-  tracking_stage.cpp
 )
 target_link_libraries(wandrec_daemon
   PUBLIC wandrec_daemon_core wandrec_replay wandrec_v4l2 wandrec_libcamera wandrec_gpio

@@ -7,9 +7,15 @@
 #include <asio/signal_set.hpp>
 #include <asio/steady_timer.hpp>
 #include <atomic>
-#include <mutex>
 
+#include "daemon/control_commands.hpp"
 #include "daemon/control_server.hpp"
+#include "daemon/graph/graph.hpp"
+#include "daemon/graph/latest_frame_slot.hpp"
+#include "daemon/graph/luma_converter.hpp"
+#include "daemon/graph/recorder_inbox.hpp"
+#include "daemon/graph/tracker_sink.hpp"
+#include "daemon/led_state.hpp"
 #include "daemon/net/outbox.hpp"
 #include "daemon/net/uploader.hpp"
 #include "daemon/processing_worker.hpp"
@@ -18,23 +24,25 @@
 #include "daemon/session_processor.hpp"
 #include "daemon/session_store.hpp"
 #include "daemon/sources.hpp"
-#include "daemon/tracking_stage.hpp"
+#include "daemon/work_progress.hpp"
+#include "drivers/gpio/status_led.hpp"
 #include "tracker/camera_model.hpp"
-#ifdef WANDREC_HAVE_GPIOD
-#include "drivers/gpio/gpio_led.hpp"
-#endif
 #include "tracker/cube_model.hpp"
 
 namespace wandrec::daemon {
 
 namespace {
-// Posts button events to the recorder's io_context.
-struct EventPoster final : drivers::EventSink {
-  std::function<void(const drivers::ButtonEvent&)> on_event;
-  std::function<void(const std::string&)> on_end;
-  void push_event(const drivers::ButtonEvent& e) override { on_event(e); }
-  void end_of_stream(const std::string& reason) override { on_end(reason); }
-};
+net::UploaderConfig uploader_config(const ServerSettings& s) {
+  net::UploaderConfig u;
+  u.host = s.host;
+  u.port = s.port;
+  u.backoff.initial = s.backoff_initial;
+  u.backoff.max = s.backoff_max;
+  u.connect_timeout = s.connect_timeout;
+  u.io_timeout = s.io_timeout;
+  u.poll_interval = std::chrono::milliseconds(1000);
+  return u;
+}
 }  // namespace
 
 struct Daemon::Impl {
@@ -45,31 +53,30 @@ struct Daemon::Impl {
   std::unique_ptr<tracker::CubeTracker> cube_tracker;
   SessionStore store;
   std::unique_ptr<net::Outbox> outbox;
-  std::unique_ptr<net::Uploader> uploader;
-  std::unique_ptr<ProcessingWorker> worker;
+  WorkProgress progress;
   std::unique_ptr<Recorder> recorder;
-  std::unique_ptr<TrackingStage> tracking;
-  EventPoster event_poster;
+  // The stages, stopped in one order by graph.stop() (graph.hpp); after the
+  // parts above so those outlive every node.
+  Graph graph;
+  net::Uploader* uploader = nullptr;
+  ProcessingWorker* worker = nullptr;
+  RecorderInbox* inbox = nullptr;
+  TrackerSink* tracker = nullptr;
+  LatestFrameSlot* slot = nullptr;
+  LumaConverter* converter = nullptr;
+  drivers::FrameSource* camera = nullptr;
+  drivers::EventSource* buttons = nullptr;
+  std::unique_ptr<ControlCommands> commands;
   std::unique_ptr<ControlServer> control;
   std::unique_ptr<ServiceNotify> notify;
-#ifdef WANDREC_HAVE_GPIOD
-  std::unique_ptr<drivers::GpioLed> led;
-#endif
+  std::unique_ptr<drivers::StatusLed> led;
   asio::signal_set signals{io, SIGTERM, SIGINT};
   asio::steady_timer tick{io};
 
   // Recorder-thread state.
-  bool frames_ended = false;
-  bool events_ended = false;
   bool shutting_down = false;
   int exit_code = 0;
-  std::size_t processed = 0;
   std::size_t failed = 0;
-
-  // Shared with the worker and uploader threads.
-  mutable std::mutex progress_mu;
-  std::string processing_progress;
-  std::string upload_progress;
   std::atomic<std::size_t> upload_failures{0};
 
   Impl(DaemonConfig c, DaemonOptions o)
@@ -82,85 +89,54 @@ struct Daemon::Impl {
         store(config.spool_dir) {
     if (config.server.enabled) {
       outbox = std::make_unique<net::Outbox>(config.spool_dir / "outbox");
-      net::UploaderConfig u;
-      u.host = config.server.host;
-      u.port = config.server.port;
-      u.backoff.initial = config.server.backoff_initial;
-      u.backoff.max = config.server.backoff_max;
-      u.connect_timeout = config.server.connect_timeout;
-      u.io_timeout = config.server.io_timeout;
-      u.poll_interval = std::chrono::milliseconds(1000);
-      u.progress = [this](const net::Job& job, std::uint64_t sent, std::uint64_t total) {
-        on_upload_progress(job, sent, total);
-      };
-      u.on_acked = [this](const net::Job& job, const net::Ack& ack) {
-        const std::string hash = net::to_hex(ack.sha256);
-        asio::post(io, [this, job, hash] { on_acked(job, hash); });
-      };
-      u.on_failed = [this](const net::Job& job, const net::ErrorReply& e) {
-        ++upload_failures;
-        const std::string why = net::to_string(e.code) + ": " + e.message;
-        asio::post(io, [this, job, why] { on_upload_failed(job, why); });
-      };
-      uploader = std::make_unique<net::Uploader>(*outbox, std::move(u));
     }
-    worker = std::make_unique<ProcessingWorker>([this](const std::string& id) { process(id); });
     recorder = std::make_unique<Recorder>(io, store, config.buttons, config.journal_sync,
                                           [this](const std::string& id) { worker->enqueue(id); });
-    tracking = std::make_unique<TrackingStage>(
-        std::move(cube_tracker), sources.lossless,
-        [this](std::int64_t ts, const tracker::TrackedPose& pose) {
-          const Eigen::Vector3d p = pose.sample.p;
-          const Eigen::Quaterniond q = pose.sample.q;
-          asio::post(io, [this, ts, p, q] { recorder->on_pose(ts, p, q); });
-        },
-        [this](const std::string& reason) {
-          asio::post(io, [this, reason] { on_frames_ended(reason); });
-        });
-    event_poster.on_event = [this](const drivers::ButtonEvent& e) {
-      asio::post(io, [this, e] {
-        if (frames_ended || shutting_down) {
-          spdlog::debug("button {} after the end of the camera stream: ignored", e.button);
-          return;
-        }
-        recorder->on_event(e);
-      });
-    };
-    event_poster.on_end = [this](const std::string& reason) {
-      asio::post(io, [this, reason] {
-        spdlog::info("buttons: {}", reason);
-        events_ended = true;
-      });
-    };
-    control =
-        std::make_unique<ControlServer>(io, config.control_socket, config.control_group,
-                                        [this](const nlohmann::json& req) { return handle(req); });
+    build_graph();
+    commands = std::make_unique<ControlCommands>(
+        DaemonParts{*recorder, store, *worker, outbox.get(), uploader, progress, *converter, *slot,
+                    *tracker, *inbox, camera->describe(), buttons->describe()});
+    control = std::make_unique<ControlServer>(
+        io, config.control_socket, config.control_group,
+        [this](const nlohmann::json& req) { return commands->handle(req); });
     notify = std::make_unique<ServiceNotify>(io);
-    if (config.led) {
-#ifdef WANDREC_HAVE_GPIOD
-      led = std::make_unique<drivers::GpioLed>(*config.led);
-#else
-      throw std::runtime_error("[led]: this wandrecd is built without GPIO support");
-#endif
-    }
+    if (config.led) led = drivers::open_status_led(*config.led);
+  }
+
+  // Downstream first (graph.hpp): uploads, processing, then the capture
+  // chain camera -> converter -> slot -> tracker -> inbox -> recorder.
+  void build_graph() {
+    if (outbox) uploader = &graph.adopt("uploader", make_uploader());
+    worker = &graph.emplace<ProcessingWorker>([this](const std::string& id) { process(id); });
+    inbox = &graph.emplace<RecorderInbox>(io, *recorder);
+    tracker = &graph.emplace<TrackerSink>(std::move(cube_tracker), inbox->poses());
+    slot = &graph.emplace<LatestFrameSlot>(*tracker, sources.lossless);
+    converter = &graph.emplace<LumaConverter>(*slot);
+    buttons = &graph.adopt("buttons", std::move(sources.events));
+    camera = &graph.adopt("camera", std::move(sources.frames));
+  }
+
+  std::unique_ptr<net::Uploader> make_uploader() {
+    net::UploaderConfig u = uploader_config(config.server);
+    u.progress = [this](const net::Job& job, std::uint64_t sent, std::uint64_t total) {
+      on_upload_progress(job, sent, total);
+    };
+    u.on_acked = [this](const net::Job& job, const net::Ack& ack) {
+      const std::string hash = net::to_hex(ack.sha256);
+      asio::post(io, [this, job, hash] { on_acked(job, hash); });
+    };
+    u.on_failed = [this](const net::Job& job, const net::ErrorReply& e) {
+      ++upload_failures;
+      const std::string why = net::to_string(e.code) + ": " + e.message;
+      asio::post(io, [this, job, why] { on_upload_failed(job, why); });
+    };
+    return std::make_unique<net::Uploader>(*outbox, std::move(u));
   }
 
   void show_state() {
-    const Activity a = activity();
-    notify->status(status_line(a));
-#ifdef WANDREC_HAVE_GPIOD
-    if (led) {
-      drivers::LedState l = drivers::LedState::Idle;
-      switch (a.state) {
-        case RecorderState::Idle: l = drivers::LedState::Idle; break;
-        case RecorderState::Recording: l = drivers::LedState::Recording; break;
-        case RecorderState::Processing: l = drivers::LedState::Processing; break;
-        case RecorderState::Uploading: l = drivers::LedState::Uploading; break;
-      }
-      if (!recorder->error().empty()) l = drivers::LedState::Error;
-      led->set_state(l);
-    }
-#endif
+    const Activity a = commands->activity();
+    notify->status(commands->status_line(a));
+    if (led) led->set_state(led_state(a.state, !recorder->error().empty()));
   }
 
   // ---- worker thread ----
@@ -169,27 +145,23 @@ struct Daemon::Impl {
     const ProcessOutcome r = process_session(
         store, id, config, outbox.get(),
         [this](const std::string& sid, int step, int steps, const std::string& what) {
-          std::lock_guard lock(progress_mu);
-          processing_progress =
-              sid + " " + std::to_string(step) + "/" + std::to_string(steps) + " " + what;
+          progress.set_processing(sid + " " + std::to_string(step) + "/" + std::to_string(steps) +
+                                  " " + what);
           spdlog::info("processing {}: step {}/{} {}", sid, step, steps, what);
         });
-    {
-      std::lock_guard lock(progress_mu);
-      processing_progress.clear();
-    }
-    if (r.status == "failed") {
+    progress.set_processing("");
+    if (r.status == TakeStatus::Failed) {
       spdlog::error("session {}: processing failed: {}", id, r.error);
-    } else if (r.status == "empty") {
+    } else if (r.status == TakeStatus::Empty) {
       spdlog::warn("session {}: {} samples, nothing to process", id, r.samples);
     } else {
       spdlog::info("session {}: {} samples -> {} keyframes, {} files queued for upload", id,
                    r.samples, r.keyframes, r.files);
     }
-    const std::string status = r.status;
-    asio::post(io, [this, status] {
-      if (status == "failed") ++failed;
-      ++processed;
+    const TakeStatus status = r.status;
+    asio::post(io, [this, status, id] {
+      if (status == TakeStatus::Failed) ++failed;
+      if (status == TakeStatus::Processed) settle_upload(id);
       if (uploader) uploader->notify();
     });
   }
@@ -197,33 +169,42 @@ struct Daemon::Impl {
   // ---- uploader thread ----
   void on_upload_progress(const net::Job& job, std::uint64_t sent, std::uint64_t total) {
     const int pct = total ? static_cast<int>(100 * sent / total) : 100;
-    std::lock_guard lock(progress_mu);
     const std::string line = job.session_id + "/" + job.name + " " + std::to_string(sent) + "/" +
                              std::to_string(total) + " bytes (" + std::to_string(pct) + "%)";
     if (sent == total) spdlog::info("upload {}", line);
-    upload_progress = line;
+    progress.set_upload(line);
   }
 
   // ---- recorder thread ----
-  void on_acked(const net::Job& job, const std::string& hash) {
-    auto j = store.read(job.session_id);
-    if (!j) return;
-    nlohmann::json uploaded = j->value("uploaded", nlohmann::json::object());
-    uploaded[job.name] = hash;
-    bool more = false;
+  // No file of the take other than `except` waits in the outbox.
+  bool outbox_done(const std::string& id, const std::string& except = "") const {
     for (const auto& p : outbox->pending()) {
-      if (p.session_id == job.session_id && p.name != job.name) more = true;
+      if (p.session_id == id && p.name != except) return false;
     }
-    nlohmann::json patch{{"uploaded", uploaded}};
-    if (!more && j->value("status", "") == "processed") {
-      patch["status"] = "uploaded";
-      patch["uploaded_utc"] = utc_now_iso();
-      spdlog::info("session {}: uploaded ({} files)", job.session_id, uploaded.size());
-    }
+    return true;
+  }
+
+  void on_acked(const net::Job& job, const std::string& hash) {
     try {
-      store.update(job.session_id, patch);
+      const TakeRecord r =
+          store.acked(job.session_id, job.name, hash, outbox_done(job.session_id, job.name));
+      if (r.status == TakeStatus::Uploaded) {
+        spdlog::info("session {}: uploaded ({} files)", job.session_id, r.uploaded.size());
+      }
     } catch (const std::exception& e) {
       spdlog::error("session {}: {}", job.session_id, e.what());
+    }
+  }
+
+  // Every file was acked while the take was still being processed (its
+  // record is written after its files are queued): note it uploaded now.
+  void settle_upload(const std::string& id) {
+    if (!outbox || !outbox_done(id)) return;
+    try {
+      store.uploaded(id);
+      spdlog::info("session {}: uploaded", id);
+    } catch (const std::exception& e) {
+      spdlog::error("session {}: {}", id, e.what());
     }
   }
 
@@ -231,127 +212,28 @@ struct Daemon::Impl {
     spdlog::error("upload {}/{} rejected: {} (kept in outbox/failed)", job.session_id, job.name,
                   why);
     try {
-      auto j = store.read(job.session_id).value_or(nlohmann::json::object());
-      nlohmann::json rejected = j.value("upload_rejected", nlohmann::json::object());
-      rejected[job.name] = why;
-      store.update(job.session_id, {{"status", "upload-failed"}, {"upload_rejected", rejected}});
+      store.upload_failed(job.session_id, job.name, why);
     } catch (const std::exception& e) {
       spdlog::error("session {}: {}", job.session_id, e.what());
     }
   }
 
-  void on_frames_ended(const std::string& reason) {
-    spdlog::info("camera: {}", reason);
-    frames_ended = true;
-    if (recorder->take_open()) recorder->stop_now("end-of-stream");
-  }
-
-  std::size_t pending_uploads() const {
-    return outbox ? outbox->pending_count() : 0;
-  }
-
-  // What the recorder is doing, from one look at the worker queue and the
-  // outbox (a directory scan).
-  struct Activity {
-    RecorderState state;
-    std::size_t processing, uploads;
-  };
-  Activity activity() const {
-    const std::size_t p = worker->busy(), u = pending_uploads();
-    return {recorder_state(recorder->take_open(), p, u), p, u};
-  }
-
-  nlohmann::json status_json() {
-    const Activity a = activity();
-    nlohmann::json s;
-    s["ok"] = true;
-    s["state"] = to_string(a.state);
-    s["session"] = recorder->take_open() ? recorder->session() : "";
-    s["samples"] = recorder->take_open() ? recorder->samples() : 0;
-    s["processing_queue"] = a.processing;
-    s["pending_uploads"] = a.uploads;
-    {
-      std::lock_guard lock(progress_mu);
-      s["progress"] = {{"processing", processing_progress}, {"upload", upload_progress}};
-    }
-    if (uploader) {
-      const auto u = uploader->status();
-      s["uploader"] = {{"connected", u.connected},
-                       {"acked", u.acked},
-                       {"failed", u.failed},
-                       {"attempt", u.attempt},
-                       {"last_error", u.last_error}};
-    }
-    const auto t = tracking->stats();
-    s["camera"] = {{"source", sources.frames->describe()},
-                   {"frames", t.frames},
-                   {"tracked", t.tracked},
-                   {"skipped", t.skipped},
-                   {"bad_frames", t.bad_frames},
-                   {"ended", frames_ended}};
-    s["buttons"] = {{"source", sources.events->describe()}, {"ended", events_ended}};
-    s["error"] = recorder->error();
-    return s;
-  }
-
-  nlohmann::json handle(const nlohmann::json& req) {
-    const std::string cmd = req.is_object() ? req.value("cmd", "") : "";
-    if (cmd == "status") return status_json();
-    if (cmd == "start") {
-      if (recorder->take_open()) {
-        return {{"ok", false}, {"error", "already recording session " + recorder->session()}};
-      }
-      const std::string id = recorder->start_now();
-      if (id.empty()) return {{"ok", false}, {"error", "cannot start: " + recorder->error()}};
-      return {{"ok", true}, {"session", id}};
-    }
-    if (cmd == "stop") {
-      if (!recorder->take_open()) return {{"ok", false}, {"error", "not recording"}};
-      return {{"ok", true}, {"session", recorder->stop_now("control")}};
-    }
-    if (cmd == "sessions") {
-      nlohmann::json list = nlohmann::json::array();
-      for (const auto& s : store.list()) {
-        nlohmann::json e{{"id", s.id}, {"status", s.status}};
-        for (const char* k : {"created_utc", "samples", "keyframes", "files", "error"}) {
-          if (s.json.contains(k)) e[k] = s.json[k];
-        }
-        if (s.json.contains("metrics")) e["metrics"] = s.json["metrics"];
-        list.push_back(e);
-      }
-      return {{"ok", true}, {"sessions", list}};
-    }
-    return {{"ok", false},
-            {"error", "unknown command \"" + cmd + "\" (known: status, start, stop, sessions)"}};
-  }
-
-  std::string status_line(const Activity& a) {
-    std::string line = to_string(a.state);
-    if (recorder->take_open()) {
-      line += " session " + recorder->session() + ", " + std::to_string(recorder->samples()) +
-              " samples";
-    }
-    if (a.processing) line += ", " + std::to_string(a.processing) + " to process";
-    if (a.uploads) line += ", " + std::to_string(a.uploads) + " files to upload";
-    return line;
-  }
-
   void recover() {
     for (const auto& s : store.list()) {
-      if (s.status == "recording") {
+      if (s.status == TakeStatus::Recording) {
         spdlog::warn("session {}: found unfinished after a crash; recovering its journal", s.id);
-        store.update(s.id,
-                     {{"status", "recorded"}, {"recovered", true}, {"end_reason", "recovered"}});
+        store.recovered(s.id);
         worker->enqueue(s.id);
-      } else if (s.status == "processed" && outbox) {
+      } else if (s.status == TakeStatus::Processed && outbox) {
         // Every job of it left the outbox (acked) but the daemon stopped
         // before noting it: it is uploaded.
         bool left = false;
         for (const auto& j : outbox->pending()) left = left || j.session_id == s.id;
         for (const auto& j : outbox->failed()) left = left || j.session_id == s.id;
-        if (!left) store.update(s.id, {{"status", "uploaded"}});
-      } else if (s.status == "recorded" || s.status == "processing") {
-        spdlog::info("session {}: {} at shutdown; processing it now", s.id, s.status);
+        if (!left) store.uploaded(s.id);
+      } else if (s.status == TakeStatus::Recorded || s.status == TakeStatus::Processing) {
+        spdlog::info("session {}: {} at shutdown; processing it now", s.id, to_string(s.status));
+        if (s.status == TakeStatus::Processing) store.incomplete(s.id);
         worker->enqueue(s.id);
       }
     }
@@ -359,16 +241,15 @@ struct Daemon::Impl {
 
   bool work_done() const {
     // Only a replayed camera ends; live sources never make `once` exit.
-    if (!frames_ended || recorder->take_open() || worker->busy() != 0 || pending_uploads() != 0) {
+    const bool outbox_empty = !outbox || outbox->pending_count() == 0;
+    if (!inbox->frames_ended() || recorder->take_open() || worker->busy() != 0 || !outbox_empty) {
       return false;
     }
     // Acks are recorded in session.json on this thread after the outbox let
     // go of the job: wait until every session shows its final status.
     for (const auto& s : store.list()) {
-      if (s.status == "recording" || s.status == "recorded" || s.status == "processing") {
-        return false;
-      }
-      if (uploader && s.status == "processed") return false;
+      if (awaits_processing(s.status)) return false;
+      if (uploader && s.status == TakeStatus::Processed) return false;
     }
     return true;
   }
@@ -389,16 +270,18 @@ struct Daemon::Impl {
     });
   }
 
-  // Phase 1: stop the sources (joins their threads); the poses and events
-  // they posted are still queued. Phase 2 (posted behind them): end the take.
+  // The one way down (io thread). The graph stops every stage in order:
+  // the sources (their threads joined), the converter, the slot and the
+  // tracker (detection thread joined), the inbox (later button events are
+  // ignored), the processing worker (its running take finished) and the
+  // uploader. The poses they posted are still queued: behind them the open
+  // take is ended, then the control socket closes and io stops.
   void shutdown() {
     if (shutting_down) return;
     shutting_down = true;
     notify->stopping();
     spdlog::info("shutting down");
-    sources.frames->stop();
-    sources.events->stop();
-    tracking->stop();
+    graph.stop();
     asio::post(io, [this] {
       if (recorder->take_open()) {
         const std::string id = recorder->stop_now("shutdown");
@@ -419,21 +302,17 @@ struct Daemon::Impl {
       spdlog::info("signal {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
       shutdown();
     });
-    sources.events->start(event_poster);
-    sources.frames->start(*tracking);
+    buttons->start(inbox->buttons());
+    camera->start(*converter);
     // Ready only now: a control request is answered, and READY=1 sent, once
     // buttons and camera are live (a press before this would be lost).
     control->start();
-    spdlog::info("wandrecd ready: camera {}, buttons {}, control socket {}",
-                 sources.frames->describe(), sources.events->describe(),
-                 config.control_socket.string());
+    spdlog::info("wandrecd ready: camera {}, buttons {}, control socket {}", camera->describe(),
+                 buttons->describe(), config.control_socket.string());
     notify->ready();
-    notify->status(status_line(activity()));
+    notify->status(commands->status_line(commands->activity()));
     arm_tick();
     io.run();
-    // io stopped: the worker finishes its job, the uploader its frame.
-    worker->stop();
-    if (uploader) uploader->stop();
     return exit_code;
   }
 };
@@ -441,15 +320,8 @@ struct Daemon::Impl {
 Daemon::Daemon(DaemonConfig config, DaemonOptions options)
     : impl_(std::make_unique<Impl>(std::move(config), options)) {}
 
-Daemon::~Daemon() {
-  if (impl_) {
-    impl_->sources.frames->stop();
-    impl_->sources.events->stop();
-    impl_->tracking->stop();
-    impl_->worker->stop();
-    if (impl_->uploader) impl_->uploader->stop();
-  }
-}
+// Impl's graph stops whatever run() did not (graph.hpp).
+Daemon::~Daemon() = default;
 
 int Daemon::run() {
   return impl_->run();

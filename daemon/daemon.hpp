@@ -1,19 +1,22 @@
 #pragma once
-// Daemon: wandrecd assembled. Owns, in construction order, the recorder's
-// io_context, the session store, the outbox and uploader, the processing
-// worker, the recorder, the tracker stage, the frame and button sources,
-// the control socket and the systemd notifier (docs/architecture.md,
-// threading model).
+// Daemon: wandrecd assembled. Construction opens, in this order, the frame
+// and button sources (bad replay files fail before the spool is touched),
+// the cube tracker, the session store, the outbox, the recorder, then the
+// stage graph (daemon/graph/graph.hpp: uploader, processing worker,
+// recorder inbox, tracker, latest-frame slot, luma converter, buttons,
+// camera), the control socket, the systemd notifier and the status LED
+// (docs/architecture.md, threading model).
 //
 // run() recovers unfinished sessions (status recording/recorded/processing:
 // their journals are processed up to the last good record), starts
 // everything, signals READY and runs the io_context until SIGTERM/SIGINT
 // (or, with `once`, until the sources ended and every take is processed
-// and uploaded). Shutdown in two phases: stop the sources (their threads
-// joined), let the posted poses and events drain, end an open take
-// (journal closed with fsync, status "recorded", processed at the next
-// start unless the worker gets to it first), then stop the control socket,
-// the uploader and the worker.
+// and uploaded). One way down: the graph stops its nodes in order (sources
+// first, their threads joined, then converter, slot and tracker, the inbox,
+// the worker after its running take, the uploader); the poses already
+// posted drain, then an open take is ended (journal closed with fsync,
+// status "recorded", processed at the next start) and the control socket
+// closes. Destroying a Daemon that did not run stops the graph the same way.
 #include <memory>
 
 #include "daemon/config.hpp"

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -113,12 +114,67 @@ void JournalWriter::close() {
   if (!ok) throw sys_error(path_, "journal fsync failed");
 }
 
-JournalContents read_journal(const std::filesystem::path& path) {
+namespace {
+// The payload of one line when its checksum matches, else nullopt.
+std::optional<std::string> checked_payload(const std::string& line) {
+  const std::size_t star = line.rfind(" *");
+  if (star == std::string::npos || line.size() != star + 10) return std::nullopt;
+  std::uint32_t want = 0;
+  auto [p, ec] = std::from_chars(line.data() + star + 2, line.data() + line.size(), want, 16);
+  if (ec != std::errc() || p != line.data() + line.size()) return std::nullopt;
+  std::string payload = line.substr(0, star);
+  if (crc32(payload) != want) return std::nullopt;
+  return payload;
+}
+
+bool read_header(const std::vector<std::string>& w, JournalContents& c) {
+  if (w.size() != 4 || w[0] != kMagic || w[1] != "1" || !parse_int(w[3], c.start_ns)) return false;
+  c.session_id = w[2];
+  return true;
+}
+
+// One S, M or E record into `c`; false when it is malformed.
+bool read_body_record(const std::vector<std::string>& w, JournalContents& c) {
+  if (w.empty()) return false;
+  if (w[0] == "S" && w.size() == 9) {
+    JournalSample s;
+    double v[7];
+    bool good = parse_int(w[1], s.ts_ns);
+    for (int i = 0; good && i < 7; ++i) good = parse_double(w[2 + i], v[i]);
+    if (!good) return false;
+    s.p = Eigen::Vector3d(v[0], v[1], v[2]);
+    s.q = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
+    c.samples.push_back(s);
+    return true;
+  }
+  if (w[0] == "M" && w.size() == 3) {
+    JournalMark m;
+    if (!parse_int(w[1], m.ts_ns) || (w[2] != "open" && w[2] != "close")) return false;
+    m.open = w[2] == "open";
+    c.marks.push_back(m);
+    return true;
+  }
+  if (w[0] == "E" && w.size() == 3) {
+    JournalEnd e;
+    if (!parse_int(w[1], e.ts_ns)) return false;
+    e.reason = w[2];
+    c.end = e;
+    return true;
+  }
+  return false;
+}
+
+std::string read_all(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": cannot open journal");
   std::ostringstream buf;
   buf << in.rdbuf();
-  const std::string data = buf.str();
+  return buf.str();
+}
+}  // namespace
+
+JournalContents read_journal(const std::filesystem::path& path) {
+  const std::string data = read_all(path);
   JournalContents c;
   c.total_bytes = data.size();
   std::size_t pos = 0;
@@ -135,48 +191,17 @@ JournalContents read_journal(const std::filesystem::path& path) {
       stop("incomplete record (no end of line)");
       break;
     }
-    const std::string line = data.substr(pos, nl - pos);
-    const std::size_t star = line.rfind(" *");
-    std::uint32_t want = 0;
-    bool ok = star != std::string::npos && line.size() == star + 10;
-    if (ok) {
-      auto [p, ec] = std::from_chars(line.data() + star + 2, line.data() + line.size(), want, 16);
-      ok = ec == std::errc() && p == line.data() + line.size();
-    }
-    const std::string payload = ok ? line.substr(0, star) : std::string();
-    if (!ok || crc32(payload) != want) {
+    const std::optional<std::string> payload = checked_payload(data.substr(pos, nl - pos));
+    if (!payload) {
       stop("bad checksum");
       break;
     }
-    const auto w = split_spaces(payload);
-    bool good = !w.empty();
-    if (record == 0) {
-      good = w.size() == 4 && w[0] == kMagic && w[1] == "1" && parse_int(w[3], c.start_ns);
-      if (!good) throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
-      c.session_id = w[2];
-    } else if (w[0] == "S" && w.size() == 9) {
-      JournalSample s;
-      double v[7];
-      good = parse_int(w[1], s.ts_ns);
-      for (int i = 0; good && i < 7; ++i) good = parse_double(w[2 + i], v[i]);
-      s.p = Eigen::Vector3d(v[0], v[1], v[2]);
-      s.q = Eigen::Quaterniond(v[3], v[4], v[5], v[6]);
-      if (good) c.samples.push_back(s);
-    } else if (w[0] == "M" && w.size() == 3) {
-      JournalMark m;
-      good = parse_int(w[1], m.ts_ns) && (w[2] == "open" || w[2] == "close");
-      m.open = w[2] == "open";
-      if (good) c.marks.push_back(m);
-    } else if (w[0] == "E" && w.size() == 3) {
-      JournalEnd e;
-      good = parse_int(w[1], e.ts_ns);
-      e.reason = w[2];
-      if (good) c.end = e;
-    } else {
-      good = false;
+    const auto w = split_spaces(*payload);
+    if (record == 0 && !read_header(w, c)) {
+      throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
     }
-    if (!good) {
-      stop("malformed record \"" + payload.substr(0, 40) + "\"");
+    if (record > 0 && !read_body_record(w, c)) {
+      stop("malformed record \"" + payload->substr(0, 40) + "\"");
       break;
     }
     ++record;

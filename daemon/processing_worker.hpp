@@ -10,20 +10,23 @@
 #include <string>
 #include <thread>
 
+#include "daemon/graph/node.hpp"
+
 namespace wandrec::daemon {
 
-class ProcessingWorker {
+class ProcessingWorker final : public Node {
  public:
   using Job = std::function<void(const std::string& id)>;
   explicit ProcessingWorker(Job job);
-  ~ProcessingWorker();
+  ~ProcessingWorker() override;
   ProcessingWorker(const ProcessingWorker&) = delete;
   ProcessingWorker& operator=(const ProcessingWorker&) = delete;
 
   void enqueue(const std::string& id);
   // Queued plus running jobs.
   std::size_t busy() const;
-  void stop();
+  std::string_view name() const override { return "processing worker"; }
+  void stop() override;
 
  private:
   void run();

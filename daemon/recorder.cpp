@@ -32,12 +32,12 @@ void Recorder::on_event(const drivers::ButtonEvent& e) {
   apply(machine_.on_event(e), "stop");
 }
 
-void Recorder::on_pose(std::int64_t ts_ns, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+void Recorder::on_pose(std::int64_t ts_ns, const pipeline::Sample& s) {
   if (ts_ns > last_ts_) last_ts_ = ts_ns;
   apply(machine_.on_time(ts_ns), "long-press");
   if (!journal_ || !machine_.accepts(ts_ns)) return;
   try {
-    journal_->append(JournalSample{ts_ns, p, q});
+    journal_->append(JournalSample{ts_ns, s.p, s.q});
     ++samples_;
   } catch (const std::exception& e) {
     if (error_.empty()) spdlog::error("{}", e.what());
@@ -86,11 +86,8 @@ void Recorder::begin(std::int64_t ts) {
   samples_ = 0;
   marks_ = 0;
   start_ns_ = ts;
-  started_utc_ = utc_now_iso();
   try {
-    session_ = store_.create({{"status", "recording"},
-                              {"created_utc", started_utc_},
-                              {"timings", {{"take_start_ns", ts}}}});
+    session_ = store_.create(ts);
     journal_ = std::make_unique<JournalWriter>(store_.dir(session_) / "journal.wjl", session_, ts);
     error_.clear();
     spdlog::info("session {}: recording", session_);
@@ -116,19 +113,18 @@ void Recorder::end(std::int64_t ts, bool cancelled, const std::string& reason) {
   journal_.reset();
   const double duration = static_cast<double>(ts - start_ns_) * 1e-9;
   try {
-    store_.update(
-        id, {{"status", cancelled ? "cancelled" : "recorded"},
-             {"end_reason", reason},
-             {"samples_recorded", samples_},
-             {"marks", marks_},
-             {"recorded_utc", utc_now_iso()},
-             {"timings",
-              {{"take_start_ns", start_ns_}, {"take_end_ns", ts}, {"take_duration_s", duration}}}});
+    const TakeEnd how{reason, ts, samples_, marks_};
+    if (cancelled) {
+      store_.cancelled(id, how);
+    } else {
+      store_.recorded(id, how);
+    }
   } catch (const std::exception& e) {
     spdlog::error("session {}: {}", id, e.what());
   }
   spdlog::info("session {}: {} after {:.2f} s, {} samples", id,
-               cancelled ? "cancelled" : "recorded", duration, samples_);
+               to_string(cancelled ? TakeStatus::Cancelled : TakeStatus::Recorded), duration,
+               samples_);
   if (!cancelled && on_finished_) on_finished_(id);
 }
 

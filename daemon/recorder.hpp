@@ -20,6 +20,7 @@
 #include "daemon/journal.hpp"
 #include "daemon/session_store.hpp"
 #include "daemon/take_machine.hpp"
+#include "pipeline/sample.hpp"
 
 namespace wandrec::daemon {
 
@@ -34,7 +35,8 @@ class Recorder {
   Recorder& operator=(const Recorder&) = delete;
 
   void on_event(const drivers::ButtonEvent& e);
-  void on_pose(std::int64_t ts_ns, const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
+  // A tracked pose at its frame's capture time (`s.t` is not used).
+  void on_pose(std::int64_t ts_ns, const pipeline::Sample& s);
   // Control socket / shutdown: start a take now, stop the open take.
   // Return the session id concerned ("" when nothing happened).
   std::string start_now();
@@ -64,7 +66,6 @@ class Recorder {
   std::size_t marks_ = 0;
   std::int64_t start_ns_ = 0;
   std::int64_t last_ts_ = 0;
-  std::string started_utc_;
   std::string error_;
 };
 

@@ -4,6 +4,7 @@
 
 #include "daemon/journal.hpp"
 #include "daemon/net/outbox.hpp"
+#include "daemon/take_samples.hpp"
 #include "emit/emit.hpp"
 #include "pipeline/csv.hpp"
 #include "pipeline/process.hpp"
@@ -12,156 +13,173 @@ namespace wandrec::daemon {
 namespace fs = std::filesystem;
 
 namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 nlohmann::json error_json(const pipeline::ErrorStats& e) {
   return {{"rms", e.rms}, {"max", e.max}, {"count", e.count}};
 }
+
+JournalSummary summarize(const JournalContents& j) {
+  return {j.good_bytes, j.total_bytes, j.tail_error, j.end ? j.end->reason : "none"};
+}
+
+// The config's pipeline parameters for this take: world coordinates when
+// [emit] relative is off (or [pipeline] world asks for them), and the
+// take's marked sections (if it has marks) in place of the config's own.
+pipeline::Params take_params(const DaemonConfig& config, const JournalContents& j,
+                             const pipeline::Samples& samples, std::vector<std::string>& warnings) {
+  pipeline::Params params = config.pipeline;
+  params.world = params.world || !config.relative;
+  if (j.marks.empty()) return params;
+  MarkedSections marked =
+      sections_from_marks(j.marks, j.samples.front().ts_ns, samples, params.section_degree);
+  params.sections = std::move(marked.sections);
+  warnings.insert(warnings.end(), marked.warnings.begin(), marked.warnings.end());
+  return params;
+}
+
+std::vector<SectionRecord> section_records(const std::vector<pipeline::Section>& sections) {
+  std::vector<SectionRecord> out;
+  for (const auto& s : sections) out.push_back({s.start, s.end, s.degree});
+  return out;
+}
+
+nlohmann::json metrics_json(const pipeline::Metrics& m) {
+  return {
+      {"input_points", m.input_points},
+      {"outliers_removed", m.outliers_removed},
+      {"kept_points", m.kept_points},
+      {"keyframes", m.keyframes},
+      {"error_vs_optimized_mm", error_json(m.vs_optimized.position_mm)},
+      {"error_vs_input_mm", error_json(m.vs_input.position_mm)},
+      {"orientation_error_vs_optimized_deg", error_json(m.vs_optimized.orientation_deg)},
+  };
+}
+
+std::vector<fs::path> emit_scripts(const pipeline::Result& r, const DaemonConfig& config,
+                                   const std::string& id, const fs::path& dir) {
+  emit::EmitInput in;
+  in.name = config.script_name;
+  in.keyframes = r.keyframes;
+  in.origin = r.origin;
+  in.relative = r.relative;
+  in.source = "wandrecd session " + id;
+  return emit::emit_files(in, config.formats, dir / "out");
+}
+
+// One take through its steps; each step is a member so the outcome and the
+// record fill up in one place.
+class TakeProcessing {
+ public:
+  TakeProcessing(SessionStore& store, const std::string& id, const DaemonConfig& config,
+                 net::Outbox* outbox, const ProgressFn& progress)
+      : store_(store),
+        id_(id),
+        dir_(store.dir(id)),
+        config_(config),
+        outbox_(outbox),
+        progress_(progress) {}
+
+  ProcessOutcome run() {
+    try {
+      store_.processing(id_);
+      if (read_samples()) {
+        run_pipeline();
+        queue_uploads();
+      }
+    } catch (const std::exception& e) {
+      fail(e.what());
+    }
+    return out_;
+  }
+
+ private:
+  void step(int n, const std::string& what) {
+    if (progress_) progress_(id_, n, 4, what);
+  }
+
+  // Journal -> samples (and samples.csv for the user); false when there are
+  // too few to process (the take is empty).
+  bool read_samples() {
+    step(1, "reading journal");
+    journal_ = read_journal(dir_ / "journal.wjl");
+    done_.journal = summarize(journal_);
+    samples_ = samples_from_journal(journal_);
+    out_.samples = done_.samples = samples_.size();
+    if (samples_.size() < 2) {
+      store_.empty(id_, done_.journal, samples_.size());
+      out_.status = TakeStatus::Empty;
+      return false;
+    }
+    pipeline::write_samples_csv(dir_ / "samples.csv", samples_,
+                                pipeline::CsvWriteOptions{true, false, false});
+    return true;
+  }
+
+  void run_pipeline() {
+    const pipeline::Params params = take_params(config_, journal_, samples_, done_.warnings);
+    done_.sections = section_records(params.sections);
+    step(2, "pipeline");
+    const auto t_pipe = Clock::now();
+    const pipeline::Result r = pipeline::process(samples_, params);
+    pipeline::write_outputs(r, params, dir_);
+    done_.warnings.insert(done_.warnings.end(), r.warnings.begin(), r.warnings.end());
+    step(3, "emitting scripts");
+    files_ = emit_scripts(r, config_, id_, dir_);
+    done_.processing_s = seconds_since(t_pipe);
+    out_.keyframes = done_.keyframes = r.keyframes.size();
+    done_.metrics = metrics_json(r.metrics);
+    for (const auto& f : files_) done_.files.push_back(f.filename().string());
+  }
+
+  // Files into the outbox first, then the record: a crash in between leaves
+  // the take "processing", so it is processed (and queued) again.
+  void queue_uploads() {
+    step(4, "enqueueing upload");
+    if (outbox_) {
+      for (const auto& f : files_) outbox_->enqueue(id_, f);
+    }
+    done_.upload_disabled = outbox_ == nullptr;
+    done_.total_s = seconds_since(t0_);
+    store_.processed(id_, done_);
+    out_.files = files_.size();
+    out_.status = TakeStatus::Processed;
+  }
+
+  void fail(const std::string& why) {
+    out_.status = TakeStatus::Failed;
+    out_.error = why;
+    try {
+      store_.failed(id_, why);
+    } catch (const std::exception&) {
+      // The spool itself is broken (or the take was not processing); the
+      // caller logs out.error.
+    }
+  }
+
+  SessionStore& store_;
+  const std::string& id_;
+  const fs::path dir_;
+  const DaemonConfig& config_;
+  net::Outbox* outbox_;
+  const ProgressFn& progress_;
+  const Clock::time_point t0_ = Clock::now();
+  JournalContents journal_;
+  pipeline::Samples samples_;
+  std::vector<fs::path> files_;
+  ProcessedTake done_;
+  ProcessOutcome out_;
+};
 }  // namespace
 
 ProcessOutcome process_session(SessionStore& store, const std::string& id,
                                const DaemonConfig& config, net::Outbox* outbox,
                                const ProgressFn& progress) {
-  ProcessOutcome out;
-  const auto t0 = std::chrono::steady_clock::now();
-  const fs::path dir = store.dir(id);
-  auto step = [&](int n, const std::string& what) {
-    if (progress) progress(id, n, 4, what);
-  };
-  try {
-    store.update(id, {{"status", "processing"}});
-    step(1, "reading journal");
-    const JournalContents j = read_journal(dir / "journal.wjl");
-    nlohmann::json patch;
-    patch["journal"] = {{"records_bytes", j.good_bytes},
-                        {"file_bytes", j.total_bytes},
-                        {"tail_error", j.tail_error},
-                        {"end", j.end ? j.end->reason : "none"}};
-    // Samples: time since the first sample; strictly increasing.
-    pipeline::Samples samples;
-    for (const auto& s : j.samples) {
-      if (j.end && s.ts_ns > j.end->ts_ns) continue;
-      const double t = static_cast<double>(s.ts_ns - j.samples.front().ts_ns) * 1e-9;
-      if (!samples.empty() && t <= samples.back().t) continue;
-      pipeline::Sample x;
-      x.t = t;
-      x.p = s.p;
-      x.q = s.q;
-      samples.push_back(x);
-    }
-    out.samples = samples.size();
-    patch["samples"] = samples.size();
-    if (samples.size() < 2) {
-      patch["status"] = "empty";
-      patch["processed_utc"] = utc_now_iso();
-      store.update(id, patch);
-      out.status = "empty";
-      return out;
-    }
-    pipeline::write_samples_csv(dir / "samples.csv", samples,
-                                pipeline::CsvWriteOptions{true, false, false});
-
-    // Section marks -> smoothing sections.
-    pipeline::Params params = config.pipeline;
-    std::vector<std::string> warnings;
-    if (!j.marks.empty()) {
-      params.sections.clear();
-      const std::int64_t t0ns = j.samples.front().ts_ns;
-      std::optional<double> open;
-      auto close_at = [&](double end) {
-        const double start = std::max(0.0, *open);
-        end = std::min(end, samples.back().t);
-        std::size_t n = 0;
-        for (const auto& s : samples) n += (s.t >= start && s.t <= end) ? 1 : 0;
-        const int degree = params.section_degree;
-        if (end > start && n >= static_cast<std::size_t>(degree) + 2) {
-          params.sections.push_back(pipeline::Section{start, end, degree});
-        } else {
-          warnings.push_back("marked section " + std::to_string(start) + ".." +
-                             std::to_string(end) + " s has " + std::to_string(n) +
-                             " samples, too few for degree " + std::to_string(degree) +
-                             "; dropped");
-        }
-        open.reset();
-      };
-      for (const auto& m : j.marks) {
-        const double t = static_cast<double>(m.ts_ns - t0ns) * 1e-9;
-        if (m.open) {
-          open = t;
-        } else if (open) {
-          close_at(t);
-        }
-      }
-      if (open) close_at(samples.back().t);
-    }
-    patch["sections"] = nlohmann::json::array();
-    for (const auto& s : params.sections) {
-      patch["sections"].push_back({{"start", s.start}, {"end", s.end}, {"degree", s.degree}});
-    }
-
-    step(2, "pipeline");
-    const auto t_pipe = std::chrono::steady_clock::now();
-    const pipeline::Result r = pipeline::process(samples, params);
-    pipeline::write_outputs(r, params, dir);
-    for (const auto& w : r.warnings) warnings.push_back(w);
-
-    step(3, "emitting scripts");
-    emit::EmitInput in;
-    in.name = config.script_name;
-    in.keyframes = r.keyframes;
-    in.origin = r.origin;
-    in.relative = r.relative;
-    in.source = "wandrecd session " + id;
-    const auto files = emit::emit_files(in, config.formats, dir / "out");
-    const double processing_s = seconds_since(t_pipe);
-
-    nlohmann::json names = nlohmann::json::array();
-    for (const auto& f : files) names.push_back(f.filename().string());
-    out.keyframes = r.keyframes.size();
-    patch["keyframes"] = r.keyframes.size();
-    patch["metrics"] = {
-        {"input_points", r.metrics.input_points},
-        {"outliers_removed", r.metrics.outliers_removed},
-        {"kept_points", r.metrics.kept_points},
-        {"keyframes", r.metrics.keyframes},
-        {"error_vs_optimized_mm", error_json(r.metrics.vs_optimized.position_mm)},
-        {"error_vs_input_mm", error_json(r.metrics.vs_input.position_mm)},
-        {"orientation_error_vs_optimized_deg", error_json(r.metrics.vs_optimized.orientation_deg)},
-    };
-    patch["files"] = names;
-    patch["warnings"] = warnings;
-    nlohmann::json timings = store.read(id)
-                                 .value_or(nlohmann::json::object())
-                                 .value("timings", nlohmann::json::object());
-    timings["processing_s"] = processing_s;
-    timings["total_s"] = seconds_since(t0);
-    patch["timings"] = timings;
-    patch["processed_utc"] = utc_now_iso();
-
-    step(4, "enqueueing upload");
-    if (outbox) {
-      for (const auto& f : files) outbox->enqueue(id, f);
-      patch["status"] = "processed";
-    } else {
-      patch["status"] = "processed";
-      patch["upload"] = "disabled";
-    }
-    out.files = files.size();
-    store.update(id, patch);
-    out.status = "processed";
-  } catch (const std::exception& e) {
-    out.status = "failed";
-    out.error = e.what();
-    try {
-      store.update(id,
-                   {{"status", "failed"}, {"error", e.what()}, {"processed_utc", utc_now_iso()}});
-    } catch (const std::exception&) {
-      // The spool itself is broken; the caller logs out.error.
-    }
-  }
-  return out;
+  return TakeProcessing(store, id, config, outbox, progress).run();
 }
 
 }  // namespace wandrec::daemon

@@ -1,17 +1,20 @@
 #pragma once
 // Turns a recorded session into its outputs: journal -> raw samples
 // (samples.csv) -> pipeline (optimized.csv, keyframes.csv, reproduced.csv,
-// report.json) -> emitted scripts (out/) -> session.json "processed" ->
-// every file of out/ enqueued into the outbox. Recovered journals (crash,
+// report.json) -> emitted scripts (out/) -> every file of out/ enqueued
+// into the outbox -> session.json "processed". Recovered journals (crash,
 // corrupt tail) are processed up to their last good record.
 //
-// Section marks of the take become smoothing sections (degree
-// pipeline.section_degree) replacing the config's own sections; a section
-// too short for its degree is dropped with a warning.
+// Positions are relative to the take's first optimised sample unless
+// [emit] relative is false (or [pipeline] world is true): then they stay
+// world coordinates. Section marks of the take become smoothing sections
+// (degree pipeline.section_degree) replacing the config's own sections; a
+// section too short for its degree is dropped with a warning.
 //
-// A pure step on files: process_session() may run on any thread; the
-// SessionStore serialises session.json writes. Errors become status
-// "failed" with the message; they never throw out.
+// A step on files: process_session() may run on any thread; the
+// SessionStore serialises session.json writes. The take moves recorded ->
+// processing -> processed | empty | failed (the message kept); errors never
+// throw out.
 #include <functional>
 #include <string>
 
@@ -28,7 +31,7 @@ using ProgressFn =
     std::function<void(const std::string& session, int step, int steps, const std::string& what)>;
 
 struct ProcessOutcome {
-  std::string status;  // processed, empty, failed
+  TakeStatus status = TakeStatus::Failed;  // Processed, Empty or Failed
   std::size_t samples = 0;
   std::size_t keyframes = 0;
   std::size_t files = 0;  // enqueued

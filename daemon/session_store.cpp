@@ -1,11 +1,11 @@
 #include "daemon/session_store.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <random>
-#include <sstream>
 
 #include "common/atomic_file.hpp"
 
@@ -29,7 +29,7 @@ SessionStore::SessionStore(fs::path spool_dir) : root_(std::move(spool_dir) / "s
   fs::create_directories(root_);
 }
 
-std::string SessionStore::create(const nlohmann::json& initial) {
+std::string SessionStore::create(std::int64_t take_start_ns) {
   std::lock_guard lock(mu_);
   static thread_local std::mt19937 rng{std::random_device{}()};
   const std::time_t t = std::time(nullptr);
@@ -45,56 +45,157 @@ std::string SessionStore::create(const nlohmann::json& initial) {
       if (ec) throw std::runtime_error((root_ / id).string() + ": " + ec.message());
       continue;  // exists: draw again
     }
-    nlohmann::json j = initial;
-    j["id"] = id;
-    if (!j.contains("status")) j["status"] = "recording";
-    write_file_atomic(root_ / id / "session.json", j.dump(2) + "\n");
+    TakeRecord r;
+    r.id = id;
+    r.created_utc = utc_now_iso();
+    r.timings.take_start_ns = take_start_ns;
+    write(r);
     fsync_directory(root_);
     return id;
   }
   throw std::runtime_error(root_.string() + ": cannot find a free session id");
 }
 
-std::optional<nlohmann::json> SessionStore::read(const std::string& id) const {
-  std::ifstream in(root_ / id / "session.json");
-  if (!in) return std::nullopt;
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
-    return std::nullopt;
+std::optional<TakeRecord> SessionStore::load(const std::string& id) const {
+  const fs::path dir = root_ / id;
+  std::ifstream in(dir / "session.json");
+  if (in) {
+    try {
+      TakeRecord r = take_record_from_json(nlohmann::json::parse(in));
+      r.id = id;
+      return r;
+    } catch (const std::exception&) {
+      // Unreadable: judged by the journal below.
+    }
   }
+  std::error_code ec;
+  if (!fs::exists(dir / "journal.wjl", ec)) return std::nullopt;
+  TakeRecord r;
+  r.id = id;
+  return r;
 }
 
-nlohmann::json SessionStore::update(const std::string& id, const nlohmann::json& patch) {
-  std::lock_guard lock(mu_);
-  nlohmann::json j = read(id).value_or(nlohmann::json::object());
-  j["id"] = id;
-  for (auto it = patch.begin(); it != patch.end(); ++it) j[it.key()] = it.value();
-  write_file_atomic(root_ / id / "session.json", j.dump(2) + "\n");
-  return j;
+void SessionStore::write(const TakeRecord& r) const {
+  write_file_atomic(root_ / r.id / "session.json", to_json(r).dump(2) + "\n");
 }
 
-std::vector<SessionInfo> SessionStore::list() const {
+std::optional<TakeRecord> SessionStore::read(const std::string& id) const {
   std::lock_guard lock(mu_);
-  std::vector<SessionInfo> out;
+  return load(id);
+}
+
+std::vector<TakeRecord> SessionStore::list() const {
+  std::lock_guard lock(mu_);
+  std::vector<TakeRecord> out;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(root_, ec)) {
     if (!e.is_directory()) continue;
-    const std::string id = e.path().filename().string();
-    auto j = read(id);
-    if (!j) {
-      if (!fs::exists(e.path() / "journal.wjl")) continue;
-      j = nlohmann::json{{"id", id}, {"status", "recording"}};
-    }
-    SessionInfo s;
-    s.id = id;
-    s.status = j->value("status", "unknown");
-    s.json = std::move(*j);
-    out.push_back(std::move(s));
+    if (auto r = load(e.path().filename().string())) out.push_back(std::move(*r));
   }
   std::sort(out.begin(), out.end(),
-            [](const SessionInfo& a, const SessionInfo& b) { return a.id < b.id; });
+            [](const TakeRecord& a, const TakeRecord& b) { return a.id < b.id; });
   return out;
+}
+
+TakeRecord SessionStore::move(const std::string& id, TakeMove m,
+                              const std::function<void(TakeRecord&)>& note) {
+  std::lock_guard lock(mu_);
+  std::optional<TakeRecord> r = load(id);
+  if (!r) throw std::runtime_error("session " + id + ": no such take in " + root_.string());
+  const std::optional<TakeStatus> next = next_status(r->status, m);
+  if (!next) {
+    throw TakeMoveError("session " + id + ": cannot " + std::string(to_string(m)) +
+                        " a take that is " + std::string(to_string(r->status)));
+  }
+  if (note) note(*r);
+  r->status = *next;
+  write(*r);
+  return *r;
+}
+
+namespace {
+void note_end(TakeRecord& r, const TakeEnd& end) {
+  r.end_reason = end.reason;
+  r.samples_recorded = end.samples;
+  r.marks = end.marks;
+  r.recorded_utc = utc_now_iso();
+  r.timings.take_end_ns = end.end_ns;
+  r.timings.take_duration_s = static_cast<double>(end.end_ns - r.timings.take_start_ns) * 1e-9;
+}
+}  // namespace
+
+TakeRecord SessionStore::recorded(const std::string& id, const TakeEnd& end) {
+  return move(id, TakeMove::Record, [&](TakeRecord& r) { note_end(r, end); });
+}
+
+TakeRecord SessionStore::cancelled(const std::string& id, const TakeEnd& end) {
+  return move(id, TakeMove::Cancel, [&](TakeRecord& r) { note_end(r, end); });
+}
+
+TakeRecord SessionStore::recovered(const std::string& id) {
+  return move(id, TakeMove::Recover, [](TakeRecord& r) {
+    r.recovered = true;
+    r.end_reason = "recovered";
+  });
+}
+
+TakeRecord SessionStore::incomplete(const std::string& id) {
+  return move(id, TakeMove::Interrupt, nullptr);
+}
+
+TakeRecord SessionStore::processing(const std::string& id) {
+  return move(id, TakeMove::StartProcessing, nullptr);
+}
+
+TakeRecord SessionStore::processed(const std::string& id, const ProcessedTake& p) {
+  return move(id, TakeMove::Finish, [&](TakeRecord& r) {
+    r.journal = p.journal;
+    r.samples = p.samples;
+    r.sections = p.sections;
+    r.keyframes = p.keyframes;
+    r.metrics = p.metrics;
+    r.files = p.files;
+    r.warnings = p.warnings;
+    r.upload_disabled = p.upload_disabled;
+    r.timings.processing_s = p.processing_s;
+    r.timings.total_s = p.total_s;
+    r.processed_utc = utc_now_iso();
+  });
+}
+
+TakeRecord SessionStore::empty(const std::string& id, const JournalSummary& journal,
+                               std::size_t samples) {
+  return move(id, TakeMove::FindEmpty, [&](TakeRecord& r) {
+    r.journal = journal;
+    r.samples = samples;
+    r.processed_utc = utc_now_iso();
+  });
+}
+
+TakeRecord SessionStore::failed(const std::string& id, const std::string& error) {
+  return move(id, TakeMove::Fail, [&](TakeRecord& r) {
+    r.error = error;
+    r.processed_utc = utc_now_iso();
+  });
+}
+
+TakeRecord SessionStore::acked(const std::string& id, const std::string& file,
+                               const std::string& sha256, bool last) {
+  return move(id, last ? TakeMove::AckLast : TakeMove::Ack, [&](TakeRecord& r) {
+    r.uploaded[file] = sha256;
+    if (last && r.status == TakeStatus::Processed) r.uploaded_utc = utc_now_iso();
+  });
+}
+
+TakeRecord SessionStore::uploaded(const std::string& id) {
+  return move(id, TakeMove::AckLast, [](TakeRecord& r) {
+    if (r.status == TakeStatus::Processed) r.uploaded_utc = utc_now_iso();
+  });
+}
+
+TakeRecord SessionStore::upload_failed(const std::string& id, const std::string& file,
+                                       const std::string& why) {
+  return move(id, TakeMove::RejectUpload, [&](TakeRecord& r) { r.upload_rejected[file] = why; });
 }
 
 }  // namespace wandrec::daemon

@@ -1,0 +1,50 @@
+#include "daemon/graph/tracker_sink.hpp"
+
+#include <stdexcept>
+
+namespace wandrec::daemon {
+
+TrackerSink::TrackerSink(std::unique_ptr<tracker::CubeTracker> tracker, PoseSink& next)
+    : tracker_(std::move(tracker)), next_(next) {}
+
+void TrackerSink::stop() {
+  std::lock_guard lock(mu_);
+  stopped_ = true;
+}
+
+void TrackerSink::push_frame(const drivers::Frame& frame) {
+  {
+    std::lock_guard lock(mu_);
+    if (stopped_) return;
+  }
+  std::optional<tracker::TrackedPose> pose;
+  std::string error;
+  try {
+    if (frame.format != drivers::PixelFormat::Gray8) {
+      throw std::invalid_argument("tracker got a " + drivers::to_string(frame.format) +
+                                  " frame, not Gray8");
+    }
+    const tracker::GrayImage img{frame.data.data(), frame.width, frame.height, frame.stride};
+    pose = tracker_->track(img, static_cast<double>(frame.timestamp_ns) * 1e-9);
+    if (pose) next_.push_pose(frame.timestamp_ns, *pose);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  std::lock_guard lock(mu_);
+  if (pose) ++stats_.tracked;
+  if (!error.empty()) {
+    ++stats_.bad_frames;
+    stats_.last_error = error;
+  }
+}
+
+void TrackerSink::end_of_stream(const std::string& reason) {
+  next_.end_of_poses(reason);
+}
+
+TrackerStats TrackerSink::stats() const {
+  std::lock_guard lock(mu_);
+  return stats_;
+}
+
+}  // namespace wandrec::daemon

@@ -1,0 +1,107 @@
+// A recorded take through process_session: the [emit] relative switch
+// decides the emitted frame, the take moves to processed with its
+// numbers, and a take that is not recorded is refused.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "daemon/journal.hpp"
+#include "daemon/session_processor.hpp"
+
+using namespace wandrec::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+const Eigen::Vector3d kStart(100.0, 200.0, 300.0);  // world position of the first sample, mm
+
+// A recorded take: 3 s at 30 Hz along x at 20 mm/s from kStart.
+std::string record_take(SessionStore& store) {
+  const std::int64_t t0 = 5'000'000'000;
+  const std::string id = store.create(t0);
+  JournalWriter w(store.dir(id) / "journal.wjl", id, t0);
+  std::size_t n = 0;
+  for (int i = 0; i <= 90; ++i, ++n) {
+    const double t = i / 30.0;
+    w.append(JournalSample{t0 + static_cast<std::int64_t>(t * 1e9),
+                           kStart + Eigen::Vector3d(20.0 * t, 0, 0),
+                           Eigen::Quaterniond::Identity()});
+  }
+  w.append(JournalEnd{t0 + 3'100'000'000, "stop"});
+  w.close();
+  store.recorded(id, {"stop", t0 + 3'100'000'000, n, 0});
+  return id;
+}
+
+nlohmann::json emitted(const SessionStore& store, const std::string& id) {
+  std::ifstream in(store.dir(id) / "out" / "take.json");
+  return nlohmann::json::parse(in);
+}
+
+DaemonConfig config_with(bool relative, const fs::path& spool) {
+  DaemonConfig c;
+  c.spool_dir = spool;
+  c.formats = {wandrec::emit::Format::Json};
+  c.relative = relative;
+  return c;
+}
+
+fs::path fresh_spool(const std::string& name) {
+  const fs::path p = fs::path(WANDREC_BINARY_DIR) / "test-tmp" /
+                     ("processor-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+}  // namespace
+
+TEST(SessionProcessor, EmitRelativeFalseWritesWorldPositions) {
+  const fs::path spool = fresh_spool("world");
+  SessionStore store(spool);
+  const std::string id = record_take(store);
+  const ProcessOutcome r = process_session(store, id, config_with(false, spool), nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Processed) << r.error;
+  const nlohmann::json j = emitted(store, id);
+  EXPECT_EQ(j["relative"], false);
+  const auto& k0 = j["keyframes"].front()["p"];
+  EXPECT_NEAR(k0[0].get<double>(), kStart.x(), 1e-6);
+  EXPECT_NEAR(k0[1].get<double>(), kStart.y(), 1e-6);
+  EXPECT_NEAR(k0[2].get<double>(), kStart.z(), 1e-6);
+  const auto& kn = j["keyframes"].back()["p"];
+  EXPECT_NEAR(kn[0].get<double>(), kStart.x() + 60.0, 0.5);
+}
+
+TEST(SessionProcessor, EmitRelativeTrueWritesPositionsFromTheStart) {
+  const fs::path spool = fresh_spool("relative");
+  SessionStore store(spool);
+  const std::string id = record_take(store);
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Processed) << r.error;
+  const nlohmann::json j = emitted(store, id);
+  EXPECT_EQ(j["relative"], true);
+  EXPECT_NEAR(j["origin"][0].get<double>(), kStart.x(), 1e-6);
+  const auto& k0 = j["keyframes"].front()["p"];
+  EXPECT_NEAR(k0[0].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(k0[2].get<double>(), 0.0, 1e-6);
+  const auto& kn = j["keyframes"].back()["p"];
+  EXPECT_NEAR(kn[0].get<double>(), 60.0, 0.5);
+  // The record as written: 91 samples, keyframes, the file, no upload.
+  const TakeRecord rec = *store.read(id);
+  EXPECT_EQ(rec.status, TakeStatus::Processed);
+  EXPECT_EQ(rec.samples, 91u);
+  EXPECT_EQ(rec.keyframes, r.keyframes);
+  EXPECT_GE(r.keyframes, 2u);
+  EXPECT_EQ(rec.files, std::vector<std::string>{"take.json"});
+  EXPECT_TRUE(rec.upload_disabled);
+  EXPECT_TRUE(fs::exists(store.dir(id) / "samples.csv"));
+}
+
+TEST(SessionProcessor, ATakeNotRecordedIsRefusedAndLeftAsItWas) {
+  const fs::path spool = fresh_spool("refused");
+  SessionStore store(spool);
+  const std::string id = store.create(0);  // still recording
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), nullptr, {});
+  EXPECT_EQ(r.status, TakeStatus::Failed);
+  EXPECT_NE(r.error.find("cannot start processing a take that is recording"), std::string::npos)
+      << r.error;
+  EXPECT_EQ(store.read(id)->status, TakeStatus::Recording);
+}
