@@ -95,9 +95,9 @@ nlohmann::json ControlCommands::stop() {
 }
 
 nlohmann::json ControlCommands::handle(const nlohmann::json& req) {
-  const std::string cmd =
-      req.is_object() && req.contains("cmd") && req["cmd"].is_string() ? req["cmd"].get<std::string>()
-                                                                        : "";
+  const std::string cmd = req.is_object() && req.contains("cmd") && req["cmd"].is_string()
+                              ? req["cmd"].get<std::string>()
+                              : "";
   if (cmd == "status") return status();
   if (cmd == "start") return start();
   if (cmd == "stop") return stop();

@@ -39,7 +39,7 @@ struct DaemonParts {
   const LatestFrameSlot& slot;
   const TrackerSink& tracker;
   const RecorderInbox& inbox;
-  std::string camera;   // the sources' describe()
+  std::string camera;  // the sources' describe()
   std::string buttons;
 };
 

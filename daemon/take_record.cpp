@@ -9,10 +9,14 @@ struct StatusName {
   std::string_view name;
 };
 constexpr StatusName kStatusNames[] = {
-    {TakeStatus::Recording, "recording"},   {TakeStatus::Recorded, "recorded"},
-    {TakeStatus::Cancelled, "cancelled"},   {TakeStatus::Processing, "processing"},
-    {TakeStatus::Processed, "processed"},   {TakeStatus::Empty, "empty"},
-    {TakeStatus::Failed, "failed"},         {TakeStatus::Uploaded, "uploaded"},
+    {TakeStatus::Recording, "recording"},
+    {TakeStatus::Recorded, "recorded"},
+    {TakeStatus::Cancelled, "cancelled"},
+    {TakeStatus::Processing, "processing"},
+    {TakeStatus::Processed, "processed"},
+    {TakeStatus::Empty, "empty"},
+    {TakeStatus::Failed, "failed"},
+    {TakeStatus::Uploaded, "uploaded"},
     {TakeStatus::UploadFailed, "upload-failed"},
 };
 

@@ -40,9 +40,9 @@ enum class TakeStatus {
 };
 
 inline constexpr TakeStatus kAllTakeStatuses[] = {
-    TakeStatus::Recording, TakeStatus::Recorded, TakeStatus::Cancelled,
+    TakeStatus::Recording,  TakeStatus::Recorded,  TakeStatus::Cancelled,
     TakeStatus::Processing, TakeStatus::Processed, TakeStatus::Empty,
-    TakeStatus::Failed,    TakeStatus::Uploaded, TakeStatus::UploadFailed,
+    TakeStatus::Failed,     TakeStatus::Uploaded,  TakeStatus::UploadFailed,
 };
 
 // The session.json spelling: recording, recorded, cancelled, processing,
@@ -68,9 +68,17 @@ enum class TakeMove {
 };
 
 inline constexpr TakeMove kAllTakeMoves[] = {
-    TakeMove::Record, TakeMove::Cancel,    TakeMove::Recover, TakeMove::Interrupt,
-    TakeMove::StartProcessing, TakeMove::Finish, TakeMove::FindEmpty, TakeMove::Fail,
-    TakeMove::Ack,    TakeMove::AckLast,   TakeMove::RejectUpload,
+    TakeMove::Record,
+    TakeMove::Cancel,
+    TakeMove::Recover,
+    TakeMove::Interrupt,
+    TakeMove::StartProcessing,
+    TakeMove::Finish,
+    TakeMove::FindEmpty,
+    TakeMove::Fail,
+    TakeMove::Ack,
+    TakeMove::AckLast,
+    TakeMove::RejectUpload,
 };
 
 std::string_view to_string(TakeMove m);

@@ -24,9 +24,8 @@ pipeline::Samples samples_from_journal(const JournalContents& journal) {
 
 namespace {
 std::size_t samples_within(const pipeline::Samples& samples, double start, double end) {
-  return static_cast<std::size_t>(std::count_if(samples.begin(), samples.end(), [&](const auto& s) {
-    return s.t >= start && s.t <= end;
-  }));
+  return static_cast<std::size_t>(std::count_if(
+      samples.begin(), samples.end(), [&](const auto& s) { return s.t >= start && s.t <= end; }));
 }
 }  // namespace
 

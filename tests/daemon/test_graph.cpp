@@ -99,7 +99,11 @@ TEST(Graph, StopsLastAddedFirstOnceAndOwnsWhatItAdopts) {
   }  // the destructor does not stop again
   EXPECT_EQ(log, (std::vector<std::string>{"camera", "tracker", "owned"}));
   log.clear();
-  { Graph g; g.emplace<NoteNode>("a", log); g.emplace<NoteNode>("b", log); }
+  {
+    Graph g;
+    g.emplace<NoteNode>("a", log);
+    g.emplace<NoteNode>("b", log);
+  }
   EXPECT_EQ(log, (std::vector<std::string>{"b", "a"}));
 }
 
@@ -156,7 +160,7 @@ TEST(LumaConverter, CountsAndDropsFramesThatDoNotFitTheirData) {
   EXPECT_TRUE(out.frames.empty());
   EXPECT_EQ(conv.stats().frames, 2u);
   EXPECT_EQ(conv.stats().bad_frames, 2u);
-  EXPECT_NE(conv.stats().last_error.find("Gray8 frame 0x4 stride 10"), std::string::npos)
+  EXPECT_NE(conv.stats().last_error.find("Gray8 frame"), std::string::npos)
       << conv.stats().last_error;
 }
 

@@ -55,8 +55,8 @@ TEST(TakeLifeCycle, EveryOtherMoveIsRefused) {
   for (const S s : kAllTakeStatuses) {
     for (const M m : kAllTakeMoves) {
       if (legal.count({s, m})) continue;
-      EXPECT_FALSE(next_status(s, m)) << to_string(s) << " / " << to_string(m) << " -> "
-                                      << to_string(*next_status(s, m));
+      EXPECT_FALSE(next_status(s, m))
+          << to_string(s) << " / " << to_string(m) << " -> " << to_string(*next_status(s, m));
       ++refused;
     }
   }
@@ -76,9 +76,9 @@ TEST(TakeLifeCycle, EveryOtherMoveIsRefused) {
 }
 
 TEST(TakeLifeCycle, StatusNamesRoundTripAndAreTheFileSpelling) {
-  const std::vector<std::string> names = {"recording", "recorded",  "cancelled",
+  const std::vector<std::string> names = {"recording",  "recorded",  "cancelled",
                                           "processing", "processed", "empty",
-                                          "failed",    "uploaded",  "upload-failed"};
+                                          "failed",     "uploaded",  "upload-failed"};
   ASSERT_EQ(std::size(kAllTakeStatuses), names.size());
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(to_string(kAllTakeStatuses[i]), names[i]);

@@ -63,10 +63,10 @@ TEST(SectionsFromMarks, OpenClosePairsBecomeSections) {
   const JournalContents j = journal_of(50);  // 0 .. 4.9 s
   const pipeline::Samples s = samples_from_journal(j);
   const std::vector<JournalMark> marks = {
-      {at(0.5), true}, {at(1.5), false},   // 11 samples: kept
-      {at(2.0), false},                    // close without open: ignored
-      {at(2.0), true}, {at(2.35), false},  // 4 samples < 5 + 2: dropped
-      {at(3.0), true},                     // open to the end: 3.0 .. 4.9
+      {at(0.5), true},  {at(1.5), false},   // 11 samples: kept
+      {at(2.0), false},                     // close without open: ignored
+      {at(2.0), true},  {at(2.35), false},  // 4 samples < 5 + 2: dropped
+      {at(3.0), true},                      // open to the end: 3.0 .. 4.9
   };
   const MarkedSections m = sections_from_marks(marks, kT0, s, 5);
   ASSERT_EQ(m.sections.size(), 2u);
