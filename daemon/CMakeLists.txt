@@ -28,7 +28,6 @@ add_library(wandrec_daemon
   graph/luma_converter.cpp
   graph/recorder_inbox.cpp
   graph/tracker_sink.cpp
-  gray_convert.cpp
   led_state.cpp
   logging.cpp
   processing_worker.cpp
@@ -42,7 +41,7 @@ target_link_libraries(wandrec_daemon
   PUBLIC wandrec_daemon_core wandrec_replay wandrec_v4l2 wandrec_libcamera wandrec_gpio
          wandrec_serial wandrec_pipeline wandrec_emit wandrec_tracker
          wandrec_net wandrec_asio nlohmann_json::nlohmann_json
-  PRIVATE spdlog::spdlog PkgConfig::SYSTEMD OpenCV::imgcodecs OpenCV::core)
+  PRIVATE spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_executable(wandrecd wandrecd_main.cpp)
 target_link_libraries(wandrecd PRIVATE wandrec_daemon CLI11::CLI11 spdlog::spdlog)

@@ -1,10 +1,10 @@
 #pragma once
 // LumaConverter: the graph's first stage after the camera. Each frame is
-// passed on as Gray8: a Gray8 frame unchanged (same pixels, same
-// keepalive), any other format converted into a buffer that the new
-// frame's keepalive owns. A frame that cannot be converted (geometry that
-// does not fit its data, an undecodable JPEG) is counted with its error
-// and dropped.
+// passed on as Gray8 through drivers::to_luma (drivers/luma.hpp): a Gray8
+// frame unchanged (same pixels, same keepalive), any other format converted
+// into a buffer of the converter's pool that the new frame's keepalive
+// returns. A frame that cannot be converted (geometry that does not fit its
+// data, an undecodable JPEG) is counted with its error and dropped.
 //
 // Threads: push_frame/end_of_stream on the capture thread (the conversion
 // runs there); stats() from anywhere.
@@ -13,6 +13,7 @@
 #include <string>
 
 #include "daemon/graph/node.hpp"
+#include "drivers/buffer_pool.hpp"
 #include "drivers/frame.hpp"
 
 namespace wandrec::daemon {
@@ -35,6 +36,7 @@ class LumaConverter final : public Node, public drivers::FrameSink {
 
  private:
   drivers::FrameSink& next_;
+  drivers::BufferPool pool_;
   mutable std::mutex mu_;
   ConverterStats stats_;
   bool stopped_ = false;

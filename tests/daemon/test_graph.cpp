@@ -160,7 +160,7 @@ TEST(LumaConverter, CountsAndDropsFramesThatDoNotFitTheirData) {
   EXPECT_TRUE(out.frames.empty());
   EXPECT_EQ(conv.stats().frames, 2u);
   EXPECT_EQ(conv.stats().bad_frames, 2u);
-  EXPECT_NE(conv.stats().last_error.find("Gray8 frame"), std::string::npos)
+  EXPECT_NE(conv.stats().last_error.find("0x4 stride 10"), std::string::npos)
       << conv.stats().last_error;
 }
 
