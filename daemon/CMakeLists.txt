@@ -38,8 +38,7 @@ add_library(wandrec_daemon
   sources.cpp
 )
 target_link_libraries(wandrec_daemon
-  PUBLIC wandrec_daemon_core wandrec_replay wandrec_v4l2 wandrec_libcamera wandrec_gpio
-         wandrec_serial wandrec_pipeline wandrec_emit wandrec_tracker
+  PUBLIC wandrec_daemon_core wandrec_backends wandrec_pipeline wandrec_emit wandrec_tracker
          wandrec_net wandrec_asio nlohmann_json::nlohmann_json
   PRIVATE spdlog::spdlog PkgConfig::SYSTEMD)
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "drivers/registry.hpp"
+
 namespace wandrec::daemon {
 namespace {
 
@@ -11,18 +13,11 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
+// An optional path key; `fallback` when absent.
 std::filesystem::path path_key(TomlReader& r, std::string_view key,
-                               const std::filesystem::path& base, const std::string& fallback,
-                               bool required) {
-  auto v = r.get_string(key);
-  if (!v) {
-    if (required) r.fail("", "missing key \"" + std::string(key) + "\"");
-    if (fallback.empty()) return {};
-    v = fallback;
-  }
-  if (v->empty()) r.fail(key, "must not be empty");
-  std::filesystem::path p(*v);
-  return p.is_absolute() ? p : (base / p).lexically_normal();
+                               const drivers::OptionContext& ctx,
+                               const std::filesystem::path& fallback) {
+  return r.has(key) ? ctx.path(r, key) : fallback;
 }
 
 std::chrono::milliseconds ms_key(TomlReader& r, std::string_view key, std::int64_t fallback,
@@ -57,9 +52,9 @@ std::string button_name(TomlReader& r, std::string_view key, const std::string& 
   return v;
 }
 
-void read_daemon(TomlReader& t, DaemonConfig& c, const std::filesystem::path& base) {
-  c.spool_dir = path_key(t, "spool_dir", base, c.spool_dir.string(), false);
-  c.control_socket = path_key(t, "control_socket", base, c.control_socket.string(), false);
+void read_daemon(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
+  c.spool_dir = path_key(t, "spool_dir", ctx, c.spool_dir);
+  c.control_socket = path_key(t, "control_socket", ctx, c.control_socket);
   c.control_group = t.get("control_group", c.control_group);
   c.log_level = t.get("log_level", c.log_level);
   static const std::vector<std::string> levels{"trace", "debug", "info", "warn", "error"};
@@ -70,41 +65,62 @@ void read_daemon(TomlReader& t, DaemonConfig& c, const std::filesystem::path& ba
   t.finish();
 }
 
-void read_camera(TomlReader& t, DaemonConfig& c, const std::filesystem::path& base) {
-  c.camera_source = choice(t, "source", c.camera_source, {"replay", "v4l2", "libcamera"},
-                           available_camera_sources());
-  auto replay = t.table("replay");
-  if (c.camera_source == "replay") {
-    if (!replay) t.fail("", "camera.source = \"replay\" needs a [camera.replay] table");
-  }
-  if (replay) {
-    c.replay_dir = path_key(*replay, "dir", base, "", true);
-    const std::string pace = replay->get("pace", "realtime");
-    if (pace == "realtime") {
-      c.replay_pace = drivers::ReplayPace::Realtime;
-    } else if (pace == "fast") {
-      c.replay_pace = drivers::ReplayPace::Fast;
-    } else {
-      replay->fail("pace", "expected \"realtime\" or \"fast\", got \"" + pace + "\"");
+// The options table of a back end: under the kind's own table when its path
+// starts with the kind ("camera.v4l2"), else from the root ("serial").
+std::optional<TomlReader> backend_table(TomlReader& root, TomlReader& kind,
+                                        const std::string& kind_name, const std::string& table) {
+  const std::string prefix = kind_name + ".";
+  if (table.starts_with(prefix)) return kind.table(table.substr(prefix.size()));
+  return root.table(table);
+}
+
+// `source` of a [camera]/[buttons] table and the options of the chosen back
+// end. Every back end's table present is read (so a typo is found before the
+// source is switched to it); the chosen one's is required.
+template <class Product>
+drivers::BackendChoice read_source(TomlReader& root, TomlReader& kind, const std::string& kind_name,
+                                   const std::vector<drivers::Backend<Product>>& backends,
+                                   const std::string& fallback, const drivers::OptionContext& ctx) {
+  drivers::BackendChoice chosen;
+  chosen.name = choice(kind, "source", fallback, drivers::backend_names(backends, false),
+                       drivers::backend_names(backends, true));
+  for (const auto& b : backends) {
+    auto table = backend_table(root, kind, kind_name, b.table);
+    if (table) {
+      std::any options = b.read_options(*table, ctx);
+      if (b.name == chosen.name) chosen.options = std::move(options);
+    } else if (b.name == chosen.name) {
+      kind.fail("", kind_name + ".source = \"" + b.name + "\" needs a [" + b.table + "] table");
     }
-    replay->finish();
   }
-  auto v4l2 = t.table("v4l2");
-  if (c.camera_source == "v4l2" && !v4l2) {
-    t.fail("", "camera.source = \"v4l2\" needs a [camera.v4l2] table");
+  return chosen;
+}
+
+// The status LED: the first back end whose table is present.
+drivers::BackendChoice read_status_led(TomlReader& root, const drivers::OptionContext& ctx) {
+  for (const auto& b : drivers::registry().status_leds) {
+    auto table = root.table(b.table);
+    if (!table) continue;
+    drivers::BackendChoice chosen{b.name, b.read_options(*table, ctx)};
+    if (!b.built_in()) {
+      table->fail("", "a status LED needs the \"" + b.name +
+                          "\" back end, which is not built into this wandrecd");
+    }
+    return chosen;
   }
-  if (v4l2) c.v4l2 = drivers::v4l2_options_from_toml(*v4l2);
-  auto lc = t.table("libcamera");
-  if (c.camera_source == "libcamera" && !lc) {
-    t.fail("", "camera.source = \"libcamera\" needs a [camera.libcamera] table");
-  }
-  if (lc) c.libcamera = drivers::libcamera_options_from_toml(*lc);
+  return {};
+}
+
+void read_camera(TomlReader& root, TomlReader& t, DaemonConfig& c,
+                 const drivers::OptionContext& ctx) {
+  c.camera_source =
+      read_source(root, t, "camera", drivers::registry().cameras, c.camera_source.name, ctx);
   t.finish();
 }
 
-void read_tracker(TomlReader& t, DaemonConfig& c, const std::filesystem::path& base) {
-  c.cube_file = path_key(t, "cube", base, "", true);
-  c.camera_file = path_key(t, "camera", base, "", true);
+void read_tracker(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
+  c.cube_file = ctx.path(t, "cube");
+  c.camera_file = ctx.path(t, "camera");
   if (auto d = t.table("detector")) {
     c.detector = tracker::detector_settings_from_toml(*d);
     d->finish();
@@ -112,9 +128,10 @@ void read_tracker(TomlReader& t, DaemonConfig& c, const std::filesystem::path& b
   t.finish();
 }
 
-void read_buttons(TomlReader& t, DaemonConfig& c, const std::filesystem::path& base) {
-  c.buttons_source = choice(t, "source", c.buttons_source, {"replay", "gpio", "serial"},
-                            available_button_sources());
+void read_buttons(TomlReader& root, TomlReader& t, DaemonConfig& c,
+                  const drivers::OptionContext& ctx) {
+  c.buttons_source =
+      read_source(root, t, "buttons", drivers::registry().buttons, c.buttons_source.name, ctx);
   c.buttons.record = button_name(t, "record", c.buttons.record);
   c.buttons.cancel = button_name(t, "cancel", c.buttons.cancel);
   c.buttons.mark = button_name(t, "mark", c.buttons.mark);
@@ -123,19 +140,6 @@ void read_buttons(TomlReader& t, DaemonConfig& c, const std::filesystem::path& b
     t.fail("", "record, cancel and mark must be different buttons");
   }
   c.buttons.long_press_ns = ms_key(t, "long_press_ms", 800, 0, 10000).count() * 1'000'000;
-  auto replay = t.table("replay");
-  if (c.buttons_source == "replay" && !replay) {
-    t.fail("", "buttons.source = \"replay\" needs a [buttons.replay] table");
-  }
-  if (replay) {
-    c.events_file = path_key(*replay, "file", base, "", true);
-    replay->finish();
-  }
-  auto gpio = t.table("gpio");
-  if (c.buttons_source == "gpio" && !gpio) {
-    t.fail("", "buttons.source = \"gpio\" needs a [buttons.gpio] table");
-  }
-  if (gpio) c.gpio_buttons = drivers::gpio_buttons_from_toml(*gpio);
   t.finish();
 }
 
@@ -181,53 +185,32 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   DaemonConfig c;
   c.file = source;
   TomlReader r(root, source);
-  if (auto t = r.table("daemon")) read_daemon(*t, c, base);
+  const drivers::OptionContext ctx{base};
+  if (auto t = r.table("daemon")) read_daemon(*t, c, ctx);
   if (auto t = r.table("camera")) {
-    read_camera(*t, c, base);
+    read_camera(r, *t, c, ctx);
   } else {
     r.fail("", "missing table [camera]");
   }
   if (auto t = r.table("tracker")) {
-    read_tracker(*t, c, base);
+    read_tracker(*t, c, ctx);
   } else {
     r.fail("", "missing table [tracker] (cube and camera files)");
   }
   if (auto t = r.table("buttons")) {
-    read_buttons(*t, c, base);
+    read_buttons(r, *t, c, ctx);
   } else {
     r.fail("", "missing table [buttons]");
   }
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
   if (auto t = r.table("server")) read_server(*t, c);
-  if (auto t = r.table("serial")) {
-    c.serial = drivers::serial_options_from_toml(*t);
-  } else if (c.buttons_source == "serial") {
-    r.fail("", "buttons.source = \"serial\" needs a [serial] table");
-  }
-  if (auto t = r.table("led")) c.led = drivers::gpio_led_from_toml(*t);
+  c.status_led = read_status_led(r, ctx);
   r.finish();
   return c;
 }
 
 }  // namespace
-
-std::vector<std::string> available_camera_sources() {
-  std::vector<std::string> v{"replay", "v4l2"};
-#ifdef WANDREC_HAVE_LIBCAMERA
-  v.push_back("libcamera");
-#endif
-  return v;
-}
-
-std::vector<std::string> available_button_sources() {
-  std::vector<std::string> v{"replay"};
-#ifdef WANDREC_HAVE_GPIOD
-  v.push_back("gpio");
-#endif
-  v.push_back("serial");
-  return v;
-}
 
 DaemonConfig load_config(const std::filesystem::path& path) {
   const toml::table root = parse_toml_file(path);

@@ -13,11 +13,7 @@
 
 #include "common/toml_reader.hpp"
 #include "daemon/take_machine.hpp"
-#include "drivers/gpio/gpio_options.hpp"
-#include "drivers/libcamera/libcamera_options.hpp"
-#include "drivers/replay/replay_clock.hpp"
-#include "drivers/serial/wand_link_source.hpp"
-#include "drivers/v4l2/v4l2_options.hpp"
+#include "drivers/backend.hpp"
 #include "emit/emit.hpp"
 #include "pipeline/params.hpp"
 #include "tracker/detector_settings.hpp"
@@ -44,25 +40,22 @@ struct DaemonConfig {
   std::string log_level = "info";
   std::chrono::milliseconds journal_sync{100};
 
-  // [camera]
-  std::string camera_source = "replay";
-  std::filesystem::path replay_dir;  // [camera.replay] dir
-  drivers::ReplayPace replay_pace = drivers::ReplayPace::Realtime;
-  drivers::V4l2Options v4l2;            // [camera.v4l2]
-  drivers::LibcameraOptions libcamera;  // [camera.libcamera]
+  // [camera] source and the options of its table ([camera.<source>]; the
+  // back ends and their option types are listed in drivers/registry.hpp)
+  drivers::BackendChoice camera_source{"replay", {}};
 
   // [tracker]
   std::filesystem::path cube_file;
   std::filesystem::path camera_file;
   tracker::DetectorSettings detector;
 
-  // [buttons]
-  std::string buttons_source = "replay";
+  // [buttons] source and its options ([buttons.replay], [buttons.gpio],
+  // [serial]), and the button names
+  drivers::BackendChoice buttons_source{"replay", {}};
   ButtonMap buttons;
-  std::filesystem::path events_file;                     // [buttons.replay] file
-  std::vector<drivers::GpioButtonOptions> gpio_buttons;  // [buttons.gpio]
-  drivers::SerialOptions serial;                         // [serial]
-  std::optional<drivers::GpioLedOptions> led;            // [led]: status LED
+  // [led]: the status LED's back end and options (name empty: no LED), for
+  // drivers::make_status_led().
+  drivers::BackendChoice status_led;
 
   // [pipeline]
   pipeline::Params pipeline;
@@ -75,10 +68,6 @@ struct DaemonConfig {
   // [server]
   ServerSettings server;
 };
-
-// The camera and button back ends this build of wandrecd can use.
-std::vector<std::string> available_camera_sources();
-std::vector<std::string> available_button_sources();
 
 DaemonConfig load_config(const std::filesystem::path& path);
 // From text; relative paths resolve against `base_dir`.

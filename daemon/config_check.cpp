@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "daemon/sources.hpp"
+#include "drivers/registry.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
 
@@ -20,24 +21,10 @@ std::string summary(const DaemonConfig& c) {
      << "  spool       " << c.spool_dir.string() << "\n"
      << "  control     " << c.control_socket.string()
      << (c.control_group.empty() ? "" : " (group " + c.control_group + ")") << "\n"
-     << "  camera      " << c.camera_source;
-  if (c.camera_source == "replay") {
-    os << " " << c.replay_dir.string()
-       << (c.replay_pace == drivers::ReplayPace::Fast ? " (fast)" : " (real time)");
-  } else if (c.camera_source == "v4l2") {
-    os << " " << c.v4l2.device << " " << c.v4l2.width << "x" << c.v4l2.height << " @ " << c.v4l2.fps
-       << " fps";
-  } else if (c.camera_source == "libcamera") {
-    os << " "
-       << (c.libcamera.camera_id.empty() ? "#" + std::to_string(c.libcamera.index)
-                                         : c.libcamera.camera_id)
-       << " " << c.libcamera.width << "x" << c.libcamera.height;
-  }
-  os << "\n  tracker     cube " << c.cube_file.string() << ", camera " << c.camera_file.string()
-     << "\n  buttons     " << c.buttons_source;
-  if (c.buttons_source == "replay") os << " " << c.events_file.string();
-  if (c.buttons_source == "gpio") os << " " << c.gpio_buttons.size() << " lines";
-  if (c.buttons_source == "serial") os << " " << c.serial.port;
+     << "  camera      " << c.camera_source.name << " " << drivers::describe_camera(c.camera_source)
+     << "\n  tracker     cube " << c.cube_file.string() << ", camera " << c.camera_file.string()
+     << "\n  buttons     " << c.buttons_source.name << " "
+     << drivers::describe_buttons(c.buttons_source);
   os << " (record=" << c.buttons.record << " cancel=" << c.buttons.cancel
      << " mark=" << c.buttons.mark << ", long press " << c.buttons.long_press_ns / 1'000'000
      << " ms)\n  pipeline    R_D " << c.pipeline.rd_mm_s << " mm/s, R_K " << c.pipeline.rk_deg

@@ -25,7 +25,7 @@
 #include "daemon/session_store.hpp"
 #include "daemon/sources.hpp"
 #include "daemon/work_progress.hpp"
-#include "drivers/gpio/status_led.hpp"
+#include "drivers/registry.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
 
@@ -100,7 +100,7 @@ struct Daemon::Impl {
         io, config.control_socket, config.control_group,
         [this](const nlohmann::json& req) { return commands->handle(req); });
     notify = std::make_unique<ServiceNotify>(io);
-    if (config.led) led = drivers::open_status_led(*config.led);
+    led = drivers::make_status_led(config.status_led);
   }
 
   // Downstream first (graph.hpp): uploads, processing, then the capture

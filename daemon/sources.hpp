@@ -1,9 +1,10 @@
 #pragma once
 // Builds the frame and button sources named by the config ([camera] source,
-// [buttons] source). Replay sources share one ReplayClock; at fast pace the
-// tracker stage runs lossless so poses and events keep file order. Throws
-// the source's own error (ReplayError with file:line:column, ...) when its
-// input is bad. The sources are created stopped.
+// [buttons] source) through the back-end registry (drivers/registry.hpp).
+// Replay sources share one ReplayClock; at fast pace the tracker stage runs
+// lossless so poses and events keep file order. Throws the source's own
+// error (ReplayError with file:line:column, ...) when its input is bad. The
+// sources are created stopped.
 #include <memory>
 
 #include "daemon/config.hpp"
@@ -14,7 +15,7 @@
 namespace wandrec::daemon {
 
 struct Sources {
-  std::shared_ptr<drivers::ReplayClock> clock;
+  std::shared_ptr<drivers::ReplayClock> clock;  // null without a replay source
   std::unique_ptr<drivers::FrameSource> frames;
   std::unique_ptr<drivers::EventSource> events;
   bool lossless = false;  // the tracker stage must not drop frames

@@ -5,16 +5,22 @@
 # wandrec_v4l2, wandrec_libcamera, wandrec_gpio, wandrec_serial), the one
 # place its hardware API is used.
 add_library(wandrec_drivers
+  backend.cpp
   buffer_pool.cpp
   clock.cpp
   frame.cpp
   luma.cpp
   stop_signal.cpp
 )
-target_link_libraries(wandrec_drivers PUBLIC Threads::Threads PRIVATE PkgConfig::LIBJPEG)
+target_link_libraries(wandrec_drivers PUBLIC Threads::Threads wandrec_common PRIVATE PkgConfig::LIBJPEG)
 
 add_subdirectory(replay)
 add_subdirectory(v4l2)
 add_subdirectory(libcamera)
 add_subdirectory(gpio)
 add_subdirectory(serial)
+
+# wandrec_backends: the registry of every back end above (registry.hpp).
+add_library(wandrec_backends registry.cpp)
+target_link_libraries(wandrec_backends PUBLIC wandrec_replay wandrec_v4l2 wandrec_libcamera
+                      wandrec_gpio wandrec_serial)

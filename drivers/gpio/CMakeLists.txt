@@ -1,10 +1,10 @@
 # wandrec_gpio: option parsing, the pure debouncer, LED patterns and the
-# StatusLed factory always; the libgpiod 1.6 button source and LED driver
+# back-end description (gpio_backend) always; the libgpiod 1.6 button source and LED driver
 # only with WANDREC_WITH_GPIOD.
 add_library(wandrec_gpio
+  gpio_backend.cpp
   gpio_options.cpp
   led_pattern.cpp
-  status_led.cpp
 )
 target_link_libraries(wandrec_gpio PUBLIC wandrec_drivers wandrec_common PRIVATE spdlog::spdlog)
 if(WANDREC_WITH_GPIOD)

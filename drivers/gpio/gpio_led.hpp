@@ -14,6 +14,7 @@
 
 #include "drivers/gpio/gpio_options.hpp"
 #include "drivers/gpio/led_pattern.hpp"
+#include "drivers/status_led.hpp"
 
 namespace gpiod {
 class line;
@@ -21,16 +22,16 @@ class line;
 
 namespace wandrec::drivers {
 
-class GpioLed {
+class GpioLed final : public StatusLed {
  public:
   explicit GpioLed(GpioLedOptions options, LedState initial = LedState::Idle);
-  ~GpioLed();
+  ~GpioLed() override;
   GpioLed(const GpioLed&) = delete;
   GpioLed& operator=(const GpioLed&) = delete;
 
-  void set_state(LedState state);
+  void set_state(LedState state) override;
   LedState state() const;
-  std::string describe() const { return options_.describe(); }
+  std::string describe() const override { return options_.describe(); }
 
  private:
   void run();

@@ -14,9 +14,9 @@
 #include <string>
 #include <string_view>
 
-namespace wandrec::drivers {
+#include "drivers/status_led.hpp"
 
-enum class LedState { Idle, Recording, Processing, Uploading, Error };
+namespace wandrec::drivers {
 
 struct LedStep {
   bool lit;

@@ -3,6 +3,7 @@
 # the demo, CI and every integration test.
 add_library(wandrec_replay
   csv_fields.cpp
+  replay_backend.cpp
   replay_clock.cpp
   replay_event_source.cpp
   replay_frame_source.cpp

@@ -3,6 +3,7 @@
 # port for real UARTs. docs/serial.md describes the protocol.
 add_library(wandrec_serial
   wand_link.cpp
+  serial_backend.cpp
   link_port.cpp
   wand_link_source.cpp
   serial_config.cpp

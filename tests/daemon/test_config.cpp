@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include "daemon/config.hpp"
+#include "drivers/gpio/gpio_options.hpp"
+#include "drivers/registry.hpp"
+#include "drivers/replay/replay_backend.hpp"
+#include "drivers/v4l2/v4l2_options.hpp"
 #include "tests/support/config_errors.hpp"
 
 using namespace wandrec::daemon;
@@ -31,12 +35,14 @@ TEST(DaemonConfig, ShippedFileIsValid) {
   const auto c = load_config(fs::path(WANDREC_SOURCE_DIR) / "config/wandrec.toml");
   EXPECT_EQ(c.spool_dir, "/var/lib/wandrec");
   EXPECT_EQ(c.control_group, "wandrec");
-  EXPECT_EQ(c.camera_source, "v4l2");
-  EXPECT_EQ(c.v4l2.device, "/dev/video0");
+  EXPECT_EQ(c.camera_source.name, "v4l2");
+  EXPECT_EQ(c.camera_source.options_as<wandrec::drivers::V4l2Options>().device, "/dev/video0");
   EXPECT_EQ(c.cube_file, fs::path(WANDREC_SOURCE_DIR) / "config/cube-50mm.toml");
   EXPECT_TRUE(fs::exists(c.cube_file));
   EXPECT_TRUE(fs::exists(c.camera_file));
-  EXPECT_EQ(c.gpio_buttons.size(), 3u);
+  EXPECT_EQ(c.buttons_source.name, "gpio");
+  EXPECT_EQ(c.buttons_source.options_as<std::vector<wandrec::drivers::GpioButtonOptions>>().size(),
+            3u);
   EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 2000.0);
   EXPECT_EQ(c.server.port, 7450);
   EXPECT_EQ(c.journal_sync.count(), 100);
@@ -44,11 +50,13 @@ TEST(DaemonConfig, ShippedFileIsValid) {
 
 TEST(DaemonConfig, DefaultsAndRelativePaths) {
   const auto c = parse_config(kMinimal, "w.toml", "/base");
-  EXPECT_EQ(c.replay_dir, "/base/frames");
+  const auto& replay = c.camera_source.options_as<wandrec::drivers::ReplayCameraOptions>();
+  EXPECT_EQ(replay.dir, "/base/frames");
+  EXPECT_EQ(replay.pace, wandrec::drivers::ReplayPace::Realtime);
   EXPECT_EQ(c.cube_file, "/base/cube.toml");
   EXPECT_EQ(c.camera_file, "/etc/cam.toml");
-  EXPECT_EQ(c.events_file, "/base/events.csv");
-  EXPECT_EQ(c.replay_pace, wandrec::drivers::ReplayPace::Realtime);
+  EXPECT_EQ(c.buttons_source.options_as<wandrec::drivers::ReplayButtonOptions>().file,
+            "/base/events.csv");
   EXPECT_EQ(c.spool_dir, "/var/lib/wandrec");
   EXPECT_EQ(c.buttons.record, "record");
   EXPECT_EQ(c.buttons.long_press_ns, 800'000'000);
@@ -59,7 +67,7 @@ TEST(DaemonConfig, DefaultsAndRelativePaths) {
   EXPECT_EQ(c.formats[0], wandrec::emit::Format::Mrs);
   EXPECT_EQ(c.formats[1], wandrec::emit::Format::Gltf);
   EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 50.0);
-  EXPECT_FALSE(c.led.has_value());
+  EXPECT_TRUE(c.status_led.name.empty());
 }
 
 TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
@@ -76,8 +84,8 @@ TEST(DaemonConfig, BadValuesNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[server]\nport = \"80\"\n").rfind("w.toml:13:8: server.port", 0),
             0u);
   const std::string usb = std::string(kMinimal).replace(kMinimal.find("\"replay\""), 8, "\"usb\"");
-  EXPECT_EQ(error_of(usb).rfind("w.toml:2:10: camera.source: unknown value \"usb\"", 0), 0u)
-      << error_of(usb);
+  EXPECT_EQ(error_of(usb),
+            "w.toml:2:10: camera.source: unknown value \"usb\" (known: replay, v4l2, libcamera)");
   const std::string pace = kMinimal + "";
   EXPECT_NE(error_of(std::string(kMinimal).insert(kMinimal.find("[tracker]"), "pace = \"slow\"\n"))
                 .find("w.toml:5:8: camera.replay.pace: expected \"realtime\" or \"fast\""),
@@ -98,10 +106,28 @@ TEST(DaemonConfig, BadValuesNameFileLineAndKey) {
 }
 
 TEST(DaemonConfig, MissingTablesAndSyntax) {
-  EXPECT_NE(error_of("[camera]\nsource = \"replay\"\n").find("camera.replay"), std::string::npos);
+  EXPECT_EQ(error_of("[camera]\nsource = \"replay\"\n"),
+            "w.toml:1:1: camera: camera.source = \"replay\" needs a [camera.replay] table");
+  const std::string serial =
+      std::string(kMinimal).replace(kMinimal.rfind("\"replay\""), 8, "\"serial\"");
+  EXPECT_EQ(error_of(serial),
+            "w.toml:8:1: buttons: buttons.source = \"serial\" needs a [serial] table");
   EXPECT_NE(error_of("x = [\n").find("w.toml:"), std::string::npos);
   const std::string no_tracker = std::string(kMinimal).erase(
       kMinimal.find("[tracker]"), kMinimal.find("[buttons]") - kMinimal.find("[tracker]"));
   EXPECT_NE(error_of(no_tracker).find("missing table [tracker]"), std::string::npos);
   EXPECT_THROW(load_config("/nonexistent/wandrec.toml"), wandrec::ConfigError);
+}
+
+TEST(DaemonConfig, TablesOfOtherSourcesAreCheckedAndLedIsRead) {
+  // A [camera.v4l2] table is read even while the replay source is chosen.
+  EXPECT_EQ(error_of(kMinimal + "[camera.v4l2]\nfps = 5000\n"),
+            "w.toml:13:7: camera.v4l2.fps: must be 0..1000 (got 5000)");
+  if (!wandrec::drivers::find_backend(wandrec::drivers::registry().status_leds, "gpio")
+           ->built_in()) {
+    GTEST_SKIP() << "built without GPIO";
+  }
+  const auto c = parse_config(kMinimal + "[led]\nline = 27\n", "w.toml", "/base");
+  EXPECT_EQ(c.status_led.name, "gpio");
+  EXPECT_EQ(c.status_led.options_as<wandrec::drivers::GpioLedOptions>().line, 27);
 }

@@ -9,6 +9,8 @@ wandrec_add_test(NAME test_luma SOURCES test_luma.cpp
                  LIBS wandrec_drivers PkgConfig::LIBJPEG LABELS unit)
 wandrec_add_test(NAME test_v4l2_options SOURCES test_v4l2_options.cpp
                  LIBS wandrec_v4l2 wandrec_common LABELS unit)
+wandrec_add_test(NAME test_registry SOURCES test_registry.cpp
+                 LIBS wandrec_backends wandrec_common LABELS unit)
 wandrec_add_test(NAME test_libcamera_options SOURCES test_libcamera_options.cpp
                  LIBS wandrec_libcamera wandrec_common LABELS unit)
 
