@@ -40,6 +40,7 @@ add_subdirectory(emit)       # keyframes -> framework script, Lua, JS, glTF, JSO
 add_subdirectory(tracker)    # AprilTag cube tracking, renderer, calibration
 add_subdirectory(drivers)    # frame/event source interfaces + replay, V4L2, libcamera, GPIO, serial
 add_subdirectory(daemon)     # wandrecd: recorder, journal, uploader, control socket
+add_subdirectory(studio)     # the authoring studio: HTTP server + JSON API + page
 add_subdirectory(tools)      # the wandrec CLI
 if(WANDREC_BUILD_TESTS)
   add_subdirectory(tests)

@@ -36,6 +36,7 @@ wandrec_find_pkgconfig(APRILTAG apriltag libapriltag-dev)
 wandrec_find_pkgconfig(SYSTEMD libsystemd libsystemd-dev)
 wandrec_find_pkgconfig(LIBJPEG libjpeg libjpeg62-turbo-dev)
 wandrec_find_pkgconfig(MOSQUITTO libmosquitto libmosquitto-dev)
+wandrec_find_pkgconfig(HTTPLIB cpp-httplib libcpp-httplib-dev)
 
 # Standalone Asio is header-only and ships no CMake or pkg-config file.
 find_path(ASIO_INCLUDE_DIR asio.hpp)

@@ -19,8 +19,9 @@ set(WANDREC_GLTF_VALIDATOR_VERSION 2.0.0-dev.3.10)
 set(WANDREC_GLTF_VALIDATOR_PREFIX ${PROJECT_BINARY_DIR}/node-tools)
 add_test(NAME emit_install_gltf_validator
          COMMAND ${CMAKE_COMMAND} -DNPM=${WANDREC_NPM_EXECUTABLE}
-                 -DPREFIX=${WANDREC_GLTF_VALIDATOR_PREFIX} -DVERSION=${WANDREC_GLTF_VALIDATOR_VERSION}
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_gltf_validator.cmake)
+                 -DPREFIX=${WANDREC_GLTF_VALIDATOR_PREFIX} -DPACKAGE=gltf-validator
+                 -DVERSION=${WANDREC_GLTF_VALIDATOR_VERSION}
+                 -P ${PROJECT_SOURCE_DIR}/tests/support/npm_install.cmake)
 set_tests_properties(emit_install_gltf_validator PROPERTIES
                      FIXTURES_SETUP gltf_validator LABELS unit TIMEOUT 300)
 

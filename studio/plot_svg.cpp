@@ -1,0 +1,254 @@
+// The static SVG figure of a processed take (plot_svg.hpp).
+#include "studio/plot_svg.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "pipeline/csv.hpp"
+
+namespace wandrec::studio {
+namespace fs = std::filesystem;
+
+namespace {
+
+// Rows of a CSV file by column name; only numeric cells are kept.
+std::vector<std::map<std::string, double>> read_columns(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + ": cannot be read");
+  std::vector<std::string> head;
+  std::vector<std::map<std::string, double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (head.empty()) {
+      head = cells;
+      continue;
+    }
+    std::map<std::string, double> row;
+    for (std::size_t i = 0; i < cells.size() && i < head.size(); ++i) {
+      double v = 0;
+      const char* b = cells[i].data();
+      const auto r = std::from_chars(b, b + cells[i].size(), v);
+      if (r.ec == std::errc() && r.ptr == b + cells[i].size()) row[head[i]] = v;
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+double cell(const std::map<std::string, double>& row, const char* name, const fs::path& file) {
+  const auto it = row.find(name);
+  if (it == row.end()) throw std::runtime_error(file.string() + ": column " + name + " missing");
+  return it->second;
+}
+
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, std::round(v * 10) / 10);
+  return std::string(buf, r.ptr);
+}
+
+// A tick step of 1, 2 or 5 times a power of ten giving about 6 ticks.
+double tick_step(double span) {
+  const double raw = span / 6;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (raw <= m * p) return m * p;
+  }
+  return 10 * p;
+}
+
+}  // namespace
+
+PlotInput read_plot_input(const fs::path& outdir, const fs::path& input_csv) {
+  PlotInput in;
+  const fs::path report_path = outdir / "report.json";
+  std::ifstream rf(report_path);
+  if (!rf) throw std::runtime_error(report_path.string() + ": cannot be read");
+  nlohmann::json report;
+  try {
+    report = nlohmann::json::parse(rf);
+    const auto& o = report.at("origin_mm");
+    in.origin = {o.at(0).get<double>(), o.at(1).get<double>(), o.at(2).get<double>()};
+    in.relative = report.at("relative").get<bool>();
+    for (const auto& s : report.at("sections_fitted")) {
+      in.sections.push_back(
+          {s.at("start").get<double>(), s.at("end").get<double>(), s.at("degree").get<int>()});
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(report_path.string() + ": " + e.what());
+  }
+  in.input = pipeline::read_samples_csv(input_csv);
+  in.optimized = pipeline::read_samples_csv(outdir / "optimized.csv");
+  in.reproduced = pipeline::read_samples_csv(outdir / "reproduced.csv");
+  const fs::path kf = outdir / "keyframes.csv";
+  for (const auto& row : read_columns(kf)) {
+    pipeline::Keyframe k;
+    k.s.t = cell(row, "t", kf);
+    k.s.p = {cell(row, "x", kf), cell(row, "y", kf), cell(row, "z", kf)};
+    k.s.v = {cell(row, "vx", kf), cell(row, "vy", kf), cell(row, "vz", kf)};
+    k.index = static_cast<std::size_t>(cell(row, "index", kf));
+    in.keyframes.push_back(k);
+  }
+  in.title = outdir.filename().string();
+  return in;
+}
+
+PlotView plot_view_from_string(const std::string& s) {
+  if (s == "xy") return PlotView::XY;
+  if (s == "xz") return PlotView::XZ;
+  if (s == "yz") return PlotView::YZ;
+  if (s == "oblique") return PlotView::Oblique;
+  throw std::invalid_argument("view " + s + ": expected xy, xz, yz or oblique");
+}
+
+std::string render_svg(const PlotInput& in, PlotView view, int width, int height,
+                       PlotCounts* counts) {
+  const Eigen::Vector3d shift = in.relative ? in.origin : Eigen::Vector3d::Zero();
+  // Projection onto the figure plane (u right, v up) and its axis names.
+  auto project = [view](const Eigen::Vector3d& p) -> Eigen::Vector2d {
+    switch (view) {
+      case PlotView::XY: return {p.x(), p.y()};
+      case PlotView::XZ: return {p.x(), p.z()};
+      case PlotView::YZ: return {p.y(), p.z()};
+      case PlotView::Oblique: break;
+    }
+    const double a = -0.6, e = 0.5;  // azimuth, elevation (rad)
+    const double u = std::cos(a) * p.x() - std::sin(a) * p.y();
+    const double d = std::sin(a) * p.x() + std::cos(a) * p.y();
+    return {u, std::cos(e) * p.z() - std::sin(e) * d};
+  };
+  const char* names[4][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}, {"", ""}};
+  const int vi = static_cast<int>(view);
+
+  std::vector<Eigen::Vector2d> input, optimized, reproduced;
+  for (const auto& s : in.input) input.push_back(project(s.p - shift));
+  for (const auto& s : in.optimized) optimized.push_back(project(s.p));
+  for (const auto& s : in.reproduced) reproduced.push_back(project(s.p));
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (const auto* set : {&input, &optimized, &reproduced}) {
+    for (const auto& q : *set) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+  }
+  if (!(lo.x() <= hi.x())) lo = hi = Eigen::Vector2d::Zero();
+  const double left = 64, right = 16, top = 40, bottom = 44;
+  const double pw = width - left - right, ph = height - top - bottom;
+  Eigen::Vector2d span = (hi - lo).cwiseMax(1e-6);
+  const double scale = std::min(pw / span.x(), ph / span.y()) * 0.94;
+  const Eigen::Vector2d mid = (lo + hi) / 2;
+  auto X = [&](const Eigen::Vector2d& q) { return left + pw / 2 + (q.x() - mid.x()) * scale; };
+  auto Y = [&](const Eigen::Vector2d& q) { return top + ph / 2 - (q.y() - mid.y()) * scale; };
+
+  std::ostringstream o;
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+    << "\" viewBox=\"0 0 " << width << ' ' << height
+    << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
+    << "<rect width=\"100%\" height=\"100%\" fill=\"#ffffff\"/>\n";
+  // Frame, ticks (mm; not for the oblique view, whose axes are not the plot's).
+  o << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << pw << "\" height=\"" << ph
+    << "\" fill=\"none\" stroke=\"#888\"/>\n";
+  if (view != PlotView::Oblique) {
+    const double ux0 = mid.x() - pw / 2 / scale, ux1 = mid.x() + pw / 2 / scale;
+    const double vy0 = mid.y() - ph / 2 / scale, vy1 = mid.y() + ph / 2 / scale;
+    const double su = tick_step(ux1 - ux0), sv = tick_step(vy1 - vy0);
+    o << "<g stroke=\"#ddd\">\n";
+    for (double u = std::ceil(ux0 / su) * su; u <= ux1; u += su)
+      o << "<line x1=\"" << num(X({u, 0})) << "\" y1=\"" << top << "\" x2=\"" << num(X({u, 0}))
+        << "\" y2=\"" << top + ph << "\"/>\n";
+    for (double v = std::ceil(vy0 / sv) * sv; v <= vy1; v += sv)
+      o << "<line x1=\"" << left << "\" y1=\"" << num(Y({0, v})) << "\" x2=\"" << left + pw
+        << "\" y2=\"" << num(Y({0, v})) << "\"/>\n";
+    o << "</g>\n<g fill=\"#444\">\n";
+    for (double u = std::ceil(ux0 / su) * su; u <= ux1; u += su)
+      o << "<text x=\"" << num(X({u, 0})) << "\" y=\"" << top + ph + 14
+        << "\" text-anchor=\"middle\">" << num(std::abs(u) < su / 1e6 ? 0 : u) << "</text>\n";
+    for (double v = std::ceil(vy0 / sv) * sv; v <= vy1; v += sv)
+      o << "<text x=\"" << left - 4 << "\" y=\"" << num(Y({0, v}) + 4) << "\" text-anchor=\"end\">"
+        << num(std::abs(v) < sv / 1e6 ? 0 : v) << "</text>\n";
+    o << "<text x=\"" << left + pw / 2 << "\" y=\"" << height - 8 << "\" text-anchor=\"middle\">"
+      << names[vi][0] << " [mm]</text>\n"
+      << "<text x=\"14\" y=\"" << top + ph / 2 << "\" transform=\"rotate(-90 14 " << top + ph / 2
+      << ")\" text-anchor=\"middle\">" << names[vi][1] << " [mm]</text>\n</g>\n";
+  }
+  // Legend.
+  const struct {
+    const char* color;
+    const char* label;
+  } legend[] = {
+      {"#9a9a9a", "input"},     {"#ff9a1f", "section start"},       {"#2fbf4f", "section end"},
+      {"#ff5fb4", "optimised"}, {"#e01b24", "keyframe + tangents"}, {"#5ab8f0", "reproduced"}};
+  double lx = left;
+  o << "<text x=\"" << left << "\" y=\"14\" font-weight=\"bold\">" << in.title << "</text>\n";
+  for (const auto& l : legend) {
+    o << "<circle cx=\"" << lx + 5 << "\" cy=\"28\" r=\"4\" fill=\"" << l.color << "\"/>"
+      << "<text x=\"" << lx + 12 << "\" y=\"32\">" << l.label << "</text>\n";
+    lx += 22 + 6.2 * static_cast<double>(std::string(l.label).size());
+  }
+  o << "<g clip-path=\"inset(0)\">\n";
+  auto dots = [&](const std::vector<Eigen::Vector2d>& pts, const char* color, double r) {
+    o << "<g fill=\"" << color << "\">\n";
+    for (const auto& q : pts)
+      o << "<circle cx=\"" << num(X(q)) << "\" cy=\"" << num(Y(q)) << "\" r=\"" << r << "\"/>\n";
+    o << "</g>\n";
+  };
+  PlotCounts c;
+  dots(input, "#9a9a9a", 1.6);
+  c.input = input.size();
+  o << "<polyline fill=\"none\" stroke=\"#5ab8f0\" stroke-width=\"1.6\" points=\"";
+  for (const auto& q : reproduced) o << num(X(q)) << ',' << num(Y(q)) << ' ';
+  o << "\"/>\n";
+  c.reproduced = reproduced.size();
+  dots(optimized, "#ff5fb4", 1.8);
+  c.optimized = optimized.size();
+  // Tangent handles: P - V T_in / 3 and P + V T_out / 3.
+  const auto& k = in.keyframes;
+  o << "<g stroke=\"#a01018\" stroke-width=\"1\">\n";
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    const double tin = i > 0 ? k[i].s.t - k[i - 1].s.t : 0;
+    const double tout = i + 1 < k.size() ? k[i + 1].s.t - k[i].s.t : 0;
+    const Eigen::Vector2d a = project(k[i].s.p - k[i].s.v * tin / 3);
+    const Eigen::Vector2d b = project(k[i].s.p + k[i].s.v * tout / 3);
+    o << "<line x1=\"" << num(X(a)) << "\" y1=\"" << num(Y(a)) << "\" x2=\"" << num(X(b))
+      << "\" y2=\"" << num(Y(b)) << "\"/>\n";
+  }
+  o << "</g>\n";
+  std::vector<Eigen::Vector2d> kp;
+  for (const auto& kf : k) kp.push_back(project(kf.s.p));
+  dots(kp, "#e01b24", 3.6);
+  c.keyframes = kp.size();
+  // Section marks at the optimised samples nearest to each section's ends.
+  auto nearest = [&](double t) {
+    auto it = std::lower_bound(in.optimized.begin(), in.optimized.end(), t,
+                               [](const pipeline::Sample& s, double x) { return s.t < x; });
+    if (it == in.optimized.end()) --it;
+    if (it != in.optimized.begin() && std::abs((it - 1)->t - t) < std::abs(it->t - t)) --it;
+    return project(it->p);
+  };
+  if (!in.optimized.empty()) {
+    for (const auto& s : in.sections) {
+      for (const auto& [q, color] :
+           {std::pair{nearest(s.start), "#ff9a1f"}, std::pair{nearest(s.end), "#2fbf4f"}}) {
+        o << "<circle cx=\"" << num(X(q)) << "\" cy=\"" << num(Y(q))
+          << "\" r=\"5\" fill=\"none\" stroke-width=\"2\" stroke=\"" << color << "\"/>\n";
+        ++c.section_marks;
+      }
+    }
+  }
+  o << "</g>\n</svg>\n";
+  if (counts) *counts = c;
+  return o.str();
+}
+
+}  // namespace wandrec::studio

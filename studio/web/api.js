@@ -1,0 +1,25 @@
+// The studio's JSON API (docs/studio.md) as seen from the page. The token,
+// when the server wants one, comes from the page's own address (?token=).
+const token = new URLSearchParams(window.location.search).get('token');
+
+async function call(method, path, body) {
+  const headers = { 'Content-Type': 'application/json' };
+  if (token) headers.Authorization = `Bearer ${token}`;
+  const res = await fetch(path, {
+    method,
+    headers,
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const data = await res.json();
+  if (!res.ok) throw new Error(data.error || `${path}: HTTP ${res.status}`);
+  return data;
+}
+
+export const api = {
+  takes: () => call('GET', '/api/takes'),
+  take: (id) => call('GET', `/api/take?id=${encodeURIComponent(id)}`),
+  process: (take, parameters) => call('POST', '/api/process', { take, parameters }),
+  emit: (take, parameters, formats, name, scale) =>
+    call('POST', '/api/emit', { take, parameters, formats, name, scale }),
+  push: (take) => call('POST', '/api/push', { take }),
+};
