@@ -124,6 +124,8 @@ pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
       p.inflection_tolerance_deg = number(v, key);
     } else if (key == "tolerance") {
       p.tolerance_mm = number(v, key);
+    } else if (key == "angle_tolerance_deg") {
+      p.angle_tolerance_deg = number(v, key);
     } else if (key == "world") {
       p.world = boolean(v, key);
     } else if (key == "sections") {

@@ -38,6 +38,9 @@ std::string make_token() {
 
 namespace {
 
+constexpr const char* kJavaScript = "application/javascript; charset=utf-8";
+constexpr const char* kJson = "application/json; charset=utf-8";
+
 // An error with its HTTP status, turned into {"error": message}.
 struct HttpError : std::runtime_error {
   HttpError(int s, const std::string& what) : std::runtime_error(what), status(s) {}
@@ -296,7 +299,7 @@ struct Server::Impl {
       body = json{{"error", e.what()}}.dump();
     }
     res.status = status;
-    res.set_content(body, "application/json");
+    res.set_content(body, kJson);
     res.set_header("Cache-Control", "no-store");
   }
 
@@ -324,8 +327,11 @@ struct Server::Impl {
     });
     if (!opt.web_dir.empty() && !http.set_mount_point("/", opt.web_dir.string()))
       throw std::runtime_error(opt.web_dir.string() + ": the page's directory does not exist");
-    http.set_file_extension_and_mimetype_mapping("js", "text/javascript");
-    http.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
+    // With these exact types cpp-httplib does not compress on the fly (it
+    // would brotli-compress "text/javascript" and "application/json" for a
+    // browser, seconds per megabyte on a small board); loopback needs none.
+    http.set_file_extension_and_mimetype_mapping("js", kJavaScript);
+    http.set_file_extension_and_mimetype_mapping("mjs", kJavaScript);
   }
 };
 

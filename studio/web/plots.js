@@ -36,8 +36,8 @@ function shadeDeviation(u, kind) {
   ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
   ctx.clip();
   for (let a = 0; a < 3; a += 1) {
-    const opt = u.data[1 + 3 * a];
-    const rep = u.data[2 + 3 * a];
+    const opt = u.data[1 + 2 * a];  // series: t, then (optimised, reproduced) per axis
+    const rep = u.data[2 + 2 * a];
     const sx = (i) => Math.round(u.valToPos(u.data[0][i], 'x', true));
     const sy = (v) => u.valToPos(v, kind.scale, true);
     ctx.beginPath();

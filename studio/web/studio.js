@@ -17,7 +17,7 @@ const BARS = [
   { key: 'section_degree', label: 'degree', min: 1, max: 20, step: 1 },
   { key: 'section_length', label: 'section length [s]', min: 0, max: 10, step: 0.1 },
   { key: 'tolerance', label: 'position tolerance [mm]', min: 0, max: 20, step: 0.1 },
-  { key: 'inflection_tolerance', label: 'angle tolerance [deg]', min: 0, max: 10, step: 0.01 },
+  { key: 'angle_tolerance_deg', label: 'angle tolerance [deg]', min: 0, max: 20, step: 0.1 },
 ];
 
 const studio = {
@@ -34,6 +34,7 @@ const studio = {
   scale: 1,
   pauseAtT: null,
   redraws: 0,
+  playedFrames: 0,
   lastRedraw: null,
   pending: 0,
   layers: {},
@@ -180,6 +181,7 @@ function tick() {
     studio.playing = false;
   }
   placeCube(t);
+  studio.playedFrames += 1;
   $('#play').textContent = studio.playing ? 'pause' : 'play';
   if (studio.playing) requestAnimationFrame(tick);
 }
@@ -284,7 +286,7 @@ async function main() {
   for (const t of list.takes) {
     const o = document.createElement('option');
     o.value = t.id;
-    o.textContent = t.id;
+    o.textContent = t.id === '.' ? t.session_id : t.id;
     $('#take').appendChild(o);
   }
   const wanted = new URLSearchParams(window.location.search).get('take');

@@ -105,10 +105,10 @@ export class View3D {
     const outliers = new Set(result.outliers);
     const inputIdx = samples.x.map((_, i) => i);
     const input = pointsObject(columns(samples, offset, inputIdx), COLORS.input, 2);
-    const optimized = pointsObject(columns(result.optimized), COLORS.optimized, 3);
+    const optimized = pointsObject(columns(result.optimized), COLORS.optimized, 2);
     const reproduced = lineObject(columns(result.reproduced), COLORS.reproduced);
     const k = result.keyframes;
-    const keyframes = pointsObject(columns(k), COLORS.keyframe, 9);
+    const keyframes = pointsObject(columns(k), COLORS.keyframe, 6);
     const tangents = new Float32Array(k.t.length * 12);
     for (let i = 0; i < k.t.length; i += 1) {
       const [hin, hout] = handles(k, i);
@@ -119,8 +119,13 @@ export class View3D {
     const o = result.optimized;
     const startIdx = result.sections.map((s) => s.first);
     const endIdx = result.sections.map((s) => s.first + s.count - 1);
-    const starts = pointsObject(columns(o, [0, 0, 0], startIdx), COLORS.start, 12);
-    const ends = pointsObject(columns(o, [0, 0, 0], endIdx), COLORS.end, 12);
+    const starts = pointsObject(columns(o, [0, 0, 0], startIdx), COLORS.start, 7);
+    const ends = pointsObject(columns(o, [0, 0, 0], endIdx), COLORS.end, 5);
+    // The curve, handles and marks stay visible over the dense sample points.
+    for (const [i, o] of [reproduced, tangentLines, keyframes, starts, ends].entries()) {
+      o.material.depthTest = false;
+      o.renderOrder = 1 + i;
+    }
     input.name = 'input';
     starts.name = 'section-starts';
     ends.name = 'section-ends';

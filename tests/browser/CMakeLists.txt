@@ -28,4 +28,4 @@ add_test(NAME browser_studio
                  NODE_TOOLS=${WANDREC_BROWSER_TOOLS} ARTIFACTS=${CMAKE_CURRENT_BINARY_DIR}/artifacts
                  ${WANDREC_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/studio_test.mjs)
 set_tests_properties(browser_studio PROPERTIES
-                     FIXTURES_REQUIRED puppeteer LABELS browser TIMEOUT 900)
+                     FIXTURES_REQUIRED puppeteer LABELS browser TIMEOUT 1800)

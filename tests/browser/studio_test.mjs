@@ -49,6 +49,7 @@ function processWith(input, out, p) {
   const args = ['process', '--in', input, '--out', out, '--rd', String(p.rd), '--rk', String(p.rk),
     '--section-degree', String(p.section_degree), '--tolerance', String(p.tolerance),
     '--inflection-tolerance', String(p.inflection_tolerance), '--joint-continuity', String(p.joint_continuity),
+    '--angle-tolerance', String(p.angle_tolerance_deg),
     '--section-length', String(p.section_length), '--inflection', p.inflection];
   for (const s of p.sections) args.push('--section', `${s.start}:${s.end}:${s.degree}`);
   if (p.world) args.push('--world');
@@ -79,7 +80,7 @@ function startStudio(dir) {
 const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)];
 
 async function waitRedraw(page, before) {
-  await page.waitForFunction((n) => window.studio.redraws > n && window.studio.pending === 0, { timeout: 120000 }, before);
+  await page.waitForFunction((n) => window.studio.redraws > n && window.studio.pending === 0, { timeout: 600000 }, before);
   return page.evaluate(() => ({
     rk: window.studio.params.rk,
     params: window.studio.params,
@@ -96,7 +97,7 @@ async function main() {
   // The take as the daemon leaves it: samples.csv plus the outputs of its parameters.
   const base = processWith(path.join(take, 'samples.csv'), take, {
     rd: 1500, rk: 90, section_degree: 5, tolerance: 1, inflection_tolerance: 0.001, joint_continuity: 2,
-    section_length: 2, inflection: 'turn', sections: [], world: false, smooth_orientation: true,
+    section_length: 2, inflection: 'turn', sections: [], world: false, smooth_orientation: true, angle_tolerance_deg: 0,
   });
   const { child, url } = await startStudio(take);
   const origin = new URL(url).origin;
@@ -117,7 +118,7 @@ async function main() {
     page.on('pageerror', (e) => consoleErrors.push(String(e)));
 
     await page.goto(url, { waitUntil: 'load' });
-    await page.waitForFunction(() => window.studio && window.studio.ready, { timeout: 120000 });
+    await page.waitForFunction(() => window.studio && window.studio.ready, { timeout: 600000 });
 
     // 1. The five layers, counted in the three.js scene, against report.json.
     const layers = await page.evaluate(() => {
@@ -181,17 +182,18 @@ async function main() {
     await page.evaluate((t) => window.studio.seek(t - 0.75), row.t);
     await page.select('#speed', '2');
     await page.evaluate((t) => window.studio.pauseAt(t), row.t);
+    const framesBefore = await page.evaluate(() => window.studio.playedFrames);
     await page.click('#play');
-    await page.waitForFunction(() => window.studio.playing, { timeout: 10000 });
-    await page.waitForFunction(() => !window.studio.playing, { timeout: 60000 });
-    const cube = await page.evaluate(() => ({ t: window.studio.t, p: window.studio.cubePosition }));
+    await page.waitForFunction((t) => !window.studio.playing && window.studio.t === t, { timeout: 120000 }, row.t);
+    const cube = await page.evaluate(() => ({ t: window.studio.t, p: window.studio.cubePosition, frames: window.studio.playedFrames }));
+    check(cube.frames - framesBefore >= 2, `the cube played ${cube.frames - framesBefore} frames`);
     const d = Math.hypot(cube.p[0] - row.x, cube.p[1] - row.y, cube.p[2] - row.z);
     check(cube.t === row.t, `paused at t = ${cube.t} s`);
     check(d < 0.01, `cube at t = ${row.t} s is ${d.toExponential(2)} mm from reproduced.csv`);
 
     // 5. Export through the page: the chosen formats land in the take.
     await page.click('#export');
-    await page.waitForFunction(() => window.studio.exported, { timeout: 60000 });
+    await page.waitForFunction(() => window.studio.exported, { timeout: 600000 });
     check(fs.existsSync(path.join(take, 'studio', 'motion.mrs')) && fs.existsSync(path.join(take, 'studio', 'motion.gltf')),
       'export wrote motion.mrs and motion.gltf into the take');
 

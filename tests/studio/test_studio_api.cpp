@@ -156,6 +156,7 @@ pipeline::Params tuned() {
   p.sections = {{0.0, 4.0, 5}, {4.0, 9.99, 7}};
   p.tolerance_mm = 0.8;
   p.inflection_tolerance_deg = 0.5;
+  p.angle_tolerance_deg = 2.0;
   return p;
 }
 
@@ -348,10 +349,12 @@ TEST(StudioApi, ServesThePageAndItsVendoredLibraries) {
   for (const char* js : {"/studio.js", "/vendor/three/build/three.module.js",
                          "/vendor/three/examples/jsm/controls/OrbitControls.js",
                          "/vendor/uplot/dist/uPlot.esm.js"}) {
-    auto r = srv.client.Get(js);
+    // As a browser asks: served as is (no on-the-fly compression).
+    auto r = srv.client.Get(js, {{"Accept-Encoding", "gzip, deflate, br"}});
     ASSERT_TRUE(r) << js;
     EXPECT_EQ(r->status, 200) << js;
-    EXPECT_EQ(r->get_header_value("Content-Type"), "text/javascript") << js;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "application/javascript; charset=utf-8") << js;
+    EXPECT_EQ(r->get_header_value("Content-Encoding"), "") << js;
   }
 }
 
