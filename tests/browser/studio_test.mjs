@@ -199,7 +199,7 @@ async function main() {
 
     await page.evaluate((t) => window.studio.seek(t), row.t);
     fs.mkdirSync(ARTIFACTS, { recursive: true });
-    await page.screenshot({ path: path.join(ARTIFACTS, 'studio.png') });
+    await page.screenshot({ path: path.join(ARTIFACTS, 'studio.png'), clip: { x: 0, y: 0, width: 1400, height: 1050, scale: 0.7 } });
     check(outside.length === 0, `no request outside the server (${outside.join(', ') || 'none'})`);
     check(consoleErrors.length === 0, `no console error (${consoleErrors.join(' | ') || 'none'})`);
     console.log(`slider-to-redraw: ${timings.map((t) => t.toFixed(0)).join(', ')} ms (median ${median(timings).toFixed(0)} ms); ` +
