@@ -1,6 +1,7 @@
 #include "common/toml_reader.hpp"
 
 #include <sstream>
+#include <utility>
 
 namespace wandrec {
 namespace {
@@ -19,11 +20,11 @@ std::string describe(const toml::node& n) {
 
 toml::table parse_toml_text(std::string_view text, std::string source) {
   try {
-    return toml::parse(text, std::string_view(source));
+    return toml::parse(text, std::move(source));  // toml++ keeps the name for its errors
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << source << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
-       << e.description();
+    os << (e.source().path ? *e.source().path : std::string()) << ":" << e.source().begin.line
+       << ":" << e.source().begin.column << ": " << e.description();
     throw ConfigError(os.str());
   }
 }

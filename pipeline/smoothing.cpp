@@ -296,6 +296,7 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
   }
   if (opt.orientation) {
     std::vector<OrientationSpan> spans;
+    spans.reserve(report.size());
     for (const SectionFit& f : report) {
       spans.push_back({f.first, f.count, f.section.degree, f.joined_to_next >= 0});
     }
