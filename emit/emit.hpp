@@ -1,5 +1,5 @@
 #pragma once
-// Script and file output of a keyframe result (issue 4, docs/emitters.md).
+// Script and file output of a keyframe result (docs/emitters.md).
 // EmitInput is a plain value the caller fills (the CLI and the daemon from a
 // pipeline result); emit_files() renders every requested format in memory
 // first and then writes each file atomically, so a bad input or a crash never

@@ -1,5 +1,5 @@
 #pragma once
-// Step "metrics" of issue 3: how far the keyframe curve is from reference
+// Step "metrics": how far the keyframe curve is from reference
 // samples. Position error is the Euclidean distance in mm between the curve
 // at the sample's time and the sample; orientation error the rotation angle
 // in degrees between the slerped orientation and the sample's. Also a
