@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec — recorder daemon for a handheld AprilTag-cube wand.
 # Top-level build: options, dependencies, then one subdirectory per module.
 cmake_minimum_required(VERSION 3.25)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Google Benchmark programs: every bench/bench_<name>.cpp becomes an
 # executable of that name. Built by default, never run by CI (timing does not
 # belong in tests); docs/ quote their numbers next to the command that made them.

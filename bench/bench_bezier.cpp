@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Evaluation of the keyframe curve: cost per evaluated time.
 #include <benchmark/benchmark.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The whole motion pipeline (process(): outliers, joined smoothing sections,
 // keyframes, error bound, reproduction, metrics) on a synthetic hand-held
 // recording at 120 Hz: 1k, 10k, 72k (10 minutes) and 100k samples.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cube tracking cost per frame: CubeTracker::track (detection + cube pose)
 // against bare apriltag_detector_detect with the same detector settings on
 // the same rendered frames, at 640x480 and 1280x720, 1 and 2 threads.

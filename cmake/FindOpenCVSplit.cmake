@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Find module for Debian's split OpenCV packages (libopencv-core-dev,
 # -imgproc-dev, -calib3d-dev, -imgcodecs-dev), which ship no CMake config.
 # Defines imported targets OpenCV::core, OpenCV::imgproc, OpenCV::calib3d,

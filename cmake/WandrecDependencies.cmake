@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Finds every dependency. A missing one stops the configure step with the name
 # of the Debian package to install (scripts/bootstrap installs them all).
 find_package(PkgConfig)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Installation layout, man pages and the Debian package (CPack DEB); see
 # docs/packaging.md. Included by the top-level CMakeLists.txt after every
 # module, so the programs' targets exist.

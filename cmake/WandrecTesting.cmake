@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 find_package(GTest CONFIG QUIET)
 if(NOT TARGET GTest::gtest_main OR NOT TARGET GTest::gmock)
   message(FATAL_ERROR "GoogleTest not found: apt-get install libgtest-dev libgmock-dev (or run scripts/bootstrap)")

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Cross-compiling wandrec for a 64-bit Raspberry Pi class board running
 # Debian 12 / Raspberry Pi OS (bookworm, arm64) on a Debian 12 x86_64 host.
 #

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "common/atomic_file.hpp"
 
 #include <fcntl.h>

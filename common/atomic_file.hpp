@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Crash-safe file writing: the content goes to a temporary file in the same
 // directory, is fsync'ed, renamed over the target and the directory fsync'ed,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "common/number_format.hpp"
 
 #include <array>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Shortest decimal text that reads back to exactly the same double
 // (std::to_chars round-trip form). Used by every text output so that files

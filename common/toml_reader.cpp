@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "common/toml_reader.hpp"
 
 #include <sstream>

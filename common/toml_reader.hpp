@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Strict reading of TOML configuration. Every module that takes settings
 // from a TOML table (pipeline parameters, cube model, camera intrinsics,

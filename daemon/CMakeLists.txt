@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrecd and its library. The daemon is the only module that links all others.
 # daemon/net/ (wandrec_net: upload protocol, outbox, uploader, receiver) is its own library.
 add_subdirectory(net)

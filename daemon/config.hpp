@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The daemon's configuration (/etc/wandrec/wandrec.toml; every key is
 // documented in docs/config.md). load_config() reads the whole file through

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // `wandrecd --check-config`: beyond the TOML itself, load every file the
 // config names (cube, camera intrinsics, replay frames.csv and events.csv)

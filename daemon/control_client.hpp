@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Client side of the control socket (used by `wandrec status|start|stop|
 // sessions`): sends one JSON request line, returns the reply object.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/control_commands.hpp"
 
 #include "daemon/graph/latest_frame_slot.hpp"

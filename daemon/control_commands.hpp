@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What wandrecd answers on its control socket (docs/daemon.md, "Control
 // socket"): status, start, stop, sessions. Also the state summary the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/control_server.hpp"
 
 #include <grp.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The daemon's control socket: a Unix stream socket (mode 0660, group
 // [daemon] control_group) speaking one JSON object per line each way

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/crc32.hpp"
 
 #include <array>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CRC-32 (IEEE 802.3, the zlib/PNG polynomial) for the per-record checksums
 // of the session journal. Pure function, thread-safe.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/daemon.hpp"
 
 #include <spdlog/spdlog.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Daemon: wandrecd assembled. Construction opens, in this order, the frame
 // and button sources (bad replay files fail before the spool is touched),

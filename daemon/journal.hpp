@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The session journal: every pose sample of a take, appended to disk as it
 // is produced, so that a crash or power cut loses (almost) nothing.

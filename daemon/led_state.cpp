@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/led_state.hpp"
 
 namespace wandrec::daemon {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What the status LED shows for the daemon's state: the foreground state's
 // pattern, or the error pattern while the recorder reports an error (a

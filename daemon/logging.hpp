@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Logging setup for wandrecd (spdlog): to the journal (with priorities, via
 // spdlog's systemd sink) when stderr is connected to journald, to stderr

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/processing_worker.hpp"
 
 namespace wandrec::daemon {

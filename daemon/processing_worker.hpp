@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ProcessingWorker: one thread that processes finished takes in order
 // (process_session), so recording never waits for the pipeline. stop()

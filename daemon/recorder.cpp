@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/recorder.hpp"
 
 #include <spdlog/spdlog.h>

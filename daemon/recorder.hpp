@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Recorder: the take in progress. Feeds button events and poses through the
 // TakeMachine, creates the session directory and its journal when a take

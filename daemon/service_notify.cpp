@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/service_notify.hpp"
 
 #include <sys/stat.h>

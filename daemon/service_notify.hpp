@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // systemd integration through libsystemd's sd_notify: READY=1 once the
 // daemon serves, STATUS=<line> whenever the recorder state changes, and

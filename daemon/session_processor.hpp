@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Turns a recorded session into its outputs: journal -> raw samples
 // (samples.csv) -> pipeline (optimized.csv, keyframes.csv, reproduced.csv,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SessionStore: the spool's sessions/ directory. One directory per take,
 // named by its session id (UTC time + random suffix, e.g.

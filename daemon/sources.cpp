@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/sources.hpp"
 
 #include "drivers/registry.hpp"

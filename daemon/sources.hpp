@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Builds the frame and button sources named by the config ([camera] source,
 // [buttons] source) through the back-end registry (drivers/registry.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/take_machine.hpp"
 
 namespace wandrec::daemon {

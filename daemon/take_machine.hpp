@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TakeMachine: what button events mean for the take being recorded. Pure
 // logic, no I/O and no clock of its own: events and samples carry their

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/take_record.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A take's record: its status in the life cycle and what the recorder, the
 // processing and the uploads noted about it. Stored as session.json in the

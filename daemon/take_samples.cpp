@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/take_samples.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What a recorded journal means for the pipeline, as pure functions:
 // its pose samples as pipeline samples, its section marks as smoothing

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // wandrecd: the recorder daemon (docs/daemon.md). Reads the config, then
 // records takes from the configured camera and buttons, processes them and
 // pushes the scripts to the MR server until SIGTERM.

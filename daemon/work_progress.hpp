@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // WorkProgress: the one-line progress of the take being processed and of
 // the file being uploaded, written by the worker and uploader threads and

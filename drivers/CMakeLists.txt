@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Capture and input back ends behind the interfaces of frame.hpp and
 # event_source.hpp. wandrec_drivers holds the interfaces and what every back
 # end shares (luma conversion, buffer pool, clock, stop signal); each

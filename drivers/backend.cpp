@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/backend.hpp"
 
 #include "common/toml_reader.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // What a back end is to the daemon: a name, a reader for its options table
 // and a factory. Each drivers/<x>/ folder describes its back ends with these

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/buffer_pool.hpp"
 
 #include <mutex>

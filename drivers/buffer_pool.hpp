@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // BufferPool: reusable byte buffers for frames a back end converts (luma of
 // YUYV, RGB, MJPEG). take() hands out a buffer as a shared_ptr; when the last

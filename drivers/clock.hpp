@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The clock of every Frame and ButtonEvent: CLOCK_MONOTONIC in nanoseconds.
 #include <cstdint>

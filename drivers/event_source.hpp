@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Button events and the interface of every source of them (replayed file,
 // GPIO lines, serial wand link). Sources report raw presses and releases of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/frame.hpp"
 
 namespace wandrec::drivers {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A camera frame and the two small interfaces every capture back end and
 // every consumer speaks: FrameSource (pushes) and FrameSink (receives).

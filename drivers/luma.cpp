@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/luma.hpp"
 
 #include <jpeglib.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Luma: every capture format to the tracker's input, an 8-bit grey frame
 // (PixelFormat::Gray8). The one pixel conversion of wandrec; back ends call

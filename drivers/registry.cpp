@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/registry.hpp"
 
 #include <stdexcept>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The back ends of this build (drivers/backend.hpp), in the order the docs
 // list them. Config reading looks up `source` keys and option tables here;

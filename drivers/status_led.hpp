@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // StatusLed: the recorder's state shown on one LED, whatever drives it. The
 // daemon maps its state to a LedState and calls set_state(); the back end

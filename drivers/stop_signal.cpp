@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/stop_signal.hpp"
 
 #include <poll.h>

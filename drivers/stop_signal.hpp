@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // How stop() ends a capture/reader thread that blocks in poll(): the thread
 // polls fd() beside its device (readable once a stop is requested), checks

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_emit: turns a keyframe result into files an MR server runs or loads
 # (.mrs framework script with its reference parser/evaluator, Lua, JS, glTF,
 # JSON, CSV). Depends on wandrec_pipeline and nlohmann-json; no hardware.

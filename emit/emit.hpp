@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Script and file output of a keyframe result (docs/emitters.md).
 // EmitInput is a plain value the caller fills (the CLI and the daemon from a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // render_gltf: a glTF 2.0 asset (one .gltf, buffer embedded as a base64 data
 // URI) with one animated node: translation on a CUBICSPLINE sampler (glTF's
 // Hermite form: in-tangent, value, out-tangent per keyframe, tangents are

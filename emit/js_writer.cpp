@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // render_js: the motion method as a self-contained JavaScript module
 // (CommonJS `module.exports`, or a browser/engine global
 // `wandrecMotions[name]` when there is no module system).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // render_lua: the motion method as a self-contained Lua 5.4 module.
 #include "emit/emit.hpp"
 #include "emit/text.hpp"

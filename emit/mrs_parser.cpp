@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // parse_mrs: the reference parser of the .mrs language (docs/mrscript.md).
 // Line oriented: every statement is one line of whitespace-separated words
 // and double-quoted strings; '#' starts a comment outside strings.

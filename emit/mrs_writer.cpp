@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // render_mrs: the framework script method (.mrs, docs/mrscript.md).
 #include "emit/emit.hpp"
 #include "emit/text.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Reference parser and evaluator of the wandrec motion script language
 // (.mrs, grammar in docs/mrscript.md). The daemon's receiver uses parse_mrs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // render_json / render_csv_*: keyframes and the densely sampled curve for
 // tools and plots. Every number through format_double.
 #include "emit/emit.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "emit/text.hpp"
 
 #include <nlohmann/json.hpp>

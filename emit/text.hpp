@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Internal helpers shared by the emitters: number and string literals.
 // Every number goes through format_double (shortest round-trip text).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_pipeline: the recording method of method.md as a library.
 # Depends on Eigen (and toml++/nlohmann-json for its file formats) only:
 # no hardware library may ever be linked here.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/bezier.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step 3 of method.md: reproduction of the path from keyframes.
 // Between keyframes K0 and K1 (T = t1 - t0) position is the cubic Bezier with

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/csv.hpp"
 
 #include <array>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Sample files (docs/formats.md). Reading: a header naming the columns,
 // required t,x,y,z; optional qw,qx,qy,qz (unit quaternion) or rx,ry,rz

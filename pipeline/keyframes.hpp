@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step 2 of method.md: keyframe extraction from the optimised samples.
 //  - Inflections (eq. 3) by one of three readings (params.hpp):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/metrics.hpp"
 
 #include <Eigen/Geometry>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step "metrics": how far the keyframe curve is from reference
 // samples. Position error is the Euclidean distance in mm between the curve

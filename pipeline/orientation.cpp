@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/orientation.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Orientation helpers shared by the file edges and the smoothing step.
 // Euler angles (rad, "rotation about each axis", table 1 of the paper) use

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/orientation_smoothing.hpp"
 
 #include <Eigen/QR>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/outliers.hpp"
 
 namespace wandrec::pipeline {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step 1 (A) of method.md: outlier removal by speed (eq. 2 with R_D in mm/s).
 // A sample is dropped when its distance from the last *kept* sample exceeds

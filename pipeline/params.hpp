@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Every setting of the motion pipeline with its default (docs/pipeline.md
 // explains each). The same struct is filled from a TOML [pipeline] table

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/process.hpp"
 
 #include <stdexcept>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The whole method of method.md in one call, and its files:
 //   input -> velocity -> outlier removal -> smoothing -> origin -> keyframes

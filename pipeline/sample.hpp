@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // One recorded pose sample (method.md, table 1) and a keyframe.
 // Units: time s since recording start, position mm, velocity mm/s.

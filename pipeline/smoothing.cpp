@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "pipeline/smoothing.hpp"
 
 #include <Eigen/QR>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step 1 (B) of method.md: least-squares smoothing over user sections.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Step 0 of method.md: velocity per eq. 1 divided by the time step,
 // V_i = (P_{i+1} - P_i) / (t_{i+1} - t_i) in mm/s; the last sample takes its

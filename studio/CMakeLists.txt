@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_studio: the authoring studio's HTTP server and JSON API over the
 # pipeline (docs/studio.md), and the page it serves (web/ + vendored npm
 # libraries, copied into <build>/share/wandrec/studio and installed into

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // JSON documents of the studio API (api_json.hpp).
 #include "studio/api_json.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The JSON documents of the studio's API (docs/studio.md): parameters in,
 // samples and pipeline results out. Pure functions, no I/O.

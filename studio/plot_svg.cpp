@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The static SVG figure of a processed take (plot_svg.hpp).
 #include "studio/plot_svg.hpp"
 

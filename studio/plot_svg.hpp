@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // `wandrec plot`: the studio's five layers of a processed take as a static
 // SVG figure for reports and docs: input points grey, section start/end

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Push through the uploader (push.hpp).
 #include "studio/push.hpp"
 

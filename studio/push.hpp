@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Sends a take's exported files to the MR server (the reference receiver
 // `wandrec receive` speaks the same protocol) with the daemon's uploader

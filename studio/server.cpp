@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The studio's HTTP server and JSON API (server.hpp, docs/studio.md).
 #include "studio/server.hpp"
 

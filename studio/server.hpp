@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The studio's HTTP server (cpp-httplib): the page and its vendored
 // libraries as static files, and the JSON API of docs/studio.md over the

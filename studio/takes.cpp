@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Take discovery and path confinement (takes.hpp).
 #include "studio/takes.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The takes the studio serves, and the confinement of every path a request
 // names to the served directory.

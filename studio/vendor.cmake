@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_vendor_npm(NAME VERSION SHA256 FILES...): puts FILES of the npm
 # package NAME@VERSION into ${WANDREC_STUDIO_WEB_DIR}/vendor/NAME/ at
 # configure time. The tarball comes from `npm pack` once and is kept in

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Tests, one subfolder per module (tests/<module>/CMakeLists.txt), plus
 # tests/integration (whole chain, replay sources) and tests/hil (emulated
 # kernel devices under QEMU) and tests/browser (the studio in headless

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The `wandrec` CLI. Every tools/cmd_<name>.cpp is one self-registering
 # subcommand (see command.hpp); adding a file adds a subcommand.
 file(GLOB WANDREC_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec calibrate`: camera intrinsics from frames of an AprilTag grid
 // (OpenCV calibrateCamera); writes the camera TOML and reports the
 // reprojection error.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec status|start|stop|sessions`: talk to a running wandrecd through
 // its control socket (daemon/control_client.hpp, protocol in docs/daemon.md).
 // Exit code 0 when the daemon answered ok, 1 when it refused, 2 when it

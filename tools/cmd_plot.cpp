@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec plot`: a processed take's five layers as an SVG figure
 // (studio/plot_svg.hpp).
 #include <filesystem>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec process`: runs the motion pipeline (pipeline/process.hpp) on a
 // sample CSV and writes its outputs. Parameters: defaults, then the
 // [pipeline] table of --config FILE, then command-line flags (flags win).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec receive`: the reference receiver of the upload protocol
 // (docs/protocol.md). Stores uploads atomically under DIR/<session>/<file>,
 // rejects bad frames with an error reply, validates .mrs scripts with the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec render`: draws the marker cube (or a calibration grid) at every
 // pose of a trajectory CSV through a camera model and writes PNG frames plus
 // frames.csv — ground truth for `wandrec track`, tests and replay data.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec studio`: serves the authoring studio (studio/server.hpp) for a
 // take or a directory of takes until SIGINT/SIGTERM.
 #include <signal.h>

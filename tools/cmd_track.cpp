@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec track`: runs the cube tracker over a frame directory (frames.csv)
 // and writes the pose CSV (t,x,y,z,qw,qx,qy,qz) that `wandrec process` reads.
 // Reports gaps and the per-frame reprojection error.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Subcommand registry of the `wandrec` CLI. Each subcommand lives in its own
 // file tools/cmd_<name>.cpp and registers itself at static-initialisation

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // wandrec: the command-line tool. Subcommands register themselves (command.hpp).
 #include <iostream>
 #include <map>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_tracker: AprilTag detection and cube pose, the ground-truth
 # renderer and camera calibration. Depends on libapriltag, OpenCV, Eigen and
 # wandrec_pipeline (for Sample); no capture hardware.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/calibration.hpp"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Camera calibration from frames of an AprilTag grid (GridTarget in
 // renderer.hpp): every detected tag of the grid contributes its four

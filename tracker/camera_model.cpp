@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/camera_model.hpp"
 
 #include <cmath>

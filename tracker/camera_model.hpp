@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Pinhole camera with OpenCV's distortion model (k1 k2 p1 p2 k3) and image
 // size. Pixel coordinates follow OpenCV: the centre of pixel (0,0) is at

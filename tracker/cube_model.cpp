@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/cube_model.hpp"
 
 #include <cmath>

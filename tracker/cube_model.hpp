@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The wand: a cube with AprilTags on its faces. Cube frame: origin at the
 // cube centre, axes along the cube edges. Each tag has a frame as the

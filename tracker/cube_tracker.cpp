@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/cube_tracker.hpp"
 
 #include <algorithm>

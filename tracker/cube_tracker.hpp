@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // CubeTracker turns grey frames into cube poses: AprilTag detection, then one
 // PnP over every corner of every visible tag of the cube (OpenCV), seeded by

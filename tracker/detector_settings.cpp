@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/detector_settings.hpp"
 
 namespace wandrec::tracker {

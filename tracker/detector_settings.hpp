@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AprilTag detector settings and the acceptance limits of the cube pose.
 // A plain value type; read from a TOML table (e.g. [detector] of wandrec.toml):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/frame_set.hpp"
 
 #include <cerrno>

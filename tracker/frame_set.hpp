@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A directory of frames: image files plus frames.csv with the header `t,file`
 // (t in s, strictly increasing; file relative to the directory). Written by

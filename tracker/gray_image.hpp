@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A borrowed 8-bit grey image: a view of memory owned by someone else (a
 // camera buffer's luma plane, a cv::Mat, a test array). Nothing is copied;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Compiled with -O2 even in Debug builds (tracker/CMakeLists.txt): tests
 // render hundreds of thousands of rays per frame.
 #include "tracker/renderer.hpp"

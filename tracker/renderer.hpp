@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Ground-truth renderer: draws the textured cube (the real tag bitmaps of its
 // family, white faces, Lambert shading) or a flat AprilTag calibration grid

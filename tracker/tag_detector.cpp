@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/tag_detector.hpp"
 
 #include <stdexcept>

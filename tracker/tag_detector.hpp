@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Thin RAII wrapper of the AprilTag detector: detects tags of one family in a
 // borrowed grey image, without copying it, and returns the corners in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tracker/tag_family.hpp"
 
 #include <apriltag/tag16h5.h>

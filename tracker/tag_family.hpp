@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // AprilTag families by name, owned RAII-style, and tag bitmaps. The family
 // object is immutable after creation and may be shared by several detectors

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/graph/graph.hpp"
 
 namespace wandrec::daemon {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Graph: owns wandrecd's nodes and stops them in one defined order, the
 // daemon's single way down (in the spirit of Monado's xrt_frame_context).

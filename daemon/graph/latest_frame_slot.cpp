@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/graph/latest_frame_slot.hpp"
 
 #include <memory>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LatestFrameSlot: the hand-off from the capture thread to the detection
 // thread. push_frame keeps the frame itself (its keepalive holds the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/graph/luma_converter.hpp"
 
 #include "drivers/luma.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LumaConverter: the graph's first stage after the camera. Each frame is
 // passed on as Gray8 through drivers::to_luma (drivers/luma.hpp): a Gray8

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Node: one stage of wandrecd's graph (graph.hpp). What a stage receives
 // is its sink side (drivers::FrameSink::push_frame, PoseSink::push_pose,

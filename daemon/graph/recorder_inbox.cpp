@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/graph/recorder_inbox.hpp"
 
 #include <spdlog/spdlog.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // RecorderInbox: the graph's hop onto the recorder's io_context. Poses
 // (from the tracker, detection thread) and button events (from the button

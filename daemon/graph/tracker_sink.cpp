@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/graph/tracker_sink.hpp"
 
 #include <stdexcept>

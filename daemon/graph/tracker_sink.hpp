@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // TrackerSink: runs the CubeTracker on each Gray8 frame it is pushed (on
 // the slot's detection thread) and pushes every pose found, with the

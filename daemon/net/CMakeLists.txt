@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_net: the upload protocol (docs/protocol.md), the crash-safe outbox,
 # the uploader (client, own thread) and the reference receiver (server, on a
 # caller's asio::io_context, hence Asio is a public dependency).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/net/file_store.hpp"
 
 #include <fstream>

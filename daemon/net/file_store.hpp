@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The receiver's storage: files under DIR/<session id>/<file name>, each
 // written atomically (write_file_atomic). Idempotent by session id + name:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // MqttPublisher on libmosquitto (mosquitto.h, 2.0): its own network thread
 // (mosquitto_loop_start) connects, reconnects and calls back on_connect,
 // on_disconnect and on_publish, which update State under its mutex;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // MqttPublisher: publishes messages to an MQTT broker (Debian's mosquitto or
 // any MQTT 3.1.1 broker) through libmosquitto, retained at QoS 1, and

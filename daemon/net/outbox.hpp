@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // On-disk upload outbox: a directory (under the daemon's spool) holding one
 // file per pending upload ("job"). A job file is a copy of the file to send,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/net/protocol.hpp"
 
 #include <openssl/evp.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The wandrec upload protocol (docs/protocol.md): framed binary messages over
 // TCP. A client sends UPLOAD frames; the server answers each with an ACK

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Reference receiver: the server side of the upload protocol
 // (docs/protocol.md). Accepts TCP connections, decodes frames, stores

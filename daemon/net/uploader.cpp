@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "daemon/net/uploader.hpp"
 
 #include <spdlog/spdlog.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Uploader: sends the outbox's pending jobs to the server (docs/protocol.md)
 // and removes each job only after the server's ACK for exactly that session

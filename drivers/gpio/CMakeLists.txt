@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_gpio: option parsing, the pure debouncer, LED patterns and the
 # back-end description (gpio_backend) always; the libgpiod 1.6 button source and LED driver
 # only with WANDREC_WITH_GPIOD.

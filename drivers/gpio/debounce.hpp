@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Debouncer: turns the raw edges of one mechanical contact (logical level
 // after active-low inversion, with the kernel's event timestamps) into clean

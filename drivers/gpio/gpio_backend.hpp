@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The GPIO back ends (libgpiod): buttons.source = "gpio" with one line per
 // button in [buttons.gpio], and the status LED on one output line in [led].

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/gpio/gpio_buttons.hpp"
 
 #include <poll.h>

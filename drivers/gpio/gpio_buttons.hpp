@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // GpioEventSource: push buttons on GPIO lines (libgpiod 1.6, both-edge
 // events), debounced in software on the kernel's event timestamps

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/gpio/gpio_led.hpp"
 
 #include <spdlog/spdlog.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // GpioLed: drives the status LED on one output line with the blink pattern
 // of the recorder's state (led_pattern.hpp).

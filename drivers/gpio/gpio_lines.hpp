@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The one place that turns option fields into requested libgpiod 1.6 lines
 // (chip lookup, offset or name, flags), shared by buttons and LED.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/gpio/gpio_options.hpp"
 
 #include <stdexcept>

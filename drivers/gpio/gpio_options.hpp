@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Options of the GPIO buttons and the status LED ([buttons.gpio] and [led] in
 // the daemon's TOML, docs/config-drivers.md), their validation and TOML

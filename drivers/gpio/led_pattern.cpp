@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/gpio/led_pattern.hpp"
 
 #include <array>

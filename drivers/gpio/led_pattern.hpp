@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Blink patterns of the status LED, one per recorder state, and the pure
 // function that says whether the LED is lit at a time into the pattern.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_libcamera: option parsing always; the libcamera (0.0.3 API, version
 # differences in libcamera_compat.hpp) capture source with WANDREC_WITH_LIBCAMERA.
 add_library(wandrec_libcamera libcamera_backend.cpp libcamera_options.cpp)

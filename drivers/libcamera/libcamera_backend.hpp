@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The libcamera back end: camera.source = "libcamera", options in
 // [camera.libcamera] (LibcameraOptions), a LibcameraFrameSource. Without

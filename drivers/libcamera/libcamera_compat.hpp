@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Every difference between libcamera versions that wandrec meets, in one
 // place. Built and tested against Debian 12's libcamera 0.0.3; Raspberry Pi

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/libcamera/libcamera_options.hpp"
 
 #include <array>

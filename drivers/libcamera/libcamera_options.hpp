@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Options of the libcamera capture back end ([camera.libcamera] in the
 // daemon's TOML, docs/config-drivers.md), validation and TOML reading. No

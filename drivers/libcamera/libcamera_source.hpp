@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // LibcameraFrameSource: captures one stream from a libcamera camera and
 // pushes 8-bit luma frames (PixelFormat::Gray8) to a FrameSink.

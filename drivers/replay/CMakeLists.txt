@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_replay: frame and button sources that read recorded files
 # (frames.csv + images, events.csv). The only hardware-free back end; used by
 # the demo, CI and every integration test.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/replay/csv_fields.hpp"
 
 #include <charconv>

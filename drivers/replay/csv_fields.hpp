@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Tiny reader for the replay CSV files (frames.csv, events.csv): one row per
 // line, comma-separated, no quoting. Every field keeps its 1-based column so

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_backend.hpp"
 
 #include "common/toml_reader.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The replay back ends: camera.source = "replay" ([camera.replay]: dir,
 // pace) and buttons.source = "replay" ([buttons.replay]: file). Both share

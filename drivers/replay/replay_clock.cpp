@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_clock.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The time base shared by a ReplayFrameSource and a ReplayEventSource.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_event_source.hpp"
 
 #include "drivers/replay/csv_fields.hpp"

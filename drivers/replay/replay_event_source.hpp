@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ReplayEventSource: plays an events file as buttons. events.csv has the
 // header "t,button,action" and rows like "1.20,record,press": t in seconds

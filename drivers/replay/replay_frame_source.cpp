@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_frame_source.hpp"
 
 #include <opencv2/core.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // ReplayFrameSource: plays a frame directory as a camera. The directory
 // holds frames.csv (header "t,file"; t in seconds, strictly increasing; file

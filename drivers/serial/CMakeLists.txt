@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_serial: the wand-link protocol (pure parser), the reader source on
 # any byte-stream fd, and — with WANDREC_WITH_SERIALPORT — the libserialport
 # port for real UARTs. docs/serial.md describes the protocol.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/serial/link_port.hpp"
 
 #include <fcntl.h>

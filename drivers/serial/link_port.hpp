@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A byte-stream port the wand link is read from, and the plain-fd port.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/serial/serial_backend.hpp"
 
 #include "drivers/serial/wand_link_source.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The serial wand-link back end: buttons.source = "serial", options in the
 // top-level [serial] table (SerialOptions). The port is opened through

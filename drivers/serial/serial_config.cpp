@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // [serial] table -> SerialOptions (keys documented in docs/config-drivers.md).
 #include "common/toml_reader.hpp"
 #include "drivers/serial/wand_link_source.hpp"

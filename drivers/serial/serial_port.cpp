@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/serial/serial_port.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // SerialPort: a LinkPort on a real UART through libserialport (8N1, no flow
 // control, the configured baud). libserialport refuses pseudo-terminals

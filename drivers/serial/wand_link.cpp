@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/serial/wand_link.hpp"
 
 #include <array>

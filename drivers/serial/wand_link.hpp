@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The wand-link line protocol (docs/serial.md): a microcontroller on the wand
 // sends ASCII lines `$TYPE,field,...*XX\r\n` where XX is the XOR of every byte

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/serial/wand_link_source.hpp"
 
 #include <poll.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // WandLinkEventSource: reads the wand-link protocol (wand_link.hpp) from a
 // LinkPort on its own thread and reports button presses/releases to an

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_v4l2: V4L2 capture (mmap streaming, poll loop, reopen on loss);
 # frames go to luma through drivers/luma.hpp.
 add_library(wandrec_v4l2

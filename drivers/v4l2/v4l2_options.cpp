@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/v4l2/v4l2_options.hpp"
 
 #include <linux/videodev2.h>

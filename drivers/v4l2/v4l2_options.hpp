@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Options of the V4L2 capture back end ([camera.v4l2] in the daemon's TOML,
 // docs/config-drivers.md), their validation and TOML reading, and what the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "drivers/v4l2/v4l2_source.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // V4l2FrameSource: captures from a V4L2 device (single-planar capture,
 // mmap streaming) and pushes 8-bit luma frames to a FrameSink.

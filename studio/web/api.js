@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The studio's JSON API (docs/studio.md) as seen from the page. The token,
 // when the server wants one, comes from the page's own address (?token=).
 const token = new URLSearchParams(window.location.search).get('token');

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The keyframe curve, evaluated in the page exactly as pipeline/bezier.cpp
 // does: between keyframes K0 and K1 (T = t1 - t0) the cubic Bezier with
 // P1 = P0 + V0 T/3 and P2 = P3 - V3 T/3 at u = (t - t0)/T; orientation by

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Per-axis plots against time (uPlot): position, velocity and orientation.
 // Each axis shows the optimised samples (solid) and the reproduced curve
 // (light), the previous result's curve as a faded ghost, the deviation

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The studio page: loads a take, runs the C++ pipeline on the server on
 // every change (seek bars, sections), keeps the previous result as a ghost,
 // shows before/after figures, plays the motion on the wand cube, exports

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The timeline: transport (play, pause, seek, speed, the `call` scale), the
 // playhead, keyframe ticks, and the smoothing sections as bars that can be
 // edited: drag an end, add one at the playhead, remove the selected one.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The 3-D view: input points grey, section start/end marks orange/green,
 // optimised points pink, keyframes red with both tangent handles, the
 // reproduced curve light blue, the previous result as a faded ghost, and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Browser test of the studio (label `browser`): Debian's chromium, headless,
 # driven by npm puppeteer-core (pinned; installed once into the build tree
 # by a CTest fixture, npm's cache ~/.npm keeps the download), against a

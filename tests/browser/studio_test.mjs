@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Browser test of `wandrec studio`: Debian's chromium, headless, driven by
 // puppeteer-core, against a running studio serving a 5-minute 120 Hz take.
 // Checks the page's own state against report.json and `wandrec process`

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 wandrec_add_test(NAME test_daemon_core SOURCES test_journal.cpp test_take_machine.cpp
                  test_take_record.cpp test_take_samples.cpp
                  LIBS wandrec_daemon_core LABELS unit)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon's config: the shipped file, defaults, and errors that name
 // file:line:column and the full key.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Control socket: JSON request/reply round trip, permissions, stale socket
 // replacement, a live socket refused, bad requests answered with errors.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The stage graph: stop order, the luma converter's zero-copy pass and its
 // conversion, the latest-frame slot holding frames by their keepalive
 // (latest wins live, every frame in order when lossless).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Session journal: exact round trip, recovery after a truncated or corrupted
 // tail, and the CRC-32 against its published check value.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The status LED's pattern for each daemon state, and the error override.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Replay frame and event sources: file checks with file:line:column, exact
 // timestamps, pixel content, and the fast-pace merge order.
 #include <gtest/gtest.h>

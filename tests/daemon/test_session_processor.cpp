@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A recorded take through process_session: the [emit] relative switch
 // decides the emitted frame, the take moves to processed with its
 // numbers, and a take that is not recorded is refused.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Session directories: unique ids valid for the upload protocol, the take
 // moves through session.json (legal ones written, illegal ones refused and
 // leaving the file as it was), listing order, crash leftovers.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The recorder's take state machine: toggle, cancel, long press, section marks.
 #include <gtest/gtest.h>
 

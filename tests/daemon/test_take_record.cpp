@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Take life cycle: every (status, move) pair against the table of legal
 // moves written out here, status names, and session.json round trips.
 #include <gtest/gtest.h>

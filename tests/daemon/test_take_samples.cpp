@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Journal -> pipeline samples and marks -> smoothing sections, against
 // samples and sections worked out by hand for a journal built here.
 #include <gtest/gtest.h>

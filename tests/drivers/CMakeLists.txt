@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Driver unit tests: pure parts (wand-link parser, debounce, LED patterns,
 # luma conversion and buffer pool, option parsing) and the fd transport over a pty. The
 # hardware paths themselves are exercised by tests/hil.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer target for the wand-link parser (built with -DWANDREC_FUZZ=ON and
 // clang only). Feeds the input once whole and once in chunks whose sizes come
 // from the input itself, and aborts if the two disagree or the counters

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The pure parts of the GPIO back end: debounce against bounce bursts, the
 // LED pattern table, and the [buttons.gpio] / [led] option parsing.
 #include <gtest/gtest.h>

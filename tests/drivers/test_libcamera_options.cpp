@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libcamera back end without a camera: option parsing and validation, and a
 // named error (not a crash) when the camera asked for does not exist.
 #include <gtest/gtest.h>

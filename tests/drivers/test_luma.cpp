@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Luma conversion of every capture format (drivers/luma.hpp), with the
 // JPEGs made here with libjpeg, and the buffer pool behind converted frames.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The back-end registry: which back ends are listed, how an unknown or
 // missing one is reported, that each reads its own options table with
 // file:line: key errors, and that replay sources share one clock.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // V4L2 back end without a device: option parsing/validation, fourcc names,
 // and the errors of opening something that is not a capture device.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // WandLinkParser: valid lines of each type, every way a line can be bad, and
 // arbitrary chunking of the stream.
 #include <gtest/gtest.h>

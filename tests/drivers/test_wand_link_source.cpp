@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // WandLinkEventSource over a pseudo-terminal: the test holds the master side
 // (the "wand"), the source opens the slave by path like a serial device.
 // Covers delivery, a silent peer and a vanished peer (master closed).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Tests of emit/: the .mrs parser, file output, and execution of the emitted
 # Lua (lua5.4), JavaScript (node) and glTF (Khronos validator + the spec's
 # CUBICSPLINE formula).

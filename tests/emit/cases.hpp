@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Keyframe sets for the emitter tests: the shapes of the paper's three
 // experiments (sine, circle, crescent; keyframes sampled from closed forms

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Small helpers of the emitter tests: a scratch directory in the build tree,
 // reading files, running an interpreter and capturing its output.

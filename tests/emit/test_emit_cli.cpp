@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec process --emit ... --name ...` through the built binary: the
 // emitted files hold exactly the keyframes of the same pipeline run done in
 // process, and bad --emit/--name values are refused before any work.

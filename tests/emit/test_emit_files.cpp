@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // parse_formats, validate_name/validate_input, emit_files (atomic, complete
 // files, names) and the exactness of the JSON and CSV outputs.
 #include <gtest/gtest.h>

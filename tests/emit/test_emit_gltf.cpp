@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The glTF output: the Khronos validator reports zero errors, and the
 // CUBICSPLINE formula of the glTF 2.0 specification (Appendix C), evaluated
 // on the float32 data read back from the file, reproduces our curve within

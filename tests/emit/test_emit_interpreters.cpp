@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The emitted Lua and JavaScript run in the real interpreters (lua5.4, node)
 // and must reproduce pipeline::evaluate (positions < 1e-6 mm) at many times,
 // both as evaluate(method time) and as play(caller clock time).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The .mrs language: render_mrs round-trips exactly through the reference
 // parser, the evaluator reproduces pipeline::evaluate and the call mapping,
 // and every kind of bad input is a MrsParseError at the right line:column.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Runs the Khronos glTF validator on glTF files and prints, per file, one
 // line with its issue summary as JSON.
 // Usage: node validate_gltf.js <dir holding node_modules> <file.gltf>...

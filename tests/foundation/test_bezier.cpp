@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The Bezier reproduction of method.md step 3 against closed forms.
 #include <gtest/gtest.h>
 

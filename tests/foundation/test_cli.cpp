@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The executables start, answer --version/--help and reject bad arguments.
 #include <gtest/gtest.h>
 

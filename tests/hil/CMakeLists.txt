@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Hardware-in-the-loop tests (label `hil`): the driver libraries against real
 # kernel drivers (vivid, gpio-sim, a 16550 UART, vimc + libcamera) inside a
 # QEMU guest that boots Debian's kernel; docs/hil.md explains the harness.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // HIL probe, gpio group: runs inside the guest against a gpio-sim chip
 // (groups/gpio.sh): line 0 "record" and line 2 "mark" are buttons driven from
 // outside through sysfs `pull` (pull-up = released, pull-down = pressed, as a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // HIL probe, libcamera group: runs inside the guest with vimc loaded
 // (groups/libcamera.sh). LibcameraFrameSource (wandrec_libcamera, the
 // daemon's libcamera path) captures vimc's test picture through libcamera's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // HIL probe, serial group: runs inside the guest. The host's serial_peer.py
 // sends a wand-link stream into the guest's 16550 UART (/dev/ttyS1); this
 // reads it through libserialport (SerialPort + WandLinkEventSource, the

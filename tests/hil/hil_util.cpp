@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tests/hil/hil_util.hpp"
 
 #include <cstdlib>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Small helpers shared by the HIL probes (programs that run inside the QEMU
 // guest, see docs/hil.md): settings from the environment the group script

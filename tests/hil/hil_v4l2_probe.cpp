@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // HIL probe, vivid group: runs inside the guest. Frames written to vivid's
 // video output (loop_video=1) come back on its capture device; they are
 // captured through V4l2FrameSource (wandrec_v4l2, the daemon's V4L2 path)

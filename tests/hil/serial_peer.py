@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: MIT
 """Host end of the HIL serial test: plays the wand's microcontroller on the
 guest's /dev/ttyS1 (a 16550 UART that QEMU wires to a unix socket).
 

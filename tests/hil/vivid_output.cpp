@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tests/hil/vivid_output.hpp"
 
 #include <fcntl.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // VividOutput: the writing end of the vivid loopback in the HIL guest. Streams
 // a fixed list of frames (cycled) to a V4L2 video-output device with mmap

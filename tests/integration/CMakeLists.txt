@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Whole-chain tests: wandrecd and `wandrec receive` run as processes on
 # loopback, on frames rendered by `wandrec render` (label integration).
 wandrec_add_test(NAME test_integration_daemon

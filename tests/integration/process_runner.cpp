@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "tests/integration/process_runner.hpp"
 
 #include <fcntl.h>

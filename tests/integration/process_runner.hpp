@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Child processes for the integration tests: spawn with stdout+stderr to a
 // log file, wait with a deadline, kill. Every child is killed (SIGKILL) and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The daemon end to end, as processes on loopback: replayed frames and
 // button events -> wandrecd -> `wandrec receive`; crash recovery; bad input.
 // Frames are rendered once per build tree by `wandrec render` from a known

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # wandrec_net: protocol, outbox and store (unit); uploader against the
 # receiver over loopback and the `wandrec receive` CLI, the MQTT publisher
 # against a real broker (integration).

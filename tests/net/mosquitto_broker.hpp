@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // A real MQTT broker for tests: Debian's mosquitto (/usr/sbin/mosquitto)
 // started on a free loopback port with its own configuration and

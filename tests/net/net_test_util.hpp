@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Helpers of the wandrec_net tests: a scratch directory under the build
 // tree, whole-file reads, a receiver running on its own io thread, and

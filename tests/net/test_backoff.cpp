@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The reconnect backoff as a pure function: exponential growth, cap, jitter
 // bounds.
 #include <gtest/gtest.h>

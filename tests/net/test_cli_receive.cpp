@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec receive` as a process: learns its port from the "listening on"
 // line, validates .mrs uploads with the reference parser, exits after
 // --once N acked files or cleanly on SIGTERM, and logs stores/rejections.

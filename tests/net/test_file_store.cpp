@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The receiver's store: atomic, idempotent by session id + name, never
 // overwriting, validator before storing; errors become replies.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // MqttPublisher against a real mosquitto on loopback: retained QoS 1
 // messages reach a subscriber that comes later, byte for byte; a publish
 // while the broker is down waits for the reconnect and is delivered; no

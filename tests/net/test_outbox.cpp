@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The on-disk outbox: jobs persist across re-opening, leave only through
 // complete()/fail(), and crash leftovers are ignored.
 #include <gtest/gtest.h>

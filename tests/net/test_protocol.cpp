@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Encoding and decoding of upload-protocol frames against the byte layouts
 // of docs/protocol.md, and every rejection with its code and byte offset.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Mutation fuzzing of the frame decoder (deterministic seed): for any bytes
 // the decoder gives exactly one of frame / error / need-more, never reads or
 // points past the input, and a decoded frame re-encodes to the same bytes.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The receiver over loopback with a raw client: every rejection arrives as
 // an ERROR reply with its code and offset, nothing bad reaches the disk, and
 // the connection survives errors in a frame body.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The uploader against the reference receiver over loopback: everything
 // arrives byte-identical and once, across a receiver that is down at start,
 // dies mid-transfer, or stores and drops the connection before acking.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 wandrec_add_test(NAME test_pipeline
   SOURCES test_csv.cpp test_params.cpp test_stages.cpp test_smoothing.cpp test_keyframes.cpp
           test_experiments.cpp test_properties.cpp test_tum.cpp test_process.cpp test_turns.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Synthetic motion for the pipeline tests: analytic curves sampled at given
 // times, with optional Gaussian noise from a seeded generator.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec process` end to end through the built binary: outputs, summary,
 // config file with command-line precedence, and errors naming the place.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Sample CSV reading/writing: columns, Euler/quaternion, errors with file:line:col.
 #include <gtest/gtest.h>
 

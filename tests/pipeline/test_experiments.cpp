@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The paper's three experiments (method.md table) on synthetic data made here.
 // Each test prints its keyframe count; docs/pipeline.md quotes them.
 #include <gtest/gtest.h>

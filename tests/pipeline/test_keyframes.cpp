@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Keyframe extraction (eq. 3 readings, eq. 4, first/last) and the error bound.
 #include <gtest/gtest.h>
 

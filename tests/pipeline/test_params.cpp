@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Parameters: TOML [pipeline] table, sections syntax, validation, JSON form.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The whole chain: origin handling, outputs and report keys, errors.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Property tests on random smooth curves (seeded): the reproduction passes
 // exactly through every keyframe with the keyframe's velocity, and removing
 // the noise never increases the keyframe count for the same curve.

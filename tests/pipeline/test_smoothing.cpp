@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Least-squares smoothing: accuracy at high degree, noise reduction, samples
 // outside sections untouched, joints continuous, orientation on the tangent space.
 #include <gtest/gtest.h>

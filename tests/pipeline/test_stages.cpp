@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Velocity (eq. 1), outlier removal (eq. 2), orientation helpers, metrics.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Real data: the TUM RGB-D freiburg1_xyz recording (shared/data/tum), a
 // hand-held motion estimated by RGB-D SLAM (noisy, ~30 Hz, dropped frames)
 // and measured by motion capture (100 Hz ground truth). The estimate is

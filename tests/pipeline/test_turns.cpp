@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Orientation through many turns: smoothing in local charts, the angular
 // error bound, and the reproduction of a spinning wand against the truth.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Tests of studio/: take discovery and path confinement, and the JSON API
 # through real HTTP requests to a running server on loopback.
 wandrec_add_test(NAME test_studio_api SOURCES test_studio_api.cpp test_plot_svg.cpp test_plot_figures.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The figures of the paper's experiments in docs/pipeline.md: each input as
 // tests/pipeline/test_experiments.cpp makes it, processed by `wandrec
 // process` and drawn by `wandrec plot`; the plot's layer counts must equal

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `wandrec plot`'s SVG: the five layers of a processed take, read back from
 // the files `wandrec process` writes, with one element per sample,
 // keyframe and section end.

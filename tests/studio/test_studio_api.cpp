@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The studio's JSON API through real HTTP requests to a running server on
 // loopback: takes, samples, process (numbers equal to pipeline::process with
 // the same parameters), emit, push (to a real receiver), path confinement,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Error-message checks of configuration readers: the message of the
 // wandrec::ConfigError that `fn` throws ("file:line:col: key: what"), or

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # CTest fixture: npm-installs PACKAGE@VERSION into PREFIX unless that exact
 # version is already there. cmake -DNPM=<npm> -DPREFIX=<dir> -DPACKAGE=<name> -DVERSION=<v> -P this
 set(_pkg_json "${PREFIX}/node_modules/${PACKAGE}/package.json")

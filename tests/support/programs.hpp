@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // The project's programs (tools/wandrec, daemon/wandrecd) as tests start
 // them. In a cross build (cmake/toolchain-arm64.cmake) they are started

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 wandrec_add_test(NAME test_tracker
                  SOURCES test_cube_model.cpp test_camera_model.cpp test_renderer.cpp
                          test_cube_tracker.cpp test_calibration.cpp test_replay_data.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Calibration: frames the renderer makes of a known AprilTag grid through a
 // camera with known intrinsics and distortion; calibrate_from_grid must
 // recover them.

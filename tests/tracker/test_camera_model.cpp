@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Camera model: shipped intrinsics, exact TOML round trip, errors at key and line.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

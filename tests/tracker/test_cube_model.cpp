@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cube model: geometry of the shipped wand and validation errors that name
 // the key and its line.
 #include <gmock/gmock.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cube tracking against the renderer's ground truth: accuracy over a moving
 // trajectory, 1/2/3 visible faces, gaps instead of garbage, world frame.
 #include <gtest/gtest.h>

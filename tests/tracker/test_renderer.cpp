@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Renderer: determinism, noise level, and agreement of the drawn tag corners
 // with the projection of the model's corners (detected by libapriltag).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The committed replay data (data/replay/crescent, made by
 // scripts/make-replay-data): frames and ground truth agree, and the tracker
 // follows the motion on a subset of the frames.

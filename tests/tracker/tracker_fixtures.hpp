@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #pragma once
 // Shared helpers of the tracker tests: poses, error measures, rendering.
 #include <Eigen/Geometry>

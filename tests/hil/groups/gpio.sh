@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the gpio group (runs inside the guest, from run-group): one
 # gpio-sim chip (out-of-tree module) with named lines: record and mark
 # (button inputs, driven from outside through sysfs `pull`) and led (output);

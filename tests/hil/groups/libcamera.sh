@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the libcamera group (runs inside the guest, from run-group):
 # vimc (out-of-tree module) as the camera; libcamera's vimc pipeline needs
 # the IPA modules (libcamera-ipa, in the guest layer) and, as the guest runs

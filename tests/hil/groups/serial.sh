@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the serial group (runs inside the guest, from run-group):
 # the wand link arrives on /dev/ttyS1, the UART QEMU wires to the host peer.
 #   serial.sh <probe> <results-dir>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the vivid group (runs inside the guest, from run-group):
 # one vivid instance with an HDMI capture input and an HDMI video output.
 # ccs_cap_mode=0: no crop, compose or scaler on capture, so like a camera
