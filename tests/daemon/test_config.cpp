@@ -9,6 +9,7 @@
 #include "drivers/replay/replay_backend.hpp"
 #include "drivers/v4l2/v4l2_options.hpp"
 #include "tests/support/config_errors.hpp"
+#include "tests/support/skip.hpp"
 
 using namespace wandrec::daemon;
 namespace fs = std::filesystem;
@@ -126,7 +127,7 @@ TEST(DaemonConfig, TablesOfOtherSourcesAreCheckedAndLedIsRead) {
             "w.toml:13:7: camera.v4l2.fps: must be 0..1000 (got 5000)");
   if (!wandrec::drivers::find_backend(wandrec::drivers::registry().status_leds, "gpio")
            ->built_in()) {
-    GTEST_SKIP() << "built without GPIO";
+    WANDREC_SKIP_UNLESS_CI(std::string("built without GPIO (libgpiod)"));
   }
   const auto c = parse_config(kMinimal + "[led]\nline = 27\n", "w.toml", "/base");
   EXPECT_EQ(c.status_led.name, "gpio");

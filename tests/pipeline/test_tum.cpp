@@ -17,6 +17,7 @@
 #include "pipeline/csv.hpp"
 #include "pipeline/metrics.hpp"
 #include "pipeline/process.hpp"
+#include "tests/support/skip.hpp"
 
 using namespace wandrec::pipeline;
 namespace fs = std::filesystem;
@@ -79,7 +80,8 @@ double ate(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vec
 TEST(Tum, SettingsTable) {
   const fs::path dir = tum_dir();
   if (dir.empty()) {
-    GTEST_SKIP() << "TUM data not found at " << WANDREC_SOURCE_DIR << "/../shared/data/tum";
+    WANDREC_SKIP_UNLESS_CI(std::string("TUM data not found at ") + WANDREC_SOURCE_DIR +
+                           "/../shared/data/tum");
   }
   const Samples est = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-rgbdslam.txt"), "est");
   const Samples gt = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-groundtruth.txt"), "gt");
@@ -120,7 +122,8 @@ TEST(Tum, SettingsTable) {
 TEST(Tum, ReproductionIsNotWorseThanTheRawEstimate) {
   const fs::path dir = tum_dir();
   if (dir.empty()) {
-    GTEST_SKIP() << "TUM data not found at " << WANDREC_SOURCE_DIR << "/../shared/data/tum";
+    WANDREC_SKIP_UNLESS_CI(std::string("TUM data not found at ") + WANDREC_SOURCE_DIR +
+                           "/../shared/data/tum");
   }
   const fs::path csv = fs::path(WANDREC_BINARY_DIR) / "tests" / "tum_fr1_xyz_rgbdslam.csv";
   fs::create_directories(csv.parent_path());
