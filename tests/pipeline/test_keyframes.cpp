@@ -137,3 +137,92 @@ TEST(Keyframes, SingleAndTwoSamples) {
   ASSERT_EQ(k.size(), 2u);
   EXPECT_EQ(k[1].reason, KeyframeReason::Last);
 }
+
+// Exact placement. Samples whose eq. 1 velocities are unit vectors in the xy
+// plane; turns_deg[j] is the turn from V_j to V_{j+1}, located at sample
+// j + 1 (see find_inflections). Velocities are set directly (positions
+// follow them), so each case states the turns the method sees.
+namespace {
+Samples from_turns(const std::vector<double>& turns_deg) {
+  const std::size_t n = turns_deg.size() + 2;
+  Samples s(n);
+  std::vector<double> heading(n, 0.0);  // degrees; exact sums of the turns
+  for (std::size_t i = 1; i + 1 < n; ++i) heading[i] = heading[i - 1] + turns_deg[i - 1];
+  heading[n - 1] = heading[n - 2];
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = heading[i] * pi / 180.0;
+    s[i].t = 0.1 * static_cast<double>(i);
+    s[i].v = {std::cos(a), std::sin(a), 0.0};
+    if (i > 0) s[i].p = s[i - 1].p + s[i - 1].v * 0.1;
+  }
+  return s;
+}
+
+std::vector<std::size_t> turn_flips(const std::vector<double>& turns_deg, double tol_deg = 1e-3) {
+  return find_inflections(from_turns(turns_deg), InflectionTest::Turn, tol_deg);
+}
+
+using Idx = std::vector<std::size_t>;
+}  // namespace
+
+// Neighbouring samples turn opposite ways: the inflection is the one with
+// the smaller turn; on an exact tie (mirror-image turns), the earlier.
+TEST(KeyframePlacement, AdjacentOppositeTurnsPickTheSmallerTurn) {
+  EXPECT_EQ(turn_flips({10, 10, 10, -5, -5, -5}), Idx{4});
+  EXPECT_EQ(turn_flips({5, 5, 5, -10, -10, -10}), Idx{3});
+  EXPECT_EQ(turn_flips({10, 10, -10, -10}), Idx{2});  // headings 0 10 20 10 0: a tie
+}
+
+// Straight samples (exactly zero turn) between opposite turns: the middle
+// one; for an even number of them, the earlier of the two middles.
+TEST(KeyframePlacement, StraightRunBetweenOppositeTurnsPicksItsMiddle) {
+  EXPECT_EQ(turn_flips({10, 10, 0, 0, 0, -10, -10}), Idx{4});  // odd run: 3 4 5
+  EXPECT_EQ(turn_flips({10, 10, 0, 0, -10, -10}), Idx{3});     // even run: 3 4
+  EXPECT_EQ(turn_flips({10, 0, 0, 0, 0, 0, -10}), Idx{4});     // odd run: 2..6
+  EXPECT_EQ(turn_flips({-10, -10, 0, 10, 10}), Idx{3});        // one straight sample
+}
+
+// Turns below the tolerance count as straight; of the two middles of an
+// even run, the one that turns less is the inflection.
+TEST(KeyframePlacement, EvenRunOfSmallTurnsPicksTheStraighterMiddle) {
+  EXPECT_EQ(turn_flips({10, 10, 0.5, 0.2, -10}, 1.0), Idx{4});
+  EXPECT_EQ(turn_flips({10, 10, 0.2, 0.5, -10}, 1.0), Idx{3});
+  EXPECT_EQ(turn_flips({10, 10, 0.2, -0.5, -10}, 1.0), Idx{3});  // sign below tolerance is noise
+  // With a smaller tolerance the same small turns are real: the flip is
+  // then between the 0.2 and -0.5 turns, at the smaller.
+  EXPECT_EQ(turn_flips({10, 10, 0.2, -0.5, -10}, 0.1), Idx{3});
+  EXPECT_EQ(turn_flips({10, 10, 0.5, -0.2, -10}, 0.1), Idx{4});
+}
+
+// Several flips in one take, each placed by its own rule.
+TEST(KeyframePlacement, EveryFlipOfAZigZagIsPlaced) {
+  EXPECT_EQ(turn_flips({10, 10, -4, -4, 0, 0, 0, 6, 6, -3, -3}), (Idx{3, 6, 10}));
+}
+
+// extract_keyframes marks those samples as inflection keyframes, and the
+// angle rule measures from the latest keyframe: with 10 degree turns and
+// R_K = 45 it fires at the sample 50 degrees on, every fifth.
+TEST(KeyframePlacement, KeyframesSitOnTheInflectionAndAngleSamples) {
+  Params p;
+  p.rk_deg = 179;
+  const Samples zig = from_turns({10, 10, 0, 0, 0, -10, -10});
+  Keyframes k = extract_keyframes(zig, p);
+  ASSERT_EQ(k.size(), 3u);
+  EXPECT_EQ(k[1].index, 4u);
+  EXPECT_EQ(k[1].reason, KeyframeReason::Inflection);
+  EXPECT_EQ(k[2].index, zig.size() - 1);
+
+  p.rk_deg = 45;
+  const Samples arc = from_turns(std::vector<double>(21, 10.0));
+  k = extract_keyframes(arc, p);
+  Idx at;
+  for (const Keyframe& f : k) at.push_back(f.index);
+  EXPECT_EQ(at, (Idx{0, 5, 10, 15, 20, 22}));
+  for (std::size_t j = 1; j + 1 < k.size(); ++j) EXPECT_EQ(k[j].reason, KeyframeReason::Angle);
+  // An inflection resets the angle reference: 30 degrees left, then right.
+  const Samples s = from_turns({10, 10, 10, -10, -10, -10, -10, -10, -10});
+  k = extract_keyframes(s, p);
+  at.clear();
+  for (const Keyframe& f : k) at.push_back(f.index);
+  EXPECT_EQ(at, (Idx{0, 3, 8, 10}));
+}

@@ -21,10 +21,10 @@ inline bool in_ci() {
 
 // Ends the current test: skipped with `reason` (a std::string), or failed
 // with it when CI=true.
-#define WANDREC_SKIP_UNLESS_CI(reason)                                             \
-  do {                                                                             \
-    if (::wandrec::test::in_ci()) {                                                \
-      GTEST_FAIL() << "required under CI=true but missing: " << (reason);          \
-    }                                                                              \
-    GTEST_SKIP() << (reason) << " (with CI=true this fails)";                      \
+#define WANDREC_SKIP_UNLESS_CI(reason)                                    \
+  do {                                                                    \
+    if (::wandrec::test::in_ci()) {                                       \
+      GTEST_FAIL() << "required under CI=true but missing: " << (reason); \
+    }                                                                     \
+    GTEST_SKIP() << (reason) << " (with CI=true this fails)";             \
   } while (false)
