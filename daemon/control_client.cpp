@@ -44,6 +44,9 @@ nlohmann::json control_request(const std::filesystem::path& socket, const nlohma
     const ssize_t n = ::send(fd, line.data() + done, line.size() - done, MSG_NOSIGNAL);
     if (n < 0) {
       if (errno == EINTR) continue;
+      // The daemon answered early (a request it refuses) and closed: its
+      // reply is still waiting to be read.
+      if (errno == EPIPE || errno == ECONNRESET) break;
       throw std::runtime_error(where + ": send: " + std::strerror(errno));
     }
     done += static_cast<std::size_t>(n);
