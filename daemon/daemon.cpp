@@ -153,6 +153,11 @@ struct Daemon::Impl {
     progress.set_processing("");
     if (r.status == TakeStatus::Failed) {
       spdlog::error("session {}: processing failed: {}", id, r.error);
+    } else if (r.status == TakeStatus::Incomplete) {
+      spdlog::warn(
+          "session {}: {} samples lost; {} samples -> {} keyframes, {} files queued for "
+          "upload (status incomplete)",
+          id, r.samples_lost, r.samples, r.keyframes, r.files);
     } else if (r.status == TakeStatus::Empty) {
       spdlog::warn("session {}: {} samples, nothing to process", id, r.samples);
     } else {
@@ -161,7 +166,7 @@ struct Daemon::Impl {
     }
     const TakeStatus status = r.status;
     asio::post(io, [this, status, id] {
-      if (status == TakeStatus::Failed) ++failed;
+      if (status == TakeStatus::Failed || status == TakeStatus::Incomplete) ++failed;
       if (status == TakeStatus::Processed) settle_upload(id);
       if (uploader) uploader->notify();
     });
@@ -234,7 +239,7 @@ struct Daemon::Impl {
         if (!left) store.uploaded(s.id);
       } else if (s.status == TakeStatus::Recorded || s.status == TakeStatus::Processing) {
         spdlog::info("session {}: {} at shutdown; processing it now", s.id, to_string(s.status));
-        if (s.status == TakeStatus::Processing) store.incomplete(s.id);
+        if (s.status == TakeStatus::Processing) store.interrupted(s.id);
         worker->enqueue(s.id);
       }
     }

@@ -55,9 +55,15 @@ JournalWriter::JournalWriter(const std::filesystem::path& path, const std::strin
     : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0640);
   if (fd_ < 0) throw sys_error(path, "cannot create journal");
-  write_record(std::string(kMagic) + " 1 " + session_id + " " + std::to_string(start_ns));
-  sync();
-  fsync_directory(path.parent_path());
+  try {
+    write_record(std::string(kMagic) + " 1 " + session_id + " " + std::to_string(start_ns));
+    sync();
+    fsync_directory(path.parent_path());
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
 }
 
 JournalWriter::~JournalWriter() {
@@ -70,16 +76,26 @@ JournalWriter::~JournalWriter() {
 
 void JournalWriter::write_record(const std::string& payload) {
   if (fd_ < 0) throw std::runtime_error(path_.string() + ": journal is closed");
-  const std::string rec = journal_record(payload);
+  // After a partial record that could not be cut off, start on a new line
+  // so that the reader loses only that one.
+  const std::string rec = (torn_ ? "\n" : "") + journal_record(payload);
   std::size_t done = 0;
   while (done < rec.size()) {
     const ssize_t n = ::write(fd_, rec.data() + done, rec.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
+      const int err = errno;
+      ++failed_;
+      // A short write (disk full) left part of the record: cut it off, so
+      // that the next record follows the last complete one.
+      if (done > 0 || torn_) torn_ = ::ftruncate(fd_, static_cast<off_t>(size_)) != 0;
+      errno = err;
       throw sys_error(path_, "journal write failed");
     }
     done += static_cast<std::size_t>(n);
   }
+  size_ += rec.size();
+  torn_ = false;
   dirty_ = true;
   ++records_;
 }
@@ -174,44 +190,84 @@ std::string read_all(const std::filesystem::path& path) {
 }
 }  // namespace
 
+namespace {
+// The first position in `line` (after 0) where a valid body record starts:
+// a record glued to a torn one (written without a newline between them).
+std::size_t find_glued_record(const std::string& line) {
+  for (std::size_t p = 1; p + 10 < line.size(); ++p) {
+    const char c = line[p];
+    if ((c != 'S' && c != 'M' && c != 'E') || line[p + 1] != ' ') continue;
+    const std::optional<std::string> payload = checked_payload(line.substr(p));
+    JournalContents probe;
+    if (payload && read_body_record(split_spaces(*payload), probe)) return p;
+  }
+  return std::string::npos;
+}
+}  // namespace
+
 JournalContents read_journal(const std::filesystem::path& path) {
   const std::string data = read_all(path);
   JournalContents c;
   c.total_bytes = data.size();
   std::size_t pos = 0;
-  std::size_t record = 0;
-  auto stop = [&](const std::string& why) {
-    std::ostringstream os;
-    os << path.string() << ": byte " << pos << " (record " << record + 1 << "): " << why
-       << "; kept " << record << " records";
-    c.tail_error = os.str();
+  std::size_t record = 0;  // records read, good or bad
+  std::size_t kept = 0;
+  bool intact = true;
+  auto bad = [&](std::size_t at, const std::string& why) {
+    ++c.skipped_records;
+    if (intact) {
+      intact = false;
+      c.good_bytes = at;
+      std::ostringstream os;
+      os << path.string() << ": byte " << at << " (record " << record + 1 << "): " << why;
+      c.tail_error = os.str();
+    }
+  };
+  auto keep = [&](const std::string& payload, std::size_t at) {
+    const auto w = split_spaces(payload);
+    if (kept == 0) {
+      if (!read_header(w, c)) {
+        throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
+      }
+    } else if (!read_body_record(w, c)) {
+      bad(at, "malformed record \"" + payload.substr(0, 40) + "\"");
+      return;
+    }
+    ++kept;
   };
   while (pos < data.size()) {
     const std::size_t nl = data.find('\n', pos);
     if (nl == std::string::npos) {
-      stop("incomplete record (no end of line)");
+      bad(pos, "incomplete record (no end of line)");
+      ++record;
       break;
     }
-    const std::optional<std::string> payload = checked_payload(data.substr(pos, nl - pos));
-    if (!payload) {
-      stop("bad checksum");
-      break;
-    }
-    const auto w = split_spaces(*payload);
-    if (record == 0 && !read_header(w, c)) {
-      throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
-    }
-    if (record > 0 && !read_body_record(w, c)) {
-      stop("malformed record \"" + payload->substr(0, 40) + "\"");
-      break;
+    const std::string line = data.substr(pos, nl - pos);
+    if (const std::optional<std::string> payload = checked_payload(line)) {
+      keep(*payload, pos);
+    } else if (kept == 0) {
+      break;  // no intact header: nothing here can be trusted
+    } else {
+      // Resynchronise: each record has its own checksum, so one bad record
+      // costs only itself; a good one glued to it is still found.
+      bad(pos, "bad checksum");
+      const std::size_t glued = find_glued_record(line);
+      if (glued != std::string::npos) {
+        ++record;
+        keep(*checked_payload(line.substr(glued)), pos + glued);
+      }
     }
     ++record;
     pos = nl + 1;
-    c.good_bytes = pos;
+    if (intact) c.good_bytes = pos;
   }
-  if (record == 0 && c.session_id.empty()) {
-    throw std::runtime_error(path.string() + ": not a wandrec journal (no intact header)" +
-                             (c.tail_error.empty() ? "" : ": " + c.tail_error));
+  if (kept == 0) {
+    throw std::runtime_error(path.string() + ": not a wandrec journal (no intact header)");
+  }
+  if (!intact) {
+    c.tail_error += "; skipped " + std::to_string(c.skipped_records) + " bad record" +
+                    (c.skipped_records == 1 ? "" : "s") + ", kept " + std::to_string(kept) +
+                    " records";
   }
   return c;
 }

@@ -15,8 +15,10 @@
 // Durability: append() hands each record to the kernel at once (write(2)),
 // so a killed process loses nothing that was appended; sync() makes it
 // durable (fdatasync) and the owner calls it at least every 100 ms while
-// recording; close() fsyncs. Recovery (read_journal) keeps every record up
-// to the first incomplete or corrupt one.
+// recording; close() fsyncs. A write that fails part-way (disk full) is
+// cut back to the last complete record, so the records appended after it
+// are intact. Recovery (read_journal) skips a record that is incomplete,
+// fails its checksum or is malformed, and keeps every good one around it.
 //
 // Threads: a JournalWriter belongs to one thread (the recorder's).
 #include <Eigen/Core>
@@ -64,6 +66,8 @@ class JournalWriter {
   void close();
 
   std::size_t records() const { return records_; }
+  // Appends that failed (their records are not in the file).
+  std::size_t failed() const { return failed_; }
   const std::filesystem::path& path() const { return path_; }
 
  private:
@@ -71,6 +75,9 @@ class JournalWriter {
 
   std::filesystem::path path_;
   int fd_ = -1;
+  std::size_t size_ = 0;  // bytes of complete records written
+  bool torn_ = false;     // a partial record could not be cut off
+  std::size_t failed_ = 0;
   bool dirty_ = false;
   std::size_t records_ = 0;
 };
@@ -81,13 +88,15 @@ struct JournalContents {
   std::vector<JournalSample> samples;
   std::vector<JournalMark> marks;
   std::optional<JournalEnd> end;
-  std::size_t good_bytes = 0;   // length of the intact prefix
-  std::size_t total_bytes = 0;  // file size
-  std::string tail_error;       // why reading stopped early ("" when intact)
+  std::size_t good_bytes = 0;       // length of the intact prefix
+  std::size_t total_bytes = 0;      // file size
+  std::size_t skipped_records = 0;  // incomplete, corrupt or malformed
+  std::string tail_error;           // where the first bad record is ("" when intact)
 };
 
-// Reads a journal up to the last good record. Throws std::runtime_error when
-// the file cannot be read or its header is bad (then nothing is usable).
+// Reads every good record of a journal, skipping bad ones (each record has
+// its own checksum). Throws std::runtime_error when the file cannot be read
+// or its header is bad (then nothing is usable).
 JournalContents read_journal(const std::filesystem::path& path);
 
 // One record as it is written (payload + checksum + newline), for tests.

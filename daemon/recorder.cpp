@@ -41,7 +41,7 @@ void Recorder::on_pose(std::int64_t ts_ns, const pipeline::Sample& s) {
     journal_->append(JournalSample{ts_ns, s.p, s.q});
     ++samples_;
   } catch (const std::exception& e) {
-    if (error_.empty()) spdlog::error("{}", e.what());
+    if (unwritten_++ == 0) spdlog::error("session {}: {}", session_, e.what());
     error_ = e.what();
   }
 }
@@ -85,6 +85,7 @@ void Recorder::apply(const std::vector<TakeAction>& actions, const std::string& 
 
 void Recorder::begin(std::int64_t ts) {
   samples_ = 0;
+  unwritten_ = 0;
   marks_ = 0;
   start_ns_ = ts;
   try {
@@ -114,7 +115,7 @@ void Recorder::end(std::int64_t ts, bool cancelled, const std::string& reason) {
   journal_.reset();
   const double duration = static_cast<double>(ts - start_ns_) * 1e-9;
   try {
-    const TakeEnd how{reason, ts, samples_, marks_};
+    const TakeEnd how{reason, ts, samples_, marks_, unwritten_};
     if (cancelled) {
       store_.cancelled(id, how);
     } else {
@@ -126,6 +127,7 @@ void Recorder::end(std::int64_t ts, bool cancelled, const std::string& reason) {
   spdlog::info("session {}: {} after {:.2f} s, {} samples", id,
                to_string(cancelled ? TakeStatus::Cancelled : TakeStatus::Recorded), duration,
                samples_);
+  if (unwritten_) spdlog::warn("session {}: {} samples could not be journaled", id, unwritten_);
   if (!cancelled && on_finished_) on_finished_(id);
 }
 

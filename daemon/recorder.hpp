@@ -64,6 +64,7 @@ class Recorder {
   std::unique_ptr<JournalWriter> journal_;
   std::string session_;
   std::size_t samples_ = 0;
+  std::size_t unwritten_ = 0;  // samples the journal refused
   std::size_t marks_ = 0;
   std::int64_t start_ns_ = 0;
   std::int64_t last_ts_ = 0;

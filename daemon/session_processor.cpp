@@ -87,7 +87,7 @@ class TakeProcessing {
 
   ProcessOutcome run() {
     try {
-      store_.processing(id_);
+      record_ = store_.processing(id_);
       if (read_samples()) {
         run_pipeline();
         queue_uploads();
@@ -107,10 +107,22 @@ class TakeProcessing {
   // too few to process (the take is empty).
   bool read_samples() {
     step(1, "reading journal");
-    journal_ = read_journal(dir_ / "journal.wjl");
+    const fs::path path = dir_ / "journal.wjl";
+    std::error_code ec;
+    if (record_.recovered && (!fs::exists(path, ec) || fs::file_size(path, ec) == 0)) {
+      // The daemon stopped between creating the take and its journal's
+      // first record: a take without samples, not a failure.
+      done_.journal.tail_error = "no journal: the daemon stopped as the take began";
+      done_.journal.end = "none";
+      store_.empty(id_, done_.journal, 0);
+      out_.status = TakeStatus::Empty;
+      return false;
+    }
+    journal_ = read_journal(path);
     done_.journal = summarize(journal_);
     samples_ = samples_from_journal(journal_);
     out_.samples = done_.samples = samples_.size();
+    note_losses();
     if (samples_.size() < 2) {
       store_.empty(id_, done_.journal, samples_.size());
       out_.status = TakeStatus::Empty;
@@ -119,6 +131,32 @@ class TakeProcessing {
     pipeline::write_samples_csv(dir_ / "samples.csv", samples_,
                                 pipeline::CsvWriteOptions{true, false, false});
     return true;
+  }
+
+  // Samples the recorder took that are not in the journal: refused by a
+  // full disk, or recorded and then lost to a bad record or a power cut
+  // (without the recorder's count, after a crash: one per bad record).
+  void note_losses() {
+    const std::size_t unwritten = record_.samples_unwritten.value_or(0);
+    const std::size_t in_journal = journal_.samples.size();
+    const std::size_t missing =
+        record_.samples_recorded
+            ? (*record_.samples_recorded > in_journal ? *record_.samples_recorded - in_journal : 0)
+            : journal_.skipped_records;
+    done_.samples_lost = out_.samples_lost = unwritten + missing;
+    if (done_.samples_lost == 0) return;
+    std::string why;
+    if (unwritten) why += std::to_string(unwritten) + " could not be written to the journal";
+    if (missing) {
+      why += std::string(why.empty() ? "" : ", ") + std::to_string(missing) +
+             " missing from the journal";
+    }
+    if (journal_.skipped_records) {
+      why += ", " + std::to_string(journal_.skipped_records) + " bad journal record" +
+             (journal_.skipped_records == 1 ? "" : "s") + " skipped";
+    }
+    done_.warnings.push_back(std::to_string(done_.samples_lost) + " sample" +
+                             (done_.samples_lost == 1 ? "" : "s") + " lost: " + why);
   }
 
   void run_pipeline() {
@@ -148,7 +186,7 @@ class TakeProcessing {
     done_.total_s = seconds_since(t0_);
     store_.processed(id_, done_);
     out_.files = files_.size();
-    out_.status = TakeStatus::Processed;
+    out_.status = done_.samples_lost ? TakeStatus::Incomplete : TakeStatus::Processed;
   }
 
   void fail(const std::string& why) {
@@ -169,6 +207,7 @@ class TakeProcessing {
   net::Outbox* outbox_;
   const ProgressFn& progress_;
   const Clock::time_point t0_ = Clock::now();
+  TakeRecord record_;
   JournalContents journal_;
   pipeline::Samples samples_;
   std::vector<fs::path> files_;

@@ -14,8 +14,11 @@
 //
 // A step on files: process_session() may run on any thread; the
 // SessionStore serialises session.json writes. The take moves recorded ->
-// processing -> processed | empty | failed (the message kept); errors never
-// throw out.
+// processing -> processed | incomplete | empty | failed (the message
+// kept); errors never throw out. A take whose journal lacks samples the
+// recorder took (refused by a full disk, a bad record skipped, a tail lost
+// to a power cut) is processed from what is left and ends "incomplete",
+// with a warning naming how many samples were lost.
 #include <functional>
 #include <string>
 
@@ -32,8 +35,9 @@ using ProgressFn =
     std::function<void(const std::string& session, int step, int steps, const std::string& what)>;
 
 struct ProcessOutcome {
-  TakeStatus status = TakeStatus::Failed;  // Processed, Empty or Failed
+  TakeStatus status = TakeStatus::Failed;  // Processed, Incomplete, Empty or Failed
   std::size_t samples = 0;
+  std::size_t samples_lost = 0;  // > 0: Incomplete (or Empty)
   std::size_t keyframes = 0;
   std::size_t files = 0;  // enqueued
   std::string error;

@@ -119,6 +119,7 @@ void note_end(TakeRecord& r, const TakeEnd& end) {
   r.end_reason = end.reason;
   r.samples_recorded = end.samples;
   r.marks = end.marks;
+  if (end.unwritten) r.samples_unwritten = end.unwritten;
   r.recorded_utc = utc_now_iso();
   r.timings.take_end_ns = end.end_ns;
   r.timings.take_duration_s = static_cast<double>(end.end_ns - r.timings.take_start_ns) * 1e-9;
@@ -140,7 +141,7 @@ TakeRecord SessionStore::recovered(const std::string& id) {
   });
 }
 
-TakeRecord SessionStore::incomplete(const std::string& id) {
+TakeRecord SessionStore::interrupted(const std::string& id) {
   return move(id, TakeMove::Interrupt, nullptr);
 }
 
@@ -149,9 +150,11 @@ TakeRecord SessionStore::processing(const std::string& id) {
 }
 
 TakeRecord SessionStore::processed(const std::string& id, const ProcessedTake& p) {
-  return move(id, TakeMove::Finish, [&](TakeRecord& r) {
+  const TakeMove m = p.samples_lost ? TakeMove::FinishIncomplete : TakeMove::Finish;
+  return move(id, m, [&](TakeRecord& r) {
     r.journal = p.journal;
     r.samples = p.samples;
+    if (p.samples_lost) r.samples_lost = p.samples_lost;
     r.sections = p.sections;
     r.keyframes = p.keyframes;
     r.metrics = p.metrics;

@@ -33,12 +33,14 @@ struct TakeEnd {
   std::int64_t end_ns = 0;
   std::size_t samples = 0;
   std::size_t marks = 0;
+  std::size_t unwritten = 0;  // samples the journal refused (disk full)
 };
 
 // What processing found and made.
 struct ProcessedTake {
   JournalSummary journal;
   std::size_t samples = 0;
+  std::size_t samples_lost = 0;  // > 0: the take ends incomplete
   std::vector<SectionRecord> sections;
   std::size_t keyframes = 0;
   nlohmann::json metrics;
@@ -71,9 +73,10 @@ class SessionStore {
   // a move the take's status does not allow, std::runtime_error on I/O.
   TakeRecord recorded(const std::string& id, const TakeEnd& end);
   TakeRecord cancelled(const std::string& id, const TakeEnd& end);
-  TakeRecord recovered(const std::string& id);   // recording after a crash
-  TakeRecord incomplete(const std::string& id);  // processing cut off by a stop
+  TakeRecord recovered(const std::string& id);    // recording after a crash
+  TakeRecord interrupted(const std::string& id);  // processing cut off by a stop
   TakeRecord processing(const std::string& id);
+  // processed, or incomplete when p.samples_lost > 0.
   TakeRecord processed(const std::string& id, const ProcessedTake& p);
   TakeRecord empty(const std::string& id, const JournalSummary& journal, std::size_t samples);
   TakeRecord failed(const std::string& id, const std::string& error);

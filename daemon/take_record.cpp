@@ -19,6 +19,7 @@ constexpr StatusName kStatusNames[] = {
     {TakeStatus::Failed, "failed"},
     {TakeStatus::Uploaded, "uploaded"},
     {TakeStatus::UploadFailed, "upload-failed"},
+    {TakeStatus::Incomplete, "incomplete"},
 };
 
 // Reads j[key] into v when present; a wrong type names the key.
@@ -118,6 +119,7 @@ std::string_view to_string(TakeMove m) {
     case TakeMove::Interrupt: return "interrupt";
     case TakeMove::StartProcessing: return "start processing";
     case TakeMove::Finish: return "finish processing";
+    case TakeMove::FinishIncomplete: return "finish processing incomplete";
     case TakeMove::FindEmpty: return "find empty";
     case TakeMove::Fail: return "fail";
     case TakeMove::Ack: return "ack";
@@ -129,7 +131,8 @@ std::string_view to_string(TakeMove m) {
 
 std::optional<TakeStatus> next_status(TakeStatus from, TakeMove m) {
   using S = TakeStatus;
-  const bool uploading = from == S::Processing || from == S::Processed || from == S::UploadFailed;
+  const bool uploading = from == S::Processing || from == S::Processed || from == S::Incomplete ||
+                         from == S::UploadFailed;
   switch (m) {
     case TakeMove::Record:
     case TakeMove::Recover:
@@ -146,6 +149,9 @@ std::optional<TakeStatus> next_status(TakeStatus from, TakeMove m) {
       break;
     case TakeMove::Finish:
       if (from == S::Processing) return S::Processed;
+      break;
+    case TakeMove::FinishIncomplete:
+      if (from == S::Processing) return S::Incomplete;
       break;
     case TakeMove::FindEmpty:
       if (from == S::Processing) return S::Empty;
@@ -176,6 +182,7 @@ nlohmann::json to_json(const TakeRecord& r) {
   write_key(j, "end_reason", r.end_reason);
   if (r.recovered) j["recovered"] = true;
   write_key(j, "samples_recorded", r.samples_recorded);
+  write_key(j, "samples_unwritten", r.samples_unwritten);
   write_key(j, "marks", r.marks);
   write_key(j, "recorded_utc", r.recorded_utc);
   if (r.journal) {
@@ -185,6 +192,7 @@ nlohmann::json to_json(const TakeRecord& r) {
                     {"end", r.journal->end}};
   }
   write_key(j, "samples", r.samples);
+  write_key(j, "samples_lost", r.samples_lost);
   if (r.sections) {
     j["sections"] = nlohmann::json::array();
     for (const auto& s : *r.sections) {
@@ -220,10 +228,12 @@ TakeRecord take_record_from_json(const nlohmann::json& j) {
   read_key(j, "end_reason", r.end_reason);
   read_key(j, "recovered", r.recovered);
   read_key(j, "samples_recorded", r.samples_recorded);
+  read_key(j, "samples_unwritten", r.samples_unwritten);
   read_key(j, "marks", r.marks);
   read_key(j, "recorded_utc", r.recorded_utc);
   if (j.contains("journal")) r.journal = journal_from(j["journal"]);
   read_key(j, "samples", r.samples);
+  read_key(j, "samples_lost", r.samples_lost);
   if (j.contains("sections")) r.sections = sections_from(j["sections"]);
   read_key(j, "keyframes", r.keyframes);
   if (j.contains("metrics")) r.metrics = j["metrics"];

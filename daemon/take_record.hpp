@@ -11,9 +11,11 @@
 //   recording --recover--> recorded        (found open after a crash)
 //   processing --interrupt--> recorded     (daemon stopped mid-processing)
 //   processing --finish--> processed | --find_empty--> empty | --fail--> failed
-//   processing|processed|upload-failed --ack--> same status (one file acked)
+//   processing --finish_incomplete--> incomplete  (samples were lost; its
+//                                          files are uploaded, the status stays)
+//   processing|processed|incomplete|upload-failed --ack--> same status
 //   processed --ack_last--> uploaded       (every file acked)
-//   processing|processed|upload-failed --reject_upload--> upload-failed
+//   processing|processed|incomplete|upload-failed --reject_upload--> upload-failed
 // Every other move is refused: next_status() returns nullopt and
 // SessionStore throws TakeMoveError naming the take and both statuses.
 #include <cstddef>
@@ -38,16 +40,17 @@ enum class TakeStatus {
   Failed,
   Uploaded,
   UploadFailed,
+  Incomplete,
 };
 
 inline constexpr TakeStatus kAllTakeStatuses[] = {
-    TakeStatus::Recording,  TakeStatus::Recorded,  TakeStatus::Cancelled,
-    TakeStatus::Processing, TakeStatus::Processed, TakeStatus::Empty,
-    TakeStatus::Failed,     TakeStatus::Uploaded,  TakeStatus::UploadFailed,
+    TakeStatus::Recording,    TakeStatus::Recorded,   TakeStatus::Cancelled, TakeStatus::Processing,
+    TakeStatus::Processed,    TakeStatus::Empty,      TakeStatus::Failed,    TakeStatus::Uploaded,
+    TakeStatus::UploadFailed, TakeStatus::Incomplete,
 };
 
 // The session.json spelling: recording, recorded, cancelled, processing,
-// processed, empty, failed, uploaded, upload-failed.
+// processed, empty, failed, uploaded, upload-failed, incomplete.
 std::string_view to_string(TakeStatus s);
 std::optional<TakeStatus> take_status_from_string(std::string_view s);
 
@@ -61,6 +64,7 @@ enum class TakeMove {
   Interrupt,
   StartProcessing,
   Finish,
+  FinishIncomplete,
   FindEmpty,
   Fail,
   Ack,
@@ -75,6 +79,7 @@ inline constexpr TakeMove kAllTakeMoves[] = {
     TakeMove::Interrupt,
     TakeMove::StartProcessing,
     TakeMove::Finish,
+    TakeMove::FinishIncomplete,
     TakeMove::FindEmpty,
     TakeMove::Fail,
     TakeMove::Ack,
@@ -120,11 +125,13 @@ struct TakeRecord {
   std::string end_reason;  // stop, cancel, long-press, end-of-stream, shutdown, recovered
   bool recovered = false;
   std::optional<std::size_t> samples_recorded;
+  std::optional<std::size_t> samples_unwritten;  // the journal refused them (disk full)
   std::optional<std::size_t> marks;
   std::string recorded_utc;
   // Set by processing.
   std::optional<JournalSummary> journal;
   std::optional<std::size_t> samples;
+  std::optional<std::size_t> samples_lost;  // recorded or unwritten, not in the journal
   std::optional<std::vector<SectionRecord>> sections;
   std::optional<std::size_t> keyframes;
   nlohmann::json metrics;  // the pipeline metrics; null until processed

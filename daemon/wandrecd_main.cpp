@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <iostream>
 
 #include "daemon/config.hpp"
@@ -45,6 +46,9 @@ int main(int argc, char** argv) {
     std::cout << wandrec::daemon::summary(config);
     return 0;
   }
+  // A file grown past RLIMIT_FSIZE is a failed write (the journal counts
+  // the samples it refused), not the end of the daemon.
+  std::signal(SIGXFSZ, SIG_IGN);
   const std::string log_to = wandrec::daemon::setup_logging(config.log_level);
   try {
     wandrec::daemon::Daemon daemon(std::move(config), options);

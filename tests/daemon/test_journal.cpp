@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
-// Session journal: exact round trip, recovery after a truncated or corrupted
-// tail, and the CRC-32 against its published check value.
+// Session journal: exact round trip, recovery after a truncated tail or a
+// corrupt record, a write cut short by a full disk, and the CRC-32 against
+// its published check value.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -120,7 +123,7 @@ TEST(Journal, TruncatedTailKeepsEveryCompleteRecord) {
   }
 }
 
-TEST(Journal, CorruptRecordStopsRecoveryThere) {
+TEST(Journal, OneFlippedBitLosesOnlyItsRecord) {
   const auto dir = fresh_dir("corrupt");
   const auto samples = make_samples(10);
   {
@@ -129,18 +132,79 @@ TEST(Journal, CorruptRecordStopsRecoveryThere) {
     w.append(JournalEnd{1, "stop"});
   }
   std::string data = slurp(dir / "journal.wjl");
-  // Record 0 is the header; flip one digit inside sample 6 (record 7).
+  // Record 0 is the header; flip one bit inside sample 6 (record 7).
   std::size_t pos = 0;
   for (int i = 0; i < 7; ++i) pos = data.find('\n', pos) + 1;
-  const std::size_t victim = pos + 4;
-  data[victim] = data[victim] == '1' ? '2' : '1';
+  data[pos + 4] = static_cast<char>(data[pos + 4] ^ 0x01);
   spit(dir / "journal.wjl", data);
   const auto c = read_journal(dir / "journal.wjl");
-  EXPECT_EQ(c.samples.size(), 6u);
+  ASSERT_EQ(c.samples.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) {
+    EXPECT_EQ(c.samples[i].p, samples[i < 6 ? i : i + 1].p) << i;
+  }
+  EXPECT_EQ(c.skipped_records, 1u);
   EXPECT_EQ(c.good_bytes, pos);
-  EXPECT_NE(c.tail_error.find("bad checksum"), std::string::npos) << c.tail_error;
-  EXPECT_NE(c.tail_error.find("record 8"), std::string::npos) << c.tail_error;
-  EXPECT_FALSE(c.end.has_value());  // after the bad record: not trusted
+  EXPECT_NE(c.tail_error.find("byte " + std::to_string(pos) + " (record 8): bad checksum"),
+            std::string::npos)
+      << c.tail_error;
+  EXPECT_NE(c.tail_error.find("skipped 1 bad record, kept 11 records"), std::string::npos)
+      << c.tail_error;
+  ASSERT_TRUE(c.end.has_value());
+  EXPECT_EQ(c.end->reason, "stop");
+}
+
+TEST(Journal, ARecordGluedToATornOneIsFound) {
+  const auto dir = fresh_dir("glued");
+  const std::string torn = journal_record("S 20 4 5 6 1 0 0 0").substr(0, 9);
+  spit(dir / "j.wjl", journal_record("wandrec-journal 1 s-5 0") +
+                          journal_record("S 10 1 2 3 1 0 0 0") + torn +
+                          journal_record("S 30 7 8 9 1 0 0 0") + journal_record("E 40 stop"));
+  const auto c = read_journal(dir / "j.wjl");
+  ASSERT_EQ(c.samples.size(), 2u);
+  EXPECT_EQ(c.samples[1].ts_ns, 30);
+  EXPECT_EQ(c.samples[1].p, Eigen::Vector3d(7, 8, 9));
+  EXPECT_EQ(c.skipped_records, 1u);
+  ASSERT_TRUE(c.end.has_value());
+}
+
+// A full disk mid-record (RLIMIT_FSIZE: the write stops at the limit, the
+// next one fails with EFBIG): the partial record is cut off, the writer
+// goes on once there is room, and every record written is read back.
+TEST(Journal, WriteFailingPartWayIsRolledBack) {
+  const auto dir = fresh_dir("full");
+  const auto samples = make_samples(12);
+  struct Restore {
+    rlimit old{};
+    void (*handler)(int) = nullptr;
+    Restore() {
+      ::getrlimit(RLIMIT_FSIZE, &old);
+      handler = std::signal(SIGXFSZ, SIG_IGN);
+    }
+    ~Restore() {
+      ::setrlimit(RLIMIT_FSIZE, &old);
+      std::signal(SIGXFSZ, handler);
+    }
+  } restore;
+  JournalWriter w(dir / "journal.wjl", "s-6", 5);
+  for (int i = 0; i < 4; ++i) w.append(samples[i]);
+  const auto size = fs::file_size(dir / "journal.wjl");
+  rlimit full = restore.old;
+  full.rlim_cur = size + 25;  // room for part of one record
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &full), 0);
+  for (int i = 4; i < 8; ++i) {
+    EXPECT_THROW(w.append(samples[i]), std::runtime_error);
+    EXPECT_EQ(fs::file_size(dir / "journal.wjl"), size) << "partial record left";
+  }
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &restore.old), 0);
+  for (int i = 8; i < 12; ++i) w.append(samples[i]);
+  w.close();
+  EXPECT_EQ(w.failed(), 4u);
+  const auto c = read_journal(dir / "journal.wjl");
+  EXPECT_TRUE(c.tail_error.empty()) << c.tail_error;
+  ASSERT_EQ(c.samples.size(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) {
+    EXPECT_EQ(c.samples[i].p, samples[i < 4 ? i : i + 4].p) << i;
+  }
 }
 
 TEST(Journal, BadHeaderIsAnError) {
@@ -152,14 +216,16 @@ TEST(Journal, BadHeaderIsAnError) {
   EXPECT_THROW(read_journal(dir / "missing.wjl"), std::runtime_error);
 }
 
-TEST(Journal, MalformedRecordWithGoodChecksumStops) {
+TEST(Journal, MalformedRecordWithGoodChecksumIsSkipped) {
   const auto dir = fresh_dir("malformed");
   std::string data = journal_record("wandrec-journal 1 s-4 0") +
                      journal_record("S 10 1 2 3 1 0 0 0") + journal_record("S 20 1 2 x 1 0 0 0") +
                      journal_record("S 30 1 2 3 1 0 0 0");
   spit(dir / "j.wjl", data);
   const auto c = read_journal(dir / "j.wjl");
-  ASSERT_EQ(c.samples.size(), 1u);
+  ASSERT_EQ(c.samples.size(), 2u);
   EXPECT_EQ(c.samples[0].p, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(c.samples[1].ts_ns, 30);
+  EXPECT_EQ(c.skipped_records, 1u);
   EXPECT_NE(c.tail_error.find("malformed"), std::string::npos);
 }

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // A recorded take through process_session: the [emit] relative switch
 // decides the emitted frame, the take moves to processed with its
-// numbers, and a take that is not recorded is refused.
+// numbers, a take that lost samples ends incomplete, a take killed before
+// its journal is empty, and a take that is not recorded is refused.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -17,7 +18,7 @@ namespace {
 const Eigen::Vector3d kStart(100.0, 200.0, 300.0);  // world position of the first sample, mm
 
 // A recorded take: 3 s at 30 Hz along x at 20 mm/s from kStart.
-std::string record_take(SessionStore& store) {
+std::string record_take(SessionStore& store, std::size_t unwritten = 0) {
   const std::int64_t t0 = 5'000'000'000;
   const std::string id = store.create(t0);
   JournalWriter w(store.dir(id) / "journal.wjl", id, t0);
@@ -30,7 +31,7 @@ std::string record_take(SessionStore& store) {
   }
   w.append(JournalEnd{t0 + 3'100'000'000, "stop"});
   w.close();
-  store.recorded(id, {"stop", t0 + 3'100'000'000, n, 0});
+  store.recorded(id, {"stop", t0 + 3'100'000'000, n, 0, unwritten});
   return id;
 }
 
@@ -105,4 +106,55 @@ TEST(SessionProcessor, ATakeNotRecordedIsRefusedAndLeftAsItWas) {
   EXPECT_NE(r.error.find("cannot start processing a take that is recording"), std::string::npos)
       << r.error;
   EXPECT_EQ(store.read(id)->status, TakeStatus::Recording);
+}
+
+TEST(SessionProcessor, ATakeThatLostSamplesEndsIncompleteAndSaysHowMany) {
+  const fs::path spool = fresh_spool("lost");
+  SessionStore store(spool);
+  // 3 samples refused by a full disk, and one written sample corrupted.
+  const std::string id = record_take(store, 3);
+  const fs::path journal = store.dir(id) / "journal.wjl";
+  std::string data;
+  {
+    std::ifstream in(journal, std::ios::binary);
+    data.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::size_t pos = 0;
+  for (int i = 0; i < 40; ++i) pos = data.find('\n', pos) + 1;
+  data[pos + 3] = static_cast<char>(data[pos + 3] ^ 0x04);
+  std::ofstream(journal, std::ios::binary | std::ios::trunc) << data;
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Incomplete) << r.error;
+  EXPECT_EQ(r.samples, 90u);
+  EXPECT_EQ(r.samples_lost, 4u);
+  const TakeRecord rec = *store.read(id);
+  EXPECT_EQ(rec.status, TakeStatus::Incomplete);
+  EXPECT_EQ(rec.samples_lost, 4u);
+  EXPECT_EQ(rec.samples, 90u);
+  ASSERT_FALSE(rec.warnings.empty());
+  EXPECT_EQ(rec.warnings.front(),
+            "4 samples lost: 3 could not be written to the journal, 1 missing from the journal, "
+            "1 bad journal record skipped");
+  EXPECT_EQ(rec.files, std::vector<std::string>{"take.json"});  // still processed and emitted
+  // Its files are uploaded, and it stays incomplete.
+  EXPECT_EQ(store.acked(id, "take.json", "ab", true).status, TakeStatus::Incomplete);
+}
+
+TEST(SessionProcessor, ATakeKilledBeforeItsJournalIsEmptyNotFailed) {
+  const fs::path spool = fresh_spool("nojournal");
+  SessionStore store(spool);
+  const std::string id = store.create(0);  // killed here, before the journal
+  store.recovered(id);
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), nullptr, {});
+  EXPECT_EQ(r.status, TakeStatus::Empty) << r.error;
+  const TakeRecord rec = *store.read(id);
+  EXPECT_EQ(rec.status, TakeStatus::Empty);
+  EXPECT_TRUE(rec.error.empty()) << rec.error;
+  EXPECT_EQ(rec.samples, 0u);
+  // An empty journal file (killed while creating it) is the same.
+  const std::string id2 = store.create(0);
+  std::ofstream(store.dir(id2) / "journal.wjl").flush();
+  store.recovered(id2);
+  EXPECT_EQ(process_session(store, id2, config_with(true, spool), nullptr, {}).status,
+            TakeStatus::Empty);
 }

@@ -109,7 +109,7 @@ TEST(SessionStore, RecoveryAndInterruptedProcessingGoBackToRecorded) {
   EXPECT_TRUE(r.recovered);
   EXPECT_EQ(r.end_reason, "recovered");
   store.processing(a);
-  EXPECT_EQ(store.incomplete(a).status, TakeStatus::Recorded);
+  EXPECT_EQ(store.interrupted(a).status, TakeStatus::Recorded);
   EXPECT_EQ(store.processing(a).status, TakeStatus::Processing);
   EXPECT_EQ(store.failed(a, "journal: bad header").status, TakeStatus::Failed);
   EXPECT_EQ(store.read(a)->error, "journal: bad header");
@@ -124,7 +124,7 @@ TEST(SessionStore, IllegalMovesAreRefusedAndChangeNothing) {
   expect_refused([&] { store.processed(id, {}); }, {id, "finish processing", "recording"});
   expect_refused([&] { store.acked(id, "take.mrs", "aa", true); }, {id, "ack", "recording"});
   expect_refused([&] { store.upload_failed(id, "f", "w"); }, {id, "reject upload"});
-  expect_refused([&] { store.incomplete(id); }, {id, "interrupt", "recording"});
+  expect_refused([&] { store.interrupted(id); }, {id, "interrupt", "recording"});
   expect_refused([&] { store.failed(id, "x"); }, {id, "fail", "recording"});
   EXPECT_EQ(slurp(file), before);
 

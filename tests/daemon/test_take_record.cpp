@@ -27,6 +27,10 @@ const std::vector<Legal> kLegal = {
     {S::Processing, M::Interrupt, S::Recorded},
     {S::Recorded, M::StartProcessing, S::Processing},
     {S::Processing, M::Finish, S::Processed},
+    {S::Processing, M::FinishIncomplete, S::Incomplete},
+    {S::Incomplete, M::Ack, S::Incomplete},
+    {S::Incomplete, M::AckLast, S::Incomplete},
+    {S::Incomplete, M::RejectUpload, S::UploadFailed},
     {S::Processing, M::FindEmpty, S::Empty},
     {S::Processing, M::Fail, S::Failed},
     {S::Processing, M::Ack, S::Processing},
@@ -61,7 +65,7 @@ TEST(TakeLifeCycle, EveryOtherMoveIsRefused) {
       ++refused;
     }
   }
-  EXPECT_EQ(refused, 9 * 11 - 17);
+  EXPECT_EQ(refused, 10 * 12 - 21);
   // Nothing ever goes back to recording, and settled takes stay settled.
   for (const M m : kAllTakeMoves) {
     for (const S s : {S::Cancelled, S::Empty, S::Failed, S::Uploaded}) {
@@ -77,9 +81,9 @@ TEST(TakeLifeCycle, EveryOtherMoveIsRefused) {
 }
 
 TEST(TakeLifeCycle, StatusNamesRoundTripAndAreTheFileSpelling) {
-  const std::vector<std::string> names = {"recording",  "recorded",  "cancelled",
-                                          "processing", "processed", "empty",
-                                          "failed",     "uploaded",  "upload-failed"};
+  const std::vector<std::string> names = {"recording",     "recorded",  "cancelled", "processing",
+                                          "processed",     "empty",     "failed",    "uploaded",
+                                          "upload-failed", "incomplete"};
   ASSERT_EQ(std::size(kAllTakeStatuses), names.size());
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(to_string(kAllTakeStatuses[i]), names[i]);
@@ -98,10 +102,12 @@ TEST(TakeRecordJson, RoundTripKeepsEveryField) {
   r.end_reason = "long-press";
   r.recovered = true;
   r.samples_recorded = 75;
+  r.samples_unwritten = 3;
   r.marks = 2;
   r.recorded_utc = "2026-12-12T04:45:15.000Z";
   r.journal = JournalSummary{4096, 4100, "byte 4096: bad checksum", "none"};
   r.samples = 74;
+  r.samples_lost = 4;
   r.sections = std::vector<SectionRecord>{{0.5, 1.75, 5}};
   r.keyframes = 9;
   r.metrics = {{"kept_points", 70}};
@@ -120,6 +126,8 @@ TEST(TakeRecordJson, RoundTripKeepsEveryField) {
   EXPECT_EQ(b.timings.take_end_ns, 3'500'000'000);
   EXPECT_EQ(b.upload_rejected.at("take.gltf"), "invalid: bad");
   EXPECT_TRUE(b.recovered);
+  EXPECT_EQ(j["samples_unwritten"], 3);
+  EXPECT_EQ(b.samples_lost, 4u);
 }
 
 TEST(TakeRecordJson, ReadsAFileWrittenBeforeTheRecordWasTyped) {

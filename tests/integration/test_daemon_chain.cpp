@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: MIT
 // The daemon end to end, as processes on loopback: replayed frames and
-// button events -> wandrecd -> `wandrec receive`; crash recovery; bad input.
+// button events -> wandrecd -> `wandrec receive`; crash recovery; bad input;
+// a full disk mid-take.
 // Frames are rendered once per build tree by `wandrec render` from a known
 // crescent trajectory, so the recorded samples have a ground truth.
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
@@ -327,11 +329,15 @@ TEST_F(DaemonChain, CorruptJournalTailIsRecoveredUpToLastGoodRecord) {
   write_file(sdir / "journal.wjl",
              good + wandrec::daemon::journal_record("S 99 1 2 3 1 0 0 0").substr(0, 12));
   auto d = daemon(config, "daemon.log");
-  ASSERT_EQ(d->wait(90s), 0) << d->log_text();
+  ASSERT_EQ(d->wait(90s), 1) << "a take lost a sample: " << d->log_text();
   const auto s = sessions();
   ASSERT_EQ(s.size(), 1u);
-  EXPECT_EQ(s[0].value("status", ""), "processed") << s[0].dump(2);
+  EXPECT_EQ(s[0].value("status", ""), "incomplete") << s[0].dump(2);
   EXPECT_EQ(s[0].value("samples", 0), kGood);
+  EXPECT_EQ(s[0].value("samples_lost", 0), 1);
+  EXPECT_EQ(s[0]["warnings"].at(0),
+            "1 sample lost: 1 missing from the journal, 1 bad journal "
+            "record skipped");
   EXPECT_EQ(s[0]["journal"].value("records_bytes", 0u), good.size());
   EXPECT_NE(s[0]["journal"].value("tail_error", "").find("incomplete"), std::string::npos);
   const auto samples = wandrec::pipeline::read_samples_csv(sdir / "samples.csv");
@@ -501,4 +507,43 @@ TEST_F(DaemonChain, NotifiesSystemdReadyStatusWatchdogStopping) {
   });
   EXPECT_LT(ready - messages.begin(), rec - messages.begin()) << "READY before recording";
 }
+// A disk that fills during a take and empties again (the journal's file
+// size limit lowered for 400 ms): the samples refused are counted, the
+// journal stays intact, and the take ends "incomplete" naming how many.
+TEST_F(DaemonChain, FullDiskMidTakeEndsIncompleteWithTheCount) {
+  auto d = daemon(write_config({.pace = "realtime"}), "daemon.log");
+  fs::path journal;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const fs::path root = dir / "spool/sessions";
+        if (!fs::exists(root)) return false;
+        for (const auto& e : fs::directory_iterator(root)) journal = e.path() / "journal.wjl";
+        return !journal.empty() && fs::exists(journal) &&
+               wandrec::daemon::read_journal(journal).samples.size() >= 5;
+      },
+      60s))
+      << d->log_text();
+  rlimit old{};
+  ASSERT_EQ(::prlimit(d->pid(), RLIMIT_FSIZE, nullptr, &old), 0);
+  rlimit full = old;
+  full.rlim_cur = fs::file_size(journal) + 60;  // part of one more record fits
+  ASSERT_EQ(::prlimit(d->pid(), RLIMIT_FSIZE, &full, nullptr), 0);
+  std::this_thread::sleep_for(400ms);
+  ASSERT_EQ(::prlimit(d->pid(), RLIMIT_FSIZE, &old, nullptr), 0);
+  ASSERT_EQ(d->wait(90s), 1) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "incomplete") << s[0].dump(2);
+  const std::size_t unwritten = s[0].value("samples_unwritten", 0u);
+  EXPECT_GE(unwritten, 3u) << "400 ms at 30 frames/s";
+  EXPECT_EQ(s[0].value("samples_lost", 0u), unwritten);
+  EXPECT_EQ(s[0].value("samples", 0u), s[0].value("samples_recorded", 0u));
+  EXPECT_GE(s[0].value("samples", 0u), 10u) << "recording went on after the disk had room";
+  EXPECT_EQ(s[0]["journal"].value("tail_error", "x"), "") << "a partial record was left";
+  EXPECT_EQ(s[0]["warnings"].at(0), std::to_string(unwritten) +
+                                        " samples lost: " + std::to_string(unwritten) +
+                                        " could not be written to the journal");
+  EXPECT_NE(d->log_text().find(std::to_string(unwritten) + " samples lost"), std::string::npos);
+}
+
 }  // namespace
