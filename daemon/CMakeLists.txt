@@ -31,6 +31,7 @@ add_library(wandrec_daemon
   graph/tracker_sink.cpp
   led_state.cpp
   logging.cpp
+  outbox_view.cpp
   processing_worker.cpp
   recorder.cpp
   service_notify.cpp

@@ -5,8 +5,8 @@
 #include "daemon/graph/luma_converter.hpp"
 #include "daemon/graph/recorder_inbox.hpp"
 #include "daemon/graph/tracker_sink.hpp"
-#include "daemon/net/outbox.hpp"
 #include "daemon/net/uploader.hpp"
+#include "daemon/outbox_view.hpp"
 #include "daemon/processing_worker.hpp"
 #include "daemon/recorder.hpp"
 #include "daemon/session_store.hpp"
@@ -61,6 +61,10 @@ nlohmann::json ControlCommands::status() const {
                      {"failed", u.failed},
                      {"attempt", u.attempt},
                      {"last_error", u.last_error}};
+  }
+  if (d_.outbox) {
+    const OutboxHealth h = d_.outbox->health();
+    s["outbox"] = {{"errors", h.errors}, {"last_error", h.last_error}};
   }
   s["camera"] = camera_json();
   s["buttons"] = {{"source", d_.buttons}, {"ended", d_.inbox.events_ended()}};

@@ -14,12 +14,12 @@
 #include "daemon/take_machine.hpp"
 
 namespace wandrec::net {
-class Outbox;
 class Uploader;
 }  // namespace wandrec::net
 
 namespace wandrec::daemon {
 
+class OutboxView;
 class Recorder;
 class SessionStore;
 class ProcessingWorker;
@@ -33,7 +33,7 @@ struct DaemonParts {
   Recorder& recorder;
   SessionStore& store;
   ProcessingWorker& worker;
-  net::Outbox* outbox;      // null when uploads are disabled
+  OutboxView* outbox;       // null when uploads are disabled
   net::Uploader* uploader;  // null when uploads are disabled
   const WorkProgress& progress;
   const LumaConverter& converter;

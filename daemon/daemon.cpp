@@ -8,6 +8,7 @@
 #include <asio/signal_set.hpp>
 #include <asio/steady_timer.hpp>
 #include <atomic>
+#include <set>
 
 #include "daemon/control_commands.hpp"
 #include "daemon/control_server.hpp"
@@ -19,6 +20,7 @@
 #include "daemon/led_state.hpp"
 #include "daemon/net/outbox.hpp"
 #include "daemon/net/uploader.hpp"
+#include "daemon/outbox_view.hpp"
 #include "daemon/processing_worker.hpp"
 #include "daemon/recorder.hpp"
 #include "daemon/service_notify.hpp"
@@ -54,6 +56,7 @@ struct Daemon::Impl {
   std::unique_ptr<tracker::CubeTracker> cube_tracker;
   SessionStore store;
   std::unique_ptr<net::Outbox> outbox;
+  std::unique_ptr<OutboxView> outbox_view;  // the recorder thread's listings
   WorkProgress progress;
   std::unique_ptr<Recorder> recorder;
   // The stages, stopped in one order by graph.stop() (graph.hpp); after the
@@ -79,6 +82,10 @@ struct Daemon::Impl {
   int exit_code = 0;
   std::size_t failed = 0;
   std::atomic<std::size_t> upload_failures{0};
+  // Takes whose last ack could not be settled (the outbox could not be
+  // listed): the tick tries again.
+  std::set<std::string> unsettled;
+  std::size_t handler_errors = 0;
 
   Impl(DaemonConfig c, DaemonOptions o)
       : config(std::move(c)),
@@ -90,13 +97,14 @@ struct Daemon::Impl {
         store(config.spool_dir) {
     if (config.server.enabled) {
       outbox = std::make_unique<net::Outbox>(config.spool_dir / "outbox");
+      outbox_view = std::make_unique<OutboxView>(*outbox);
     }
     recorder = std::make_unique<Recorder>(io, store, config.buttons, config.journal_sync,
                                           [this](const std::string& id) { worker->enqueue(id); });
     build_graph();
     commands = std::make_unique<ControlCommands>(
-        DaemonParts{*recorder, store, *worker, outbox.get(), uploader, progress, *converter, *slot,
-                    *tracker, *inbox, camera->describe(), buttons->describe()});
+        DaemonParts{*recorder, store, *worker, outbox_view.get(), uploader, progress, *converter,
+                    *slot, *tracker, *inbox, camera->describe(), buttons->describe()});
     control = std::make_unique<ControlServer>(
         io, config.control_socket, config.control_group,
         [this](const nlohmann::json& req) { return commands->handle(req); });
@@ -182,9 +190,15 @@ struct Daemon::Impl {
   }
 
   // ---- recorder thread ----
-  // No file of the take other than `except` waits in the outbox.
-  bool outbox_done(const std::string& id, const std::string& except = "") const {
-    for (const auto& p : outbox->pending()) {
+  // No file of the take other than `except` waits in the outbox; nullopt
+  // when the outbox cannot be listed (the take is settled later).
+  std::optional<bool> outbox_done(const std::string& id, const std::string& except = "") {
+    const auto pending = outbox_view->pending();
+    if (!pending) {
+      unsettled.insert(id);
+      return std::nullopt;
+    }
+    for (const auto& p : *pending) {
       if (p.session_id == id && p.name != except) return false;
     }
     return true;
@@ -192,8 +206,8 @@ struct Daemon::Impl {
 
   void on_acked(const net::Job& job, const std::string& hash) {
     try {
-      const TakeRecord r =
-          store.acked(job.session_id, job.name, hash, outbox_done(job.session_id, job.name));
+      const TakeRecord r = store.acked(job.session_id, job.name, hash,
+                                       outbox_done(job.session_id, job.name).value_or(false));
       if (r.status == TakeStatus::Uploaded) {
         spdlog::info("session {}: uploaded ({} files)", job.session_id, r.uploaded.size());
       }
@@ -205,8 +219,11 @@ struct Daemon::Impl {
   // Every file was acked while the take was still being processed (its
   // record is written after its files are queued): note it uploaded now.
   void settle_upload(const std::string& id) {
-    if (!outbox || !outbox_done(id)) return;
+    if (!outbox || !outbox_done(id).value_or(false)) return;
+    unsettled.erase(id);
     try {
+      const auto r = store.read(id);
+      if (!r || r->status != TakeStatus::Processed) return;
       store.uploaded(id);
       spdlog::info("session {}: uploaded", id);
     } catch (const std::exception& e) {
@@ -233,9 +250,15 @@ struct Daemon::Impl {
       } else if (s.status == TakeStatus::Processed && outbox) {
         // Every job of it left the outbox (acked) but the daemon stopped
         // before noting it: it is uploaded.
+        const auto pending = outbox_view->pending();
+        const auto failed_jobs = outbox_view->failed();
+        if (!pending || !failed_jobs) {
+          unsettled.insert(s.id);
+          continue;
+        }
         bool left = false;
-        for (const auto& j : outbox->pending()) left = left || j.session_id == s.id;
-        for (const auto& j : outbox->failed()) left = left || j.session_id == s.id;
+        for (const auto& j : *pending) left = left || j.session_id == s.id;
+        for (const auto& j : *failed_jobs) left = left || j.session_id == s.id;
         if (!left) store.uploaded(s.id);
       } else if (s.status == TakeStatus::Recorded || s.status == TakeStatus::Processing) {
         spdlog::info("session {}: {} at shutdown; processing it now", s.id, to_string(s.status));
@@ -245,11 +268,15 @@ struct Daemon::Impl {
     }
   }
 
-  bool work_done() const {
+  bool work_done() {
     // Only a replayed camera ends; live sources never make `once` exit.
-    const bool outbox_empty = !outbox || outbox->pending_count() == 0;
-    if (!inbox->frames_ended() || recorder->take_open() || worker->busy() != 0 || !outbox_empty) {
+    if (!inbox->frames_ended() || recorder->take_open() || worker->busy() != 0 ||
+        !unsettled.empty()) {
       return false;
+    }
+    if (outbox) {
+      const auto pending = outbox_view->pending();
+      if (!pending || !pending->empty()) return false;
     }
     // Acks are recorded in session.json on this thread after the outbox let
     // go of the job: wait until every session shows its final status.
@@ -264,13 +291,20 @@ struct Daemon::Impl {
     tick.expires_after(std::chrono::milliseconds(200));
     tick.async_wait([this](const std::error_code& ec) {
       if (ec || shutting_down) return;
-      show_state();
-      if (options.once && work_done()) {
-        spdlog::info("input ended and every session is processed{}; exiting",
-                     uploader ? " and uploaded" : "");
-        if (failed > 0 || upload_failures > 0) exit_code = 1;
-        shutdown();
-        return;
+      try {
+        show_state();
+        const std::set<std::string> retry = unsettled;
+        for (const auto& id : retry) settle_upload(id);
+        if (options.once && work_done()) {
+          spdlog::info("input ended and every session is processed{}; exiting",
+                       uploader ? " and uploaded" : "");
+          if (failed > 0 || upload_failures > 0) exit_code = 1;
+          shutdown();
+          return;
+        }
+      } catch (const std::exception& e) {
+        ++handler_errors;
+        spdlog::error("status tick: {} (trying again)", e.what());
       }
       arm_tick();
     });
@@ -318,7 +352,17 @@ struct Daemon::Impl {
     notify->ready();
     notify->status(commands->status_line(commands->activity()));
     arm_tick();
-    io.run();
+    // A handler that throws is a bug, never the end of the daemon (an open
+    // take would be lost): log it and go on serving.
+    for (;;) {
+      try {
+        io.run();
+        break;
+      } catch (const std::exception& e) {
+        ++handler_errors;
+        spdlog::critical("internal error in an event handler: {} (continuing)", e.what());
+      }
+    }
     return exit_code;
   }
 };

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The daemon end to end, as processes on loopback: replayed frames and
 // button events -> wandrecd -> `wandrec receive`; crash recovery; bad input;
-// a full disk mid-take.
+// a full disk mid-take, an outbox that cannot be listed.
 // Frames are rendered once per build tree by `wandrec render` from a known
 // crescent trajectory, so the recorded samples have a ground truth.
 #include <gtest/gtest.h>
@@ -544,6 +544,38 @@ TEST_F(DaemonChain, FullDiskMidTakeEndsIncompleteWithTheCount) {
                                         " samples lost: " + std::to_string(unwritten) +
                                         " could not be written to the journal");
   EXPECT_NE(d->log_text().find(std::to_string(unwritten) + " samples lost"), std::string::npos);
+}
+
+// The outbox directory disappears (renamed away) while a take waits to be
+// uploaded: the daemon keeps running, counts the failed listings in
+// `status`, and uploads once the directory is back.
+TEST_F(DaemonChain, UnlistableOutboxIsCountedAndRetried) {
+  std::uint16_t port = free_port();
+  auto d = daemon(write_config({.port = port}), "daemon.log");
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = sessions();
+        return s.size() == 1 && s[0].value("status", "") == "processed";
+      },
+      60s))
+      << d->log_text();
+  fs::rename(dir / "spool/outbox", dir / "spool/outbox-away");
+  std::this_thread::sleep_for(1000ms);  // five status ticks
+  ASSERT_TRUE(d->running()) << d->log_text();
+  Child st(program_argv("tools/wandrec", {"status", "--socket", sock_path.string(), "--json"}),
+           dir / "status.log");
+  ASSERT_EQ(st.wait(30s), 0) << st.log_text();
+  const auto reply = nlohmann::json::parse(st.log_text());
+  EXPECT_GE(reply["outbox"].value("errors", 0), 3) << reply.dump(2);
+  EXPECT_NE(reply["outbox"].value("last_error", "").find("cannot list outbox"), std::string::npos)
+      << reply.dump(2);
+  fs::rename(dir / "spool/outbox-away", dir / "spool/outbox");
+  auto recv = receiver(port, "receiver.log");
+  ASSERT_EQ(d->wait(60s), 0) << d->log_text();
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].value("status", ""), "uploaded");
+  expect_received(s[0]);
 }
 
 }  // namespace
