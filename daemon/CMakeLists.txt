@@ -37,6 +37,7 @@ add_library(wandrec_daemon
   service_notify.cpp
   session_processor.cpp
   session_store.cpp
+  spool_lock.cpp
   sources.cpp
 )
 target_link_libraries(wandrec_daemon

@@ -3,17 +3,24 @@
 
 #include <sstream>
 
+#include "daemon/control_server.hpp"
 #include "daemon/sources.hpp"
+#include "daemon/spool_lock.hpp"
 #include "drivers/registry.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
+#include "tracker/cube_tracker.hpp"
 
 namespace wandrec::daemon {
 
+// In the order the daemon's start-up meets them (daemon.cpp).
 void check_inputs(const DaemonConfig& c) {
-  (void)tracker::load_cube_model(c.cube_file);
-  (void)tracker::load_camera_model(c.camera_file);
   (void)make_sources(c);
+  (void)tracker::CubeTracker(tracker::load_cube_model(c.cube_file),
+                             tracker::load_camera_model(c.camera_file), c.detector);
+  check_spool(c.spool_dir);
+  check_control_socket(c.control_socket, c.control_group);
+  (void)drivers::make_status_led(c.status_led);
 }
 
 std::string summary(const DaemonConfig& c) {

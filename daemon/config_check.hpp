@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// `wandrecd --check-config`: beyond the TOML itself, load every file the
-// config names (cube, camera intrinsics, replay frames.csv and events.csv)
-// exactly as the daemon would, without starting anything; and a short
-// human-readable summary of the effective settings.
+// `wandrecd --check-config`: beyond the TOML itself, every check the
+// daemon's start-up makes, without starting or creating anything: the
+// sources and every file the config names (cube, camera intrinsics, replay
+// frames.csv and events.csv) loaded exactly as the daemon does, the
+// tracker built, the spool a writable directory no other daemon holds,
+// the control socket path usable and its group present, the status LED
+// opened; and a short human-readable summary of the effective settings.
 #include <string>
 
 #include "daemon/config.hpp"

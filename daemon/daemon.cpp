@@ -27,6 +27,7 @@
 #include "daemon/session_processor.hpp"
 #include "daemon/session_store.hpp"
 #include "daemon/sources.hpp"
+#include "daemon/spool_lock.hpp"
 #include "daemon/work_progress.hpp"
 #include "drivers/registry.hpp"
 #include "tracker/camera_model.hpp"
@@ -54,6 +55,7 @@ struct Daemon::Impl {
   asio::io_context io;
   Sources sources;  // first: bad replay files fail before the spool is touched
   std::unique_ptr<tracker::CubeTracker> cube_tracker;
+  SpoolLock spool_lock;  // before the store: one daemon per spool
   SessionStore store;
   std::unique_ptr<net::Outbox> outbox;
   std::unique_ptr<OutboxView> outbox_view;  // the recorder thread's listings
@@ -94,6 +96,7 @@ struct Daemon::Impl {
         cube_tracker(std::make_unique<tracker::CubeTracker>(
             tracker::load_cube_model(config.cube_file),
             tracker::load_camera_model(config.camera_file), config.detector)),
+        spool_lock(config.spool_dir),
         store(config.spool_dir) {
     if (config.server.enabled) {
       outbox = std::make_unique<net::Outbox>(config.spool_dir / "outbox");

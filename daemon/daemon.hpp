@@ -2,7 +2,8 @@
 #pragma once
 // Daemon: wandrecd assembled. Construction opens, in this order, the frame
 // and button sources (bad replay files fail before the spool is touched),
-// the cube tracker, the session store, the outbox, the recorder, then the
+// the cube tracker, the spool lock (a second daemon on the same spool
+// fails here), the session store, the outbox, the recorder, then the
 // stage graph (daemon/graph/graph.hpp: uploader, processing worker,
 // recorder inbox, tracker, latest-frame slot, luma converter, buttons,
 // camera), the control socket, the systemd notifier and the status LED

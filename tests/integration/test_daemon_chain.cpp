@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The daemon end to end, as processes on loopback: replayed frames and
 // button events -> wandrecd -> `wandrec receive`; crash recovery; bad input;
-// a full disk mid-take, an outbox that cannot be listed.
+// a full disk mid-take, an outbox that cannot be listed, a second daemon on
+// the spool, start-up problems that --check-config must find.
 // Frames are rendered once per build tree by `wandrec render` from a known
 // crescent trajectory, so the recorded samples have a ground truth.
 #include <gtest/gtest.h>
@@ -198,6 +199,43 @@ class DaemonChain : public ::testing::Test {
     }
   }
 
+  // The spool holds one take, uploaded, and the receiver has its files.
+  void expect_one_uploaded() {
+    const auto s = sessions();
+    ASSERT_EQ(s.size(), 1u);
+    EXPECT_EQ(s[0].value("status", ""), "uploaded") << s[0].dump(2);
+    expect_received(s[0]);
+  }
+
+  // Waits until the spool holds one take, with `status`.
+  bool wait_for_one(const std::string& status) const {
+    return wait_until(
+        [&] {
+          const auto s = sessions();
+          return s.size() == 1 && s[0].value("status", "") == status;
+        },
+        60s);
+  }
+
+  // Each config text makes both --check-config and start exit 2 with a
+  // message matching its regex.
+  void expect_rejected(const std::vector<std::pair<std::string, std::string>>& cases,
+                       const std::string& log) {
+    int n = 0;
+    for (const auto& [text, expected] : cases) {
+      const fs::path cfg = dir / "wandrec.toml";
+      write_file(cfg, text);
+      for (bool check : {true, false}) {
+        std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", cfg.string()});
+        if (check) argv.push_back("--check-config");
+        Child c(argv, dir / (log + std::to_string(n++) + ".log"));
+        EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+        EXPECT_TRUE(std::regex_search(c.log_text(), std::regex(expected)))
+            << "expected /" << expected << "/ in: " << c.log_text();
+      }
+    }
+  }
+
   fs::path frames;
   fs::path dir;
   // Short, because a Unix socket path is limited to 107 bytes.
@@ -234,13 +272,7 @@ TEST_F(DaemonChain, ReceiverDownAtStartThenUp) {
   std::uint16_t port = free_port();
   auto d = daemon(write_config({.port = port}), "daemon.log");
   // Processed, but nowhere to go yet.
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const auto s = sessions();
-        return s.size() == 1 && s[0].value("status", "") == "processed";
-      },
-      60s))
-      << d->log_text();
+  ASSERT_TRUE(wait_for_one("processed")) << d->log_text();
   std::this_thread::sleep_for(500ms);  // several failed connection attempts
   EXPECT_TRUE(d->running());
   EXPECT_FALSE(fs::exists(dir / "received"));
@@ -265,10 +297,7 @@ TEST_F(DaemonChain, ReceiverGoneMidTransferResendsAndStoresOnce) {
   EXPECT_TRUE(d->running());
   auto second = receiver(port, "receiver2.log");
   ASSERT_EQ(d->wait(60s), 0) << d->log_text();
-  const auto s = sessions();
-  ASSERT_EQ(s.size(), 1u);
-  EXPECT_EQ(s[0].value("status", ""), "uploaded");
-  expect_received(s[0]);
+  expect_one_uploaded();
 }
 
 TEST_F(DaemonChain, SigkillMidRecordingIsRecoveredOnRestart) {
@@ -364,19 +393,7 @@ TEST_F(DaemonChain, MalformedConfigIsRejectedAndNothingIsTouched) {
        "wandrec\\.toml:[0-9]+:[0-9]+: pipeline\\.rd"},
       {base + "[daemon\n", "wandrec\\.toml:[0-9]+:[0-9]+: "},
   };
-  int n = 0;
-  for (const auto& [text, expected] : cases) {
-    const fs::path cfg = dir / "wandrec.toml";
-    write_file(cfg, text);
-    for (bool check : {true, false}) {
-      std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", cfg.string()});
-      if (check) argv.push_back("--check-config");
-      Child c(argv, dir / ("bad" + std::to_string(n++) + ".log"));
-      EXPECT_EQ(c.wait(30s), 2) << c.log_text();
-      EXPECT_TRUE(std::regex_search(c.log_text(), std::regex(expected)))
-          << "expected /" << expected << "/ in: " << c.log_text();
-    }
-  }
+  expect_rejected(cases, "bad");
   EXPECT_FALSE(fs::exists(dir / "spool"));
   EXPECT_FALSE(fs::exists(sock_path));
 }
@@ -444,13 +461,7 @@ TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
   EXPECT_EQ(rc4, 0) << out4;
   auto [rc5, out5] = cli("stop", "stop2.log");
   EXPECT_EQ(rc5, 1) << out5;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const auto s = sessions();
-        return s.size() == 1 && s[0].value("status", "") == "processed";
-      },
-      60s))
-      << d->log_text();
+  ASSERT_TRUE(wait_for_one("processed")) << d->log_text();
   auto [rc6, out6] = cli("sessions", "sessions.log");
   EXPECT_EQ(rc6, 0);
   const auto s = sessions();
@@ -507,6 +518,7 @@ TEST_F(DaemonChain, NotifiesSystemdReadyStatusWatchdogStopping) {
   });
   EXPECT_LT(ready - messages.begin(), rec - messages.begin()) << "READY before recording";
 }
+
 // A disk that fills during a take and empties again (the journal's file
 // size limit lowered for 400 ms): the samples refused are counted, the
 // journal stays intact, and the take ends "incomplete" naming how many.
@@ -552,13 +564,7 @@ TEST_F(DaemonChain, FullDiskMidTakeEndsIncompleteWithTheCount) {
 TEST_F(DaemonChain, UnlistableOutboxIsCountedAndRetried) {
   std::uint16_t port = free_port();
   auto d = daemon(write_config({.port = port}), "daemon.log");
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const auto s = sessions();
-        return s.size() == 1 && s[0].value("status", "") == "processed";
-      },
-      60s))
-      << d->log_text();
+  ASSERT_TRUE(wait_for_one("processed")) << d->log_text();
   fs::rename(dir / "spool/outbox", dir / "spool/outbox-away");
   std::this_thread::sleep_for(1000ms);  // five status ticks
   ASSERT_TRUE(d->running()) << d->log_text();
@@ -572,10 +578,66 @@ TEST_F(DaemonChain, UnlistableOutboxIsCountedAndRetried) {
   fs::rename(dir / "spool/outbox-away", dir / "spool/outbox");
   auto recv = receiver(port, "receiver.log");
   ASSERT_EQ(d->wait(60s), 0) << d->log_text();
-  const auto s = sessions();
-  ASSERT_EQ(s.size(), 1u);
-  EXPECT_EQ(s[0].value("status", ""), "uploaded");
-  expect_received(s[0]);
+  expect_one_uploaded();
 }
 
+TEST_F(DaemonChain, SecondDaemonOnTheSameSpoolIsRefused) {
+  auto first = daemon(write_config({.pace = "realtime", .events = "t,button,action\n"}),
+                      "daemon1.log", false);
+  ASSERT_TRUE(wait_until([&] { return fs::exists(sock_path); }, 30s)) << first->log_text();
+  const fs::path first_sock = sock_path;
+  sock_path = fs::path("/tmp") / ("wandrec-it2-" + std::to_string(::getpid()) + ".sock");
+  const auto second_config =
+      write_config({.pace = "realtime", .events = "t,button,action\n"}, "second.toml");
+  const std::string expected = "daemon.spool_dir " + (dir / "spool").string() +
+                               ": in use by another wandrecd (pid " + std::to_string(first->pid()) +
+                               ")";
+  for (bool check : {true, false}) {
+    std::vector<std::string> argv = program_argv("daemon/wandrecd", {"-c", second_config.string()});
+    if (check) argv.push_back("--check-config");
+    Child c(argv, dir / (check ? "check2.log" : "daemon2.log"));
+    EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+    EXPECT_NE(c.log_text().find(expected), std::string::npos) << c.log_text();
+  }
+  EXPECT_FALSE(fs::exists(sock_path));
+  first->signal(SIGTERM);
+  EXPECT_EQ(first->wait(30s), 0) << first->log_text();
+  // Released with its owner.
+  Child again(program_argv("daemon/wandrecd", {"-c", second_config.string(), "--check-config"}),
+              dir / "check3.log");
+  EXPECT_EQ(again.wait(30s), 0) << again.log_text();
+  EXPECT_FALSE(fs::exists(first_sock));
+}
+
+// Whatever makes start-up fail makes --check-config fail first, with the
+// same message (systemd runs it as ExecStartPre: no restart loop).
+TEST_F(DaemonChain, CheckConfigFindsWhatStartUpWouldFailOn) {
+  const std::string base = read_file(write_config({}));
+  write_file(dir / "a-file", "x");
+  const fs::path not_a_socket =
+      fs::path("/tmp") / ("wandrec-it-" + std::to_string(::getpid()) + ".file");
+  write_file(not_a_socket, "keep");
+  const std::string sock_line = "control_socket = \"" + sock_path.string() + "\"";
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {with("[daemon]\n", "[daemon]\ncontrol_group = \"no-such-group-wandrec\"\n"),
+       "daemon\\.control_group: no group named \"no-such-group-wandrec\""},
+      {with(sock_line, "control_socket = \"/tmp/" + std::string(110, 's') + "\""),
+       "daemon\\.control_socket /tmp/s+: path is 115 bytes, a Unix socket path must be under 108"},
+      {with(sock_line, "control_socket = \"" + not_a_socket.string() + "\""),
+       "daemon\\.control_socket .*\\.file: exists and is not a socket"},
+      {with("spool_dir = \"spool\"", "spool_dir = \"a-file\""),
+       "daemon\\.spool_dir .*a-file: not a directory"},
+      {with("spool_dir = \"spool\"", "spool_dir = \"a-file/spool\""),
+       "daemon\\.spool_dir .*a-file/spool: cannot be created: .*a-file is not a directory"},
+  };
+  expect_rejected(cases, "startup");
+  EXPECT_EQ(read_file(not_a_socket), "keep");
+  fs::remove(not_a_socket);
+}
 }  // namespace
