@@ -129,7 +129,7 @@ awaitable<std::string> Uploader::Impl::read_exact(std::size_t n, std::string_vie
   std::string buf(n, '\0');
   auto r =
       co_await (asio::async_read(socket, asio::buffer(buf), kTuple) || timer.async_wait(kTuple));
-  if (r.index() == 1) throw TransientError("no " + std::string(what) + " within the timeout");
+  if (r.index() == 1) throw TransientError("timed out waiting for " + std::string(what));
   auto [ec, got] = std::get<0>(r);
   if (ec)
     throw TransientError("connection lost while waiting for " + std::string(what) + ": " +
