@@ -33,7 +33,7 @@ std::chrono::milliseconds ms_key(TomlReader& r, std::string_view key, std::int64
 
 std::string choice(TomlReader& r, std::string_view key, const std::string& fallback,
                    const std::vector<std::string>& known, const std::vector<std::string>& built) {
-  const std::string v = r.get(key, fallback);
+  std::string v = r.get(key, fallback);
   if (std::find(known.begin(), known.end(), v) == known.end()) {
     r.fail(key, "unknown value \"" + v + "\" (known: " + join(known) + ")");
   }
@@ -44,7 +44,7 @@ std::string choice(TomlReader& r, std::string_view key, const std::string& fallb
 }
 
 std::string button_name(TomlReader& r, std::string_view key, const std::string& fallback) {
-  const std::string v = r.get(key, fallback);
+  std::string v = r.get(key, fallback);
   if (v.empty()) r.fail(key, "must not be empty");
   for (char c : v) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';

@@ -69,13 +69,13 @@ using StatusLedBackend = Backend<StatusLed>;
 // once. `make` may be empty (not built in).
 template <class Product, class Options>
 Backend<Product> typed_backend(
-    std::string name, std::string table,
+    const std::string& name, const std::string& table,
     std::function<Options(TomlReader&, const OptionContext&)> read_options,
     std::function<std::unique_ptr<Product>(const Options&, SourceContext&)> make,
     std::function<std::string(const Options&)> describe) {
   Backend<Product> b;
-  b.name = std::move(name);
-  b.table = std::move(table);
+  b.name = name;
+  b.table = table;
   b.read_options = [read = std::move(read_options)](TomlReader& r, const OptionContext& ctx) {
     return std::any(read(r, ctx));
   };
