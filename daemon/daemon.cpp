@@ -36,6 +36,9 @@
 namespace wandrec::daemon {
 
 namespace {
+// A take the outbox refused is processed again after this.
+constexpr std::chrono::seconds kReprocessDelay{5};
+
 net::UploaderConfig uploader_config(const ServerSettings& s) {
   net::UploaderConfig u;
   u.host = s.host;
@@ -162,6 +165,12 @@ struct Daemon::Impl {
           spdlog::info("processing {}: step {}/{} {}", sid, step, steps, what);
         });
     progress.set_processing("");
+    if (r.status == TakeStatus::Recorded) {
+      spdlog::warn("session {}: outbox: {}; processing it again in {} s", id, r.error,
+                   kReprocessDelay.count());
+      asio::post(io, [this, id] { reprocess_later(id); });
+      return;
+    }
     if (r.status == TakeStatus::Failed) {
       spdlog::error("session {}: processing failed: {}", id, r.error);
     } else if (r.status == TakeStatus::Incomplete) {
@@ -180,6 +189,14 @@ struct Daemon::Impl {
       if (status == TakeStatus::Failed || status == TakeStatus::Incomplete) ++failed;
       if (status == TakeStatus::Processed) settle_upload(id);
       if (uploader) uploader->notify();
+    });
+  }
+
+  // ---- recorder thread ----
+  void reprocess_later(const std::string& id) {
+    auto timer = std::make_shared<asio::steady_timer>(io, kReprocessDelay);
+    timer->async_wait([this, id, timer](const std::error_code& ec) {
+      if (!ec && !shutting_down) worker->enqueue(id);
     });
   }
 

@@ -16,6 +16,11 @@ namespace fs = std::filesystem;
 namespace {
 using Clock = std::chrono::steady_clock;
 
+// The outbox refused a file: the take is processed again later.
+struct OutboxRefused : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -92,6 +97,8 @@ class TakeProcessing {
         run_pipeline();
         queue_uploads();
       }
+    } catch (const OutboxRefused& e) {
+      again(e.what());
     } catch (const std::exception& e) {
       fail(e.what());
     }
@@ -180,13 +187,31 @@ class TakeProcessing {
   void queue_uploads() {
     step(4, "enqueueing upload");
     if (outbox_) {
-      for (const auto& f : files_) outbox_->enqueue(id_, f);
+      try {
+        for (const auto& f : files_) outbox_->enqueue(id_, f);
+      } catch (const std::invalid_argument&) {
+        throw;  // a name the protocol refuses: no retry helps
+      } catch (const std::exception& e) {
+        throw OutboxRefused(e.what());
+      }
     }
     done_.upload_disabled = outbox_ == nullptr;
     done_.total_s = seconds_since(t0_);
     store_.processed(id_, done_);
     out_.files = files_.size();
     out_.status = done_.samples_lost ? TakeStatus::Incomplete : TakeStatus::Processed;
+  }
+
+  // Back to recorded, to be processed again (the files it queued are
+  // replaced then).
+  void again(const std::string& why) {
+    out_.status = TakeStatus::Recorded;
+    out_.error = why;
+    try {
+      store_.interrupted(id_);
+    } catch (const std::exception&) {
+      fail(why);
+    }
   }
 
   void fail(const std::string& why) {

@@ -15,7 +15,9 @@
 // A step on files: process_session() may run on any thread; the
 // SessionStore serialises session.json writes. The take moves recorded ->
 // processing -> processed | incomplete | empty | failed (the message
-// kept); errors never throw out. A take whose journal lacks samples the
+// kept); errors never throw out. When the outbox cannot take a file (I/O:
+// full, out of descriptors, its directory gone) the take goes back to
+// recorded, to be processed again. A take whose journal lacks samples the
 // recorder took (refused by a full disk, a bad record skipped, a tail lost
 // to a power cut) is processed from what is left and ends "incomplete",
 // with a warning naming how many samples were lost.
@@ -35,7 +37,9 @@ using ProgressFn =
     std::function<void(const std::string& session, int step, int steps, const std::string& what)>;
 
 struct ProcessOutcome {
-  TakeStatus status = TakeStatus::Failed;  // Processed, Incomplete, Empty or Failed
+  // Processed, Incomplete, Empty or Failed; Recorded when the outbox
+  // refused a file (I/O error): the take is to be processed again.
+  TakeStatus status = TakeStatus::Failed;
   std::size_t samples = 0;
   std::size_t samples_lost = 0;  // > 0: Incomplete (or Empty)
   std::size_t keyframes = 0;

@@ -2,13 +2,15 @@
 // A recorded take through process_session: the [emit] relative switch
 // decides the emitted frame, the take moves to processed with its
 // numbers, a take that lost samples ends incomplete, a take killed before
-// its journal is empty, and a take that is not recorded is refused.
+// its journal is empty, a take the outbox refuses goes back to recorded,
+// and a take that is not recorded is refused.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <fstream>
 
 #include "daemon/journal.hpp"
+#include "daemon/net/outbox.hpp"
 #include "daemon/session_processor.hpp"
 
 using namespace wandrec::daemon;
@@ -157,4 +159,21 @@ TEST(SessionProcessor, ATakeKilledBeforeItsJournalIsEmptyNotFailed) {
   store.recovered(id2);
   EXPECT_EQ(process_session(store, id2, config_with(true, spool), nullptr, {}).status,
             TakeStatus::Empty);
+}
+
+TEST(SessionProcessor, ATakeTheOutboxRefusesGoesBackToRecordedForAnotherTry) {
+  const fs::path spool = fresh_spool("outbox");
+  SessionStore store(spool);
+  const std::string id = record_take(store);
+  wandrec::net::Outbox box(spool / "outbox");
+  fs::rename(spool / "outbox", spool / "outbox-away");  // gone while processing
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), &box, {});
+  EXPECT_EQ(r.status, TakeStatus::Recorded);
+  EXPECT_FALSE(r.error.empty());
+  EXPECT_EQ(store.read(id)->status, TakeStatus::Recorded);
+  fs::rename(spool / "outbox-away", spool / "outbox");
+  const ProcessOutcome again = process_session(store, id, config_with(true, spool), &box, {});
+  ASSERT_EQ(again.status, TakeStatus::Processed) << again.error;
+  EXPECT_EQ(box.pending_count(), 1u);
+  EXPECT_EQ(store.read(id)->status, TakeStatus::Processed);
 }
