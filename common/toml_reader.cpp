@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "common/toml_reader.hpp"
 
-#include <sstream>
 #include <utility>
 
 namespace wandrec {
@@ -23,25 +22,21 @@ toml::table parse_toml_text(std::string_view text, std::string source) {
   try {
     return toml::parse(text, std::move(source));  // toml++ keeps the name for its errors
   } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << (e.source().path ? *e.source().path : std::string()) << ":" << e.source().begin.line
-       << ":" << e.source().begin.column << ": " << e.description();
-    throw ConfigError(os.str());
+    throw InputError(e.source().path ? *e.source().path : std::string(), e.source().begin.line,
+                     e.source().begin.column, std::string(e.description()));
   }
 }
 
 toml::table parse_toml_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    throw ConfigError(path.string() + ": no such file");
+    throw InputError(path.string(), "no such file");
   }
   try {
     return toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path.string() << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
-       << e.description();
-    throw ConfigError(os.str());
+    throw InputError(path.string(), e.source().begin.line, e.source().begin.column,
+                     std::string(e.description()));
   }
 }
 
@@ -54,22 +49,20 @@ std::string TomlReader::full_key(std::string_view key) const {
   return prefix_ + "." + std::string(key);
 }
 
-std::string TomlReader::where(const toml::source_region& r) const {
-  std::ostringstream os;
-  os << source_;
-  if (r.begin.line > 0) os << ":" << r.begin.line << ":" << r.begin.column;
-  return os.str();
+void TomlReader::fail_at_region(const toml::source_region& r, std::string_view key,
+                                const std::string& message) const {
+  throw InputError(source_, r.begin.line, r.begin.column, full_key(key) + ": " + message);
 }
 
 void TomlReader::fail(std::string_view key, const std::string& message) const {
   const toml::node* n = key.empty() ? nullptr : table_->get(key);
   const auto& region = n ? n->source() : table_->source();
-  throw ConfigError(where(region) + ": " + full_key(key) + ": " + message);
+  fail_at_region(region, key, message);
 }
 
 void TomlReader::fail_at(const toml::node& node, std::string_view key,
                          const std::string& message) const {
-  throw ConfigError(where(node.source()) + ": " + full_key(key) + ": " + message);
+  fail_at_region(node.source(), key, message);
 }
 
 bool TomlReader::has(std::string_view key) const {
@@ -171,7 +164,7 @@ std::optional<std::vector<double>> TomlReader::numbers(std::string_view key, std
 void TomlReader::finish() const {
   for (auto&& [k, v] : *table_) {
     if (!used_.contains(k.str())) {
-      throw ConfigError(where(k.source()) + ": " + full_key(k.str()) + ": unknown key");
+      fail_at_region(k.source(), k.str(), "unknown key");
     }
   }
 }

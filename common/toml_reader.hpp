@@ -3,7 +3,7 @@
 // Strict reading of TOML configuration. Every module that takes settings
 // from a TOML table (pipeline parameters, cube model, camera intrinsics,
 // detector, drivers, daemon) reads them through a TomlReader, so that all of
-// them report the same way: a bad value or an unknown key is a ConfigError
+// them report the same way: a bad value or an unknown key is an InputError
 // whose message names the file, line, column and full key:
 //
 //   wandrec.toml:12:1: pipeline.rd: must be > 0 (got -3)
@@ -19,18 +19,14 @@
 #include <filesystem>
 #include <optional>
 #include <set>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 
+#include "common/input_error.hpp"
+
 namespace wandrec {
 
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// Parses a whole file; a syntax error becomes a ConfigError "file:line:col: ...".
+// Parses a whole file; a syntax error becomes an InputError "file:line:col: ...".
 toml::table parse_toml_file(const std::filesystem::path& path);
 // Parses text; `source` names it in messages.
 toml::table parse_toml_text(std::string_view text, std::string source);
@@ -76,7 +72,8 @@ class TomlReader {
 
  private:
   const toml::node* find(std::string_view key);
-  std::string where(const toml::source_region& r) const;
+  [[noreturn]] void fail_at_region(const toml::source_region& r, std::string_view key,
+                                   const std::string& message) const;
 
   const toml::table* table_;
   std::string source_;

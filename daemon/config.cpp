@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "drivers/registry.hpp"
+#include "pipeline/io/params_io.hpp"
 
 namespace wandrec::daemon {
 namespace {

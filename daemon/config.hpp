@@ -2,7 +2,7 @@
 #pragma once
 // The daemon's configuration (/etc/wandrec/wandrec.toml; every key is
 // documented in docs/config.md). load_config() reads the whole file through
-// TomlReader: an unknown key or a bad value is a ConfigError naming
+// TomlReader: an unknown key or a bad value is an InputError naming
 // file:line:column and the full key, and nothing is started. Relative paths
 // in the file are relative to the file's own directory. A plain value type.
 #include <chrono>

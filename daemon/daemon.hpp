@@ -32,7 +32,7 @@ struct DaemonOptions {
 class Daemon {
  public:
   // Loads the cube and camera files, opens the sources and the spool; throws
-  // (ConfigError, ReplayError, std::runtime_error) naming the bad input.
+  // (InputError, std::runtime_error) naming the bad input.
   Daemon(DaemonConfig config, DaemonOptions options);
   ~Daemon();
   Daemon(const Daemon&) = delete;

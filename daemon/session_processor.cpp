@@ -7,7 +7,8 @@
 #include "daemon/net/outbox.hpp"
 #include "daemon/take_samples.hpp"
 #include "emit/emit.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/report.hpp"
 #include "pipeline/process.hpp"
 
 namespace wandrec::daemon {

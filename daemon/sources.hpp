@@ -4,7 +4,7 @@
 // [buttons] source) through the back-end registry (drivers/registry.hpp).
 // Replay sources share one ReplayClock; at fast pace the tracker stage runs
 // lossless so poses and events keep file order. Throws the source's own
-// error (ReplayError with file:line:column, ...) when its input is bad. The
+// error (InputError with file:line:column, ...) when its input is bad. The
 // sources are created stopped.
 #include <memory>
 

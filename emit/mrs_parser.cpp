@@ -12,15 +12,6 @@
 
 namespace wandrec::emit {
 
-MrsParseError::MrsParseError(std::string source, std::size_t line, std::size_t column,
-                             std::string message)
-    : std::runtime_error(source + ":" + std::to_string(line) + ":" + std::to_string(column) + ": " +
-                         message),
-      source_(std::move(source)),
-      line_(line),
-      column_(column),
-      message_(std::move(message)) {}
-
 namespace {
 
 constexpr std::size_t kMaxKeyframes = 1000000;
@@ -47,7 +38,7 @@ class Parser {
 
  private:
   [[noreturn]] void fail(std::size_t line, std::size_t col, const std::string& msg) const {
-    throw MrsParseError(source_, line, col, msg);
+    throw InputError(source_, line, col, msg);
   }
   [[noreturn]] void fail(const Line& l, const Token& t, const std::string& msg) const {
     fail(l.number, t.col, msg);

@@ -11,28 +11,12 @@
 #include <string>
 #include <string_view>
 
+#include "common/input_error.hpp"
 #include "emit/emit.hpp"
 #include "pipeline/bezier.hpp"
 #include "pipeline/sample.hpp"
 
 namespace wandrec::emit {
-
-// A parse error at a 1-based line and column (byte column) of the source.
-// what() is "source:line:column: message".
-class MrsParseError : public std::runtime_error {
- public:
-  MrsParseError(std::string source, std::size_t line, std::size_t column, std::string message);
-  const std::string& source() const { return source_; }
-  std::size_t line() const { return line_; }
-  std::size_t column() const { return column_; }
-  const std::string& message() const { return message_; }
-
- private:
-  std::string source_;
-  std::size_t line_;
-  std::size_t column_;
-  std::string message_;
-};
 
 struct MrsScript {
   std::string source_name;  // as given to parse_mrs (for messages)
@@ -45,7 +29,8 @@ struct MrsScript {
   pipeline::Keyframes keyframes;  // index = row number in the table
 };
 
-// Parses a whole .mrs text. Throws MrsParseError (line, column) on any
+// Parses a whole .mrs text. Throws an InputError at the 1-based line and
+// byte column ("source:line:column: message") on any
 // syntax or semantic error (unknown statement, bad number, non-increasing
 // times, non-unit quaternion, wrong row count, ...).
 MrsScript parse_mrs(std::string_view text, std::string source_name);

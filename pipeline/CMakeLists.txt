@@ -1,10 +1,9 @@
 # SPDX-License-Identifier: MIT
-# wandrec_pipeline: the recording method of method.md as a library.
-# Depends on Eigen (and toml++/nlohmann-json for its file formats) only:
-# no hardware library may ever be linked here.
+# wandrec_pipeline: the recording method of method.md as a library, the
+# core: Eigen and wandrec_common_base only — no file formats, no file I/O,
+# and never a hardware library, so the method runs on any machine.
 add_library(wandrec_pipeline
   bezier.cpp
-  csv.cpp
   keyframes.cpp
   metrics.cpp
   orientation.cpp
@@ -15,4 +14,8 @@ add_library(wandrec_pipeline
   smoothing.cpp
   velocity.cpp
 )
-target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen wandrec_common nlohmann_json::nlohmann_json)
+target_link_libraries(wandrec_pipeline PUBLIC Eigen3::Eigen wandrec_common_base)
+
+# wandrec_pipeline_io: the pipeline's files (io/): sample and keyframe CSV,
+# parameters from TOML and as JSON, report.json and write_outputs.
+add_subdirectory(io)

@@ -2,15 +2,12 @@
 #pragma once
 // Every setting of the motion pipeline with its default (docs/pipeline.md
 // explains each). The same struct is filled from a TOML [pipeline] table
-// (daemon config, `wandrec process --config`) and from command-line flags,
-// and is written back in full into report.json ("parameters"), so a result
-// always names what made it. Plain value type.
-#include <nlohmann/json.hpp>
+// (daemon config, `wandrec process --config`; pipeline/io/params_io.hpp) and
+// from command-line flags, and is written back in full into report.json
+// ("parameters"), so a result always names what made it. Plain value type.
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include "common/toml_reader.hpp"
 
 namespace wandrec::pipeline {
 
@@ -56,14 +53,11 @@ inline constexpr int kMaxDegree = 40;
 // "START:END:DEGREE", e.g. "0.0:2.9:15". Throws std::invalid_argument.
 Section parse_section(std::string_view text);
 
+// What is wrong with a section ("end must be greater than start", ...), or
+// "" when nothing is.
+std::string section_problem(const Section& s);
+
 // Throws std::invalid_argument naming the offending key (same names as TOML).
 void validate(const Params& p);
-
-// Reads the keys of a [pipeline] table; unknown keys and bad values are
-// ConfigErrors with file:line:col and key. Calls table.finish().
-Params params_from_toml(wandrec::TomlReader& table);
-
-// Every parameter, defaults included, under the TOML key names.
-nlohmann::json params_to_json(const Params& p);
 
 }  // namespace wandrec::pipeline

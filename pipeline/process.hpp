@@ -13,8 +13,6 @@
 //    unless Params::world, in which case they are world coordinates and
 //    `relative` is false. Orientations are never made relative.
 // A Result owns all its data; process() is a pure function (thread-safe).
-#include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -52,11 +50,5 @@ struct Result {
 // Throws std::invalid_argument for bad parameters or input (fewer than 2
 // samples, non-increasing time, unusable sections).
 Result process(const Samples& input, const Params& params);
-
-// Writes optimized.csv, keyframes.csv, reproduced.csv and report.json into
-// `dir` (created if needed), each atomically.
-void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir);
-
-nlohmann::json report_json(const Result& r, const Params& params);
 
 }  // namespace wandrec::pipeline

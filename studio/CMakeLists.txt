@@ -4,7 +4,7 @@
 # libraries, copied into <build>/share/wandrec/studio and installed into
 # <prefix>/share/wandrec/studio).
 add_library(wandrec_studio takes.cpp api_json.cpp push.cpp server.cpp plot_svg.cpp)
-target_link_libraries(wandrec_studio PUBLIC wandrec_pipeline wandrec_emit wandrec_net
+target_link_libraries(wandrec_studio PUBLIC wandrec_pipeline_io wandrec_emit wandrec_net
                                      nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)
 # GCC 12 at -O2 reports a false -Wmismatched-new-delete inside Asio's
 # coroutine frames, which the uploader's header brings in.

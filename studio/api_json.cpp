@@ -7,6 +7,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "pipeline/io/params_io.hpp"
 #include "pipeline/orientation.hpp"
 
 namespace wandrec::studio {

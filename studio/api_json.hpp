@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "pipeline/io/params_io.hpp"
 #include "pipeline/params.hpp"
 #include "pipeline/process.hpp"
 

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 
 namespace wandrec::studio {
 namespace fs = std::filesystem;

@@ -11,8 +11,11 @@
 #include <random>
 #include <sstream>
 
+#include "common/input_error.hpp"
 #include "emit/emit.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/params_io.hpp"
+#include "pipeline/io/report.hpp"
 #include "pipeline/process.hpp"
 #include "studio/api_json.hpp"
 #include "studio/push.hpp"
@@ -292,7 +295,7 @@ struct Server::Impl {
     } catch (const NoSuchTake& e) {
       status = 404;
       body = json{{"error", e.what()}}.dump();
-    } catch (const pipeline::CsvError& e) {
+    } catch (const InputError& e) {
       status = 422;
       body = json{{"error", e.what()}}.dump();
     } catch (const std::exception& e) {

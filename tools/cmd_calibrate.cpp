@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/atomic_file.hpp"
+#include "drivers/replay/frame_list.hpp"
 #include "tools/command.hpp"
 #include "tracker/calibration.hpp"
 #include "tracker/frame_set.hpp"
@@ -30,7 +31,7 @@ void run(const CalibrateCmd& o) {
   std::vector<std::filesystem::path> files;
   const std::filesystem::path dir(o.frames);
   if (std::filesystem::exists(dir / "frames.csv")) {
-    for (const auto& f : tracker::read_frame_set(dir)) files.push_back(f.file);
+    for (const auto& f : drivers::read_frame_list(dir)) files.push_back(f.file);
   } else {
     for (const auto& e : std::filesystem::directory_iterator(dir)) {
       const std::string ext = e.path().extension().string();

@@ -63,7 +63,7 @@ std::optional<std::string> validate_mrs(const std::string& name, std::string_vie
   if (!name.ends_with(".mrs")) return std::nullopt;
   try {
     emit::parse_mrs(content, name);
-  } catch (const emit::MrsParseError& e) {
+  } catch (const InputError& e) {
     return std::string(e.what());
   }
   return std::nullopt;

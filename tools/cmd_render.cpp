@@ -10,7 +10,8 @@
 #include <sstream>
 #include <string>
 
-#include "pipeline/csv.hpp"
+#include "drivers/replay/frame_list.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tools/command.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
@@ -38,7 +39,7 @@ void run(const RenderCmd& o) {
     renderer = std::make_unique<tracker::Renderer>(tracker::load_cube_model(o.cube), camera);
   }
   std::filesystem::create_directories(o.out);
-  std::vector<tracker::FrameEntry> frames;
+  std::vector<drivers::FrameEntry> frames;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const pipeline::Sample& s = poses[i];
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -59,7 +60,7 @@ void run(const RenderCmd& o) {
     tracker::write_png(std::filesystem::path(o.out) / name.str(), im);
     frames.push_back({s.t, name.str()});
   }
-  tracker::write_frame_set(o.out, frames);
+  drivers::write_frame_list(o.out, frames);
   std::cout << "render: " << frames.size() << " frames " << camera.width << "x" << camera.height
             << " -> " << o.out << "/frames.csv\n";
 }
@@ -68,10 +69,11 @@ const bool registered = register_command("render", [](CLI::App& app) {
   auto* sub = app.add_subcommand(
       "render", "Render the marker cube (or a calibration grid) along a trajectory to PNG frames");
   auto o = std::make_shared<RenderCmd>();
-  sub->add_option("--trajectory", o->trajectory,
-                  "Pose CSV (pipeline/csv.hpp): t,x,y,z + qw,qx,qy,qz or rx,ry,rz (Euler, rad); s, "
-                  "mm; pose of the cube in "
-                  "the camera frame, or in the world frame when the camera has world_from_camera")
+  sub->add_option(
+         "--trajectory", o->trajectory,
+         "Pose CSV (pipeline/io/csv.hpp): t,x,y,z + qw,qx,qy,qz or rx,ry,rz (Euler, rad); s, "
+         "mm; pose of the cube in "
+         "the camera frame, or in the world frame when the camera has world_from_camera")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("--cube", o->cube, "Cube model TOML (e.g. config/cube-50mm.toml)");

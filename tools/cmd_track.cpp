@@ -10,7 +10,8 @@
 #include <string>
 
 #include "common/toml_reader.hpp"
-#include "pipeline/csv.hpp"
+#include "drivers/replay/frame_list.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tools/command.hpp"
 #include "tracker/cube_tracker.hpp"
 #include "tracker/frame_set.hpp"
@@ -35,7 +36,7 @@ void run(const TrackCmd& o) {
   }
   if (o.decimate) settings.decimate = *o.decimate;
   if (o.threads) settings.threads = *o.threads;
-  const std::vector<tracker::FrameEntry> frames = tracker::read_frame_set(o.frames);
+  const std::vector<drivers::FrameEntry> frames = drivers::read_frame_list(o.frames);
   tracker::CubeTracker tr(cube, camera, settings);
   pipeline::Samples out;
   std::vector<double> errors;

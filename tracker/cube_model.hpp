@@ -57,7 +57,7 @@ CubeModel default_cube_model(double edge_mm = 50.0, double tag_size_mm = 40.0,
 void finalize_cube_model(CubeModel& m);
 
 // Reads the keys above from `r` (and calls r.finish()); errors are
-// ConfigError "file:line:col: key: message".
+// InputError "file:line:col: key: message".
 CubeModel cube_model_from_toml(wandrec::TomlReader& r);
 CubeModel load_cube_model(const std::filesystem::path& path);
 

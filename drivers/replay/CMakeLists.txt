@@ -3,7 +3,7 @@
 # (frames.csv + images, events.csv). The only hardware-free back end; used by
 # the demo, CI and every integration test.
 add_library(wandrec_replay
-  csv_fields.cpp
+  frame_list.cpp
   replay_backend.cpp
   replay_clock.cpp
   replay_event_source.cpp

@@ -1,44 +1,42 @@
 // SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_event_source.hpp"
 
-#include "drivers/replay/csv_fields.hpp"
+#include "common/csv_reader.hpp"
+#include "common/number_format.hpp"
 
 namespace wandrec::drivers {
 
 std::vector<ReplayEvent> read_events_csv(const std::filesystem::path& path) {
-  const auto rows = read_csv_rows(path);
-  csv_expect_header(path, rows, {"t", "button", "action"});
+  const CsvTable csv = CsvTable::read(path);
+  csv.expect_header({"t", "button", "action"});
   std::vector<ReplayEvent> events;
-  double last = 0.0;
-  for (std::size_t r = 1; r < rows.size(); ++r) {
-    const CsvRow& row = rows[r];
+  events.reserve(csv.rows().size());
+  for (const CsvRow& row : csv.rows()) {
     ReplayEvent e;
-    e.t = csv_double(path, row, row.fields[0], "t");
-    if (e.t < 0.0) csv_fail(path, row.line, row.fields[0].column, "t: must be >= 0");
-    if (e.t < last) {
-      csv_fail(path, row.line, row.fields[0].column,
-               "t: must not decrease (previous row has t = " + std::to_string(last) + ")");
+    e.t = csv.number(row, 0);
+    if (e.t < 0.0) csv.fail(row, 0, "must be >= 0");
+    if (!events.empty() && e.t < events.back().t) {
+      csv.fail(row, 0,
+               "must not decrease (previous row has t = " + format_double(events.back().t) + ")");
     }
-    last = e.t;
-    const CsvField& b = row.fields[1];
-    if (b.text.empty()) csv_fail(path, row.line, b.column, "button: empty");
-    for (std::size_t i = 0; i < b.text.size(); ++i) {
-      const char c = b.text[i];
+    const std::string& b = csv.text(row, 1);
+    if (b.empty()) csv.fail(row, 1, "empty");
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const char c = b[i];
       const bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
       if (!ok) {
-        csv_fail(path, row.line, b.column + i,
-                 "button: \"" + b.text + "\" may only hold a-z, 0-9, '_' and '-'");
+        csv.fail_at(row.line, row.fields[1].column + i,
+                    "column 'button': '" + csv_echo(b) + "' may only hold a-z, 0-9, '_' and '-'");
       }
     }
-    e.button = b.text;
-    const CsvField& a = row.fields[2];
-    if (a.text == "press") {
+    e.button = b;
+    const std::string& a = csv.text(row, 2);
+    if (a == "press") {
       e.action = ButtonAction::Press;
-    } else if (a.text == "release") {
+    } else if (a == "release") {
       e.action = ButtonAction::Release;
     } else {
-      csv_fail(path, row.line, a.column,
-               "action: expected \"press\" or \"release\", got \"" + a.text + "\"");
+      csv.fail(row, 2, "expected 'press' or 'release', got '" + csv_echo(a) + "'");
     }
     events.push_back(std::move(e));
   }

@@ -5,8 +5,9 @@
 // (non-decreasing, same time base as the frames of the same recording),
 // button a name of [a-z0-9_-], action "press" or "release".
 //
-// Bad input: the constructor reads and checks the whole file and throws
-// ReplayError "events.csv:line:column: ..." on the first bad field.
+// Bad input: the constructor reads and checks the whole file (the rules of
+// common/csv_reader.hpp) and throws InputError "events.csv:line:column: ..."
+// on the first bad field.
 //
 // Threads: start() launches the event thread, which calls the sink; stop()
 // joins it. After the last event the sink gets end_of_stream().

@@ -4,36 +4,13 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "drivers/replay/csv_fields.hpp"
+#include "drivers/replay/frame_list.hpp"
 
 namespace wandrec::drivers {
 
 ReplayFrameSource::ReplayFrameSource(ReplayFrameOptions options, std::shared_ptr<ReplayClock> clock)
     : options_(std::move(options)), clock_(std::move(clock)) {
-  const auto csv = options_.dir / "frames.csv";
-  const auto rows = read_csv_rows(csv);
-  csv_expect_header(csv, rows, {"t", "file"});
-  double last = -1.0;
-  for (std::size_t r = 1; r < rows.size(); ++r) {
-    const CsvRow& row = rows[r];
-    const double t = csv_double(csv, row, row.fields[0], "t");
-    if (t < 0.0) csv_fail(csv, row.line, row.fields[0].column, "t: must be >= 0");
-    if (t <= last) {
-      csv_fail(
-          csv, row.line, row.fields[0].column,
-          "t: must be strictly increasing (previous row has t = " + std::to_string(last) + ")");
-    }
-    last = t;
-    const CsvField& f = row.fields[1];
-    if (f.text.empty()) csv_fail(csv, row.line, f.column, "file: empty");
-    const std::filesystem::path file = options_.dir / f.text;
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec)) {
-      csv_fail(csv, row.line, f.column, "file: " + file.string() + " does not exist");
-    }
-    entries_.push_back(Entry{t, file});
-  }
-  if (entries_.empty()) throw ReplayError(csv.string() + ": no frames");
+  entries_ = read_frame_list(options_.dir);
   clock_->attach_frames();
 }
 
@@ -72,7 +49,7 @@ std::string ReplayFrameSource::last_error() const {
 
 void ReplayFrameSource::run(FrameSink& sink) {
   std::uint64_t sequence = 0;
-  for (const Entry& e : entries_) {
+  for (const FrameEntry& e : entries_) {
     if (stop_) break;
     const std::int64_t ts = clock_->to_ns(e.t);
     if (clock_->pace() == ReplayPace::Realtime) {

@@ -1,13 +1,12 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // ReplayFrameSource: plays a frame directory as a camera. The directory
-// holds frames.csv (header "t,file"; t in seconds, strictly increasing; file
-// relative to the directory) and the images (PNG, or anything OpenCV
+// holds frames.csv (frame_list.hpp) and the images (PNG, or anything OpenCV
 // imgcodecs reads), as written by `wandrec render`. Frames are pushed as
 // Gray8 with timestamp clock.origin + t on CLOCK_MONOTONIC.
 //
 // Bad input: the constructor reads and checks frames.csv (every row, every
-// image file exists) and throws ReplayError "frames.csv:line:column: ...".
+// image file exists) and throws InputError "frames.csv:line:column: ...".
 // An image that fails to decode at play time is skipped and counted in
 // stats().errors; last_error() tells which.
 //
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "drivers/frame.hpp"
+#include "drivers/replay/frame_list.hpp"
 #include "drivers/replay/replay_clock.hpp"
 
 namespace wandrec::drivers {
@@ -48,15 +48,11 @@ class ReplayFrameSource final : public FrameSource {
   std::string last_error() const;
 
  private:
-  struct Entry {
-    double t = 0.0;
-    std::filesystem::path file;
-  };
   void run(FrameSink& sink);
 
   ReplayFrameOptions options_;
   std::shared_ptr<ReplayClock> clock_;
-  std::vector<Entry> entries_;
+  std::vector<FrameEntry> entries_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> frames_{0};

@@ -49,7 +49,7 @@ struct SerialOptions {
 };
 
 // Reads the keys of a [serial] table into SerialOptions; unknown keys and
-// bad values are ConfigErrors with file:line:col. Calls r.finish().
+// bad values are InputErrors with file:line:col. Calls r.finish().
 SerialOptions serial_options_from_toml(TomlReader& r);
 
 struct WandLinkStats {

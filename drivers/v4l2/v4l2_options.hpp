@@ -38,7 +38,7 @@ struct V4l2Options {
   int buffer_count() const;
 };
 
-// Reads a [camera.v4l2] table; unknown keys and bad values are ConfigErrors
+// Reads a [camera.v4l2] table; unknown keys and bad values are InputErrors
 // with file:line:col. Calls r.finish().
 V4l2Options v4l2_options_from_toml(TomlReader& r);
 

@@ -118,7 +118,7 @@ TEST(DaemonConfig, MissingTablesAndSyntax) {
   const std::string no_tracker = std::string(kMinimal).erase(
       kMinimal.find("[tracker]"), kMinimal.find("[buttons]") - kMinimal.find("[tracker]"));
   EXPECT_NE(error_of(no_tracker).find("missing table [tracker]"), std::string::npos);
-  EXPECT_THROW(load_config("/nonexistent/wandrec.toml"), wandrec::ConfigError);
+  EXPECT_THROW(load_config("/nonexistent/wandrec.toml"), wandrec::InputError);
 }
 
 TEST(DaemonConfig, TablesOfOtherSourcesAreCheckedAndLedIsRead) {

@@ -10,7 +10,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "drivers/replay/csv_fields.hpp"
+#include "common/input_error.hpp"
+#include "drivers/replay/frame_list.hpp"
 #include "drivers/replay/replay_event_source.hpp"
 #include "drivers/replay/replay_frame_source.hpp"
 
@@ -49,7 +50,7 @@ fs::path make_frames(const std::string& name, int n) {
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
-  } catch (const ReplayError& e) {
+  } catch (const wandrec::InputError& e) {
     return e.what();
   }
   return "(no error)";
@@ -119,26 +120,55 @@ TEST(ReplayFrames, BadFramesCsvNamesLineAndColumn) {
   const auto csv = (dir / "frames.csv").string();
   spit(dir / "frames.csv", "t,file\n0.0,f0.png\n0.1x,f1.png\n");
   EXPECT_EQ(error_of([&] { ReplayFrameSource({dir}, clock); }),
-            csv + ":3:1: t: expected a number, got \"0.1x\"");
+            csv + ":3:1: column 't': expected a finite number, got '0.1x'");
   spit(dir / "frames.csv", "t,file\n0.0,f0.png\n0.0,f1.png\n");
   EXPECT_NE(error_of([&] {
               ReplayFrameSource({dir}, clock);
-            }).find(csv + ":3:1: t: must be strictly increasing"),
+            }).find(csv + ":3:1: column 't': must increase strictly"),
             std::string::npos);
   spit(dir / "frames.csv", "t,file\n0.0,f0.png\n0.1,nope.png\n");
-  EXPECT_NE(error_of([&] { ReplayFrameSource({dir}, clock); }).find(csv + ":3:5: file: "),
+  EXPECT_NE(error_of([&] { ReplayFrameSource({dir}, clock); }).find(csv + ":3:5: column 'file': "),
             std::string::npos);
   spit(dir / "frames.csv", "time,file\n0.0,f0.png\n");
   EXPECT_EQ(error_of([&] { ReplayFrameSource({dir}, clock); }),
-            csv + ":1:1: expected header \"t,file\"");
+            csv + ":1:1: expected the header 't,file'");
   spit(dir / "frames.csv", "t,file\n0.0,f0.png,extra\n");
   EXPECT_EQ(error_of([&] { ReplayFrameSource({dir}, clock); }),
-            csv + ":2:12: expected 2 fields (t,file), got 3");
+            csv + ":2:12: expected 2 fields as in the header, got 3");
   spit(dir / "frames.csv", "t,file\n");
   EXPECT_NE(error_of([&] { ReplayFrameSource({dir}, clock); }).find("no frames"),
             std::string::npos);
   EXPECT_NE(error_of([&] { ReplayFrameSource({dir / "absent"}, clock); }).find("cannot open"),
             std::string::npos);
+}
+
+// frames.csv as `wandrec render` writes it and as replay, track and
+// calibrate read it: one reader, one rule set.
+TEST(FrameList, WrittenListReadsBackAndTheRulesHold) {
+  const auto dir = make_frames("list", 3);
+  write_frame_list(dir, {{0.0, "f0.png"}, {0.1, "f1.png"}, {0.25, "f2.png"}});
+  const auto list = read_frame_list(dir);
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[1].t, 0.1);
+  EXPECT_EQ(list[2].t, 0.25);
+  EXPECT_EQ(list[2].file, dir / "f2.png");
+
+  const auto csv = (dir / "frames.csv").string();
+  auto error = [&](const std::string& text) {
+    spit(dir / "frames.csv", text);
+    return error_of([&] { read_frame_list(dir); });
+  };
+  EXPECT_EQ(error("t,file\n-0.1,f0.png\n"), csv + ":2:1: column 't': must be >= 0");
+  EXPECT_EQ(error("t,file\n0,\n"), csv + ":2:3: column 'file': empty");
+  EXPECT_EQ(error("t,file\n0.2,f0.png\n0.1,f1.png\n"),
+            csv + ":3:1: column 't': must increase strictly (previous row has t = 0.2)");
+  EXPECT_EQ(error("file,t\n"), csv + ":1:1: expected the header 't,file'");
+  EXPECT_EQ(error(""), csv + ":1:1: empty file: expected a header line");
+  EXPECT_EQ(error("t,file\n0,f9.png\n"),
+            csv + ":2:3: column 'file': " + (dir / "f9.png").string() + " does not exist");
+  // CRLF line ends and blanks around fields are not part of the name.
+  EXPECT_EQ(error("# rendered\r\nt,file\r\n0, f0.png \r\n0.5,f1.png\r\n"), "(no error)");
+  EXPECT_EQ(read_frame_list(dir)[0].file, dir / "f0.png");
 }
 
 TEST(ReplayFrames, UndecodableImageIsSkippedAndCounted) {
@@ -175,20 +205,21 @@ TEST(ReplayEvents, MalformedRowsNameLineAndColumn) {
   const std::string p = f.string();
   spit(f, "t,button,action\n1.0,record,push\n");
   EXPECT_EQ(error_of([&] { read_events_csv(f); }),
-            p + ":2:12: action: expected \"press\" or \"release\", got \"push\"");
+            p + ":2:12: column 'action': expected 'press' or 'release', got 'push'");
   spit(f, "t,button,action\n1.0,Record,press\n");
   EXPECT_EQ(error_of([&] { read_events_csv(f); }),
-            p + ":2:5: button: \"Record\" may only hold a-z, 0-9, '_' and '-'");
+            p + ":2:5: column 'button': 'Record' may only hold a-z, 0-9, '_' and '-'");
   spit(f, "t,button,action\n1.0,record,press\n0.5,record,release\n");
-  EXPECT_NE(error_of([&] { read_events_csv(f); }).find(p + ":3:1: t: must not decrease"),
+  EXPECT_NE(error_of([&] { read_events_csv(f); }).find(p + ":3:1: column 't': must not decrease"),
             std::string::npos);
   spit(f, "t,button,action\n1.0,record\n");
   EXPECT_EQ(error_of([&] { read_events_csv(f); }),
-            p + ":2:11: expected 3 fields (t,button,action), got 2");
+            p + ":2:11: expected 3 fields as in the header, got 2");
   spit(f, "t,button,action\nnan,record,press\n");
-  EXPECT_EQ(error_of([&] { read_events_csv(f); }), p + ":2:1: t: expected a number, got \"nan\"");
+  EXPECT_EQ(error_of([&] { read_events_csv(f); }),
+            p + ":2:1: column 't': expected a finite number, got 'nan'");
   spit(f, "t,button,action\n-1,record,press\n");
-  EXPECT_EQ(error_of([&] { read_events_csv(f); }), p + ":2:1: t: must be >= 0");
+  EXPECT_EQ(error_of([&] { read_events_csv(f); }), p + ":2:1: column 't': must be >= 0");
 }
 
 TEST(ReplayMerge, FastPaceDeliversInTimeOrder) {

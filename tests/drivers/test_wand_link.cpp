@@ -179,7 +179,7 @@ TEST(SerialOptions, FromTomlReadsKeysAndRejectsBadOnes) {
   auto typo = wandrec::parse_toml_text("[serial]\nbuad = 9600\n", "c.toml");
   wandrec::TomlReader troot(typo, "c.toml");
   auto tr = troot.table("serial");
-  EXPECT_THROW(serial_options_from_toml(*tr), wandrec::ConfigError);
+  EXPECT_THROW(serial_options_from_toml(*tr), wandrec::InputError);
 }
 
 TEST(SerialOptions, ValidateNamesTheField) {

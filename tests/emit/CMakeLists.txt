@@ -36,6 +36,6 @@ target_compile_definitions(test_emit_gltf PRIVATE
 # `wandrec process --emit` through the built CLI.
 if(TARGET wandrec)
   wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
-                   LIBS wandrec_emit wandrec_pipeline nlohmann_json::nlohmann_json LABELS unit)
+                   LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
   add_dependencies(test_emit_cli wandrec)
 endif()

@@ -12,7 +12,7 @@
 #include "emit/mrscript.hpp"
 #include "helpers.hpp"
 #include "pipeline/bezier.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "pipeline/process.hpp"
 
 namespace wandrec::emit::testing {

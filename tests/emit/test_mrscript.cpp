@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The .mrs language: render_mrs round-trips exactly through the reference
 // parser, the evaluator reproduces pipeline::evaluate and the call mapping,
-// and every kind of bad input is a MrsParseError at the right line:column.
+// and every kind of bad input is an InputError at the right line:column.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -187,7 +187,7 @@ TEST(MrScript, ParseErrorsNameLineAndColumn) {
     try {
       parse_mrs(c.text, "bad.mrs");
       ADD_FAILURE() << "accepted:\n" << c.text;
-    } catch (const MrsParseError& e) {
+    } catch (const wandrec::InputError& e) {
       EXPECT_EQ(e.line(), c.line) << e.what();
       EXPECT_EQ(e.column(), c.column) << e.what();
       EXPECT_NE(e.message().find(c.message), std::string::npos) << e.what();
@@ -199,14 +199,14 @@ TEST(MrScript, ParseErrorsNameLineAndColumn) {
 }
 
 // Every prefix of a valid script and every single-byte corruption either
-// parses or gives a MrsParseError; nothing else escapes (run under ASan).
+// parses or gives an InputError; nothing else escapes (run under ASan).
 TEST(MrScript, TruncatedOrCorruptedTextNeverCrashes) {
   const std::string text = render_mrs(crescent_case());
   std::size_t errors = 0;
   for (std::size_t n = 0; n < text.size(); n += 3) {
     try {
       parse_mrs(std::string_view(text).substr(0, n), "cut.mrs");
-    } catch (const MrsParseError&) {
+    } catch (const wandrec::InputError&) {
       ++errors;
     }
   }
@@ -216,7 +216,7 @@ TEST(MrScript, TruncatedOrCorruptedTextNeverCrashes) {
     t[i] = junk[i % sizeof(junk)];
     try {
       parse_mrs(t, "junk.mrs");
-    } catch (const MrsParseError&) {
+    } catch (const wandrec::InputError&) {
       ++errors;
     }
   }

@@ -3,6 +3,6 @@
 # loopback, on frames rendered by `wandrec render` (label integration).
 wandrec_add_test(NAME test_integration_daemon
                  SOURCES test_daemon_chain.cpp process_runner.cpp
-                 LIBS wandrec_daemon_core wandrec_pipeline nlohmann_json::nlohmann_json
+                 LIBS wandrec_daemon_core wandrec_pipeline_io nlohmann_json::nlohmann_json
                  LABELS integration TIMEOUT 180)
 add_dependencies(test_integration_daemon wandrecd wandrec)

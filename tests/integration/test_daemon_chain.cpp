@@ -20,7 +20,7 @@
 #include <regex>
 
 #include "daemon/journal.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tests/integration/process_runner.hpp"
 #include "tests/support/programs.hpp"
 
@@ -405,9 +405,10 @@ TEST_F(DaemonChain, MalformedEventsFileIsRejectedAndNothingIsTouched) {
     if (check) argv.push_back("--check-config");
     Child c(argv, dir / (check ? "check.log" : "run.log"));
     EXPECT_EQ(c.wait(30s), 2) << c.log_text();
-    EXPECT_NE(c.log_text().find((dir / "events.csv").string() +
-                                ":3:12: action: expected \"press\" or \"release\", got \"push\""),
-              std::string::npos)
+    EXPECT_NE(
+        c.log_text().find((dir / "events.csv").string() +
+                          ":3:12: column 'action': expected 'press' or 'release', got 'push'"),
+        std::string::npos)
         << c.log_text();
   }
   EXPECT_FALSE(fs::exists(dir / "spool"));

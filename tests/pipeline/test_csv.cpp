@@ -6,7 +6,7 @@
 #include <fstream>
 #include <numbers>
 
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "pipeline/orientation.hpp"
 
 using namespace wandrec::pipeline;
@@ -15,7 +15,7 @@ namespace {
 std::string error_of(const std::string& text) {
   try {
     parse_samples_csv(text, "in.csv");
-  } catch (const CsvError& e) {
+  } catch (const wandrec::InputError& e) {
     return e.what();
   }
   return "no error";
@@ -74,7 +74,7 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
 }
 
 TEST(Csv, MissingFileIsAnError) {
-  EXPECT_THROW(read_samples_csv("/nonexistent/x.csv"), CsvError);
+  EXPECT_THROW(read_samples_csv("/nonexistent/x.csv"), wandrec::InputError);
 }
 
 TEST(Csv, WriteThenReadIsExact) {

@@ -2,6 +2,7 @@
 // Parameters: TOML [pipeline] table, sections syntax, validation, JSON form.
 #include <gtest/gtest.h>
 
+#include "pipeline/io/params_io.hpp"
 #include "pipeline/params.hpp"
 #include "tests/support/config_errors.hpp"
 

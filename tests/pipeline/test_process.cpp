@@ -5,7 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/report.hpp"
 #include "pipeline/process.hpp"
 #include "synth.hpp"
 

@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "common/number_format.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "pipeline/metrics.hpp"
 #include "pipeline/process.hpp"
 #include "tests/support/skip.hpp"

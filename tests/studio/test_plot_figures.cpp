@@ -11,7 +11,7 @@
 #include <numbers>
 #include <random>
 
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tests/pipeline/synth.hpp"
 #include "tests/support/programs.hpp"
 

@@ -9,7 +9,8 @@
 #include <filesystem>
 #include <regex>
 
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/report.hpp"
 #include "pipeline/process.hpp"
 #include "studio/plot_svg.hpp"
 

@@ -16,7 +16,8 @@
 #include <thread>
 
 #include "daemon/net/receiver.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/params_io.hpp"
 #include "pipeline/orientation.hpp"
 #include "pipeline/process.hpp"
 #include "studio/api_json.hpp"

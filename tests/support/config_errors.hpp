@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Error-message checks of configuration readers: the message of the
-// wandrec::ConfigError that `fn` throws ("file:line:col: key: what"), or
+// wandrec::InputError that `fn` throws ("file:line:col: key: what"), or
 // "no error" when it throws none.
 #include <string>
 
@@ -13,7 +13,7 @@ template <class Fn>
 std::string config_error_of(Fn&& fn) {
   try {
     fn();
-  } catch (const wandrec::ConfigError& e) {
+  } catch (const wandrec::InputError& e) {
     return e.what();
   }
   return "no error";

@@ -117,7 +117,7 @@ TEST(CubeModel, OtherErrorsNameKeyAndLine) {
 }
 
 TEST(CubeModel, MissingFileIsAnError) {
-  EXPECT_THROW(load_cube_model("/nonexistent/cube.toml"), ConfigError);
+  EXPECT_THROW(load_cube_model("/nonexistent/cube.toml"), InputError);
 }
 
 }  // namespace

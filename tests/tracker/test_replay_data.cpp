@@ -7,7 +7,8 @@
 #include <iostream>
 #include <set>
 
-#include "pipeline/csv.hpp"
+#include "drivers/replay/frame_list.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tests/tracker/tracker_fixtures.hpp"
 #include "tracker/cube_tracker.hpp"
 #include "tracker/frame_set.hpp"
@@ -18,7 +19,7 @@ namespace {
 const std::string kDir = std::string(WANDREC_SOURCE_DIR) + "/data/replay/crescent";
 
 TEST(ReplayData, CrescentFramesMatchGroundTruth) {
-  const auto frames = read_frame_set(kDir);
+  const auto frames = drivers::read_frame_list(kDir);
   const auto truth = pipeline::read_samples_csv(kDir + "/poses.csv");
   ASSERT_EQ(frames.size(), truth.size());
   ASSERT_GE(frames.size(), 150u);

@@ -4,23 +4,17 @@
 // required t,x,y,z; optional qw,qx,qy,qz (unit quaternion) or rx,ry,rz
 // (Euler, rad, see orientation.hpp); when both are present the quaternion is
 // used. Other columns (e.g. vx,vy,vz) are ignored; velocity is recomputed by
-// the pipeline. Blank lines and lines starting with '#' are skipped.
-// Any malformed row is a CsvError "file:line:col: message"; time must
-// strictly increase. Writing is atomic and every number is the shortest
-// text that reads back exactly (wandrec::format_double).
+// the pipeline. The line rules are common/csv_reader.hpp's; any malformed
+// row is an InputError "file:line:col: message"; time must strictly increase. Writing is atomic and
+// every number is the shortest text that reads back exactly (wandrec::format_double).
 #include <filesystem>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 
+#include "common/input_error.hpp"
 #include "pipeline/sample.hpp"
 
 namespace wandrec::pipeline {
-
-class CsvError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 Samples read_samples_csv(const std::filesystem::path& path);
 // Same, from text; `source` names it in messages.

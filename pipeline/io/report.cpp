@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: MIT
+#include "pipeline/io/report.hpp"
+
+#include <stdexcept>
+
+#include "common/atomic_file.hpp"
+#include "pipeline/io/csv.hpp"
+#include "pipeline/io/params_io.hpp"
+
+namespace wandrec::pipeline {
+
+nlohmann::json report_json(const Result& r, const Params& params) {
+  const Metrics& m = r.metrics;
+  auto stats = [](const ErrorStats& e) { return nlohmann::json{{"rms", e.rms}, {"max", e.max}}; };
+  nlohmann::json j;
+  j["input_points"] = m.input_points;
+  j["outliers_removed"] = m.outliers_removed;
+  j["outlier_indices"] = r.outlier_indices;
+  j["kept_points"] = m.kept_points;
+  j["keyframes"] = m.keyframes;
+  nlohmann::json reasons = nlohmann::json::object();
+  for (KeyframeReason k :
+       {KeyframeReason::First, KeyframeReason::Last, KeyframeReason::Inflection,
+        KeyframeReason::Angle, KeyframeReason::ErrorBound, KeyframeReason::Break}) {
+    reasons[to_string(k)] = 0;
+  }
+  for (const Keyframe& k : r.keyframes)
+    reasons[to_string(k.reason)] = reasons[to_string(k.reason)].get<int>() + 1;
+  j["keyframe_reasons"] = reasons;
+  j["compression_ratio"] = m.compression_ratio;
+  j["error_vs_optimized_mm"] = stats(m.vs_optimized.position_mm);
+  j["error_vs_input_mm"] = stats(m.vs_input.position_mm);
+  j["orientation_error_vs_optimized_deg"] = stats(m.vs_optimized.orientation_deg);
+  j["orientation_error_vs_input_deg"] = stats(m.vs_input.orientation_deg);
+  j["origin_mm"] = {r.origin.x(), r.origin.y(), r.origin.z()};
+  j["relative"] = r.relative;
+  j["start_time_s"] = r.start_time_s;
+  j["duration_s"] = r.input.empty() ? 0.0 : r.input.back().t;
+  nlohmann::json secs = nlohmann::json::array();
+  for (const SectionFit& f : r.sections) {
+    secs.push_back({{"start", f.section.start},
+                    {"end", f.section.end},
+                    {"degree", f.section.degree},
+                    {"samples", f.count},
+                    {"joint_continuity_to_next", f.joined_to_next},
+                    {"rms_residual_mm", f.rms_residual_mm}});
+  }
+  j["sections_fitted"] = secs;
+  j["warnings"] = r.warnings;
+  j["parameters"] = params_to_json(params);
+  return j;
+}
+
+void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
+  write_samples_csv(dir / "optimized.csv", r.optimized);
+  write_keyframes_csv(dir / "keyframes.csv", r.keyframes);
+  write_samples_csv(dir / "reproduced.csv", r.reproduced);
+  write_file_atomic(dir / "report.json", report_json(r, params).dump(2) + "\n");
+}
+
+}  // namespace wandrec::pipeline
