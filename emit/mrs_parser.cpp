@@ -56,8 +56,27 @@ class Parser {
   void expect_end(const Line& l, std::size_t n) const;
   double number(const Line& l, std::size_t i, const char* what) const;
 
+  // The steps of run(), in the order of the text (docs/mrscript.md).
+  void parse_version();
+  void parse_method_open(MrsScript& s);
+  void parse_method_body(MrsScript& s);
+  void expect_end_of_text();
+
+  // Line of the first occurrence of each statement of a method (0 = not yet).
+  struct Seen {
+    std::size_t units = 0, origin = 0, frame = 0, source = 0, call = 0, keyframes = 0,
+                interpolation = 0;
+  };
+  void parse_statement(const Line& l, MrsScript& s, Seen& seen);
+  void parse_method_close(const Line& l, const Seen& seen) const;
+  void parse_units(const Line& l) const;
+  void parse_origin(const Line& l, MrsScript& s) const;
+  void parse_frame(const Line& l, MrsScript& s) const;
+  void parse_source(const Line& l, MrsScript& s) const;
   void parse_call(const Line& l, MrsScript& s) const;
   void parse_keyframes(const Line& l, MrsScript& s);
+  std::size_t keyframe_count(const Line& l) const;
+  pipeline::Keyframe keyframe_row(const Line& row, std::size_t index) const;
   void parse_interpolation(const Line& l);
 
   std::string_view text_;
@@ -209,25 +228,50 @@ std::optional<pipeline::KeyframeReason> parse_reason(std::string_view w) {
   return std::nullopt;
 }
 
-void Parser::parse_keyframes(const Line& l, MrsScript& s) {
+std::size_t Parser::keyframe_count(const Line& l) const {
   const Token& count_tok = word(l, 1, "the number of keyframes");
   std::size_t count = 0;
-  {
-    const char* b = count_tok.text.data();
-    const char* e = b + count_tok.text.size();
-    auto [ptr, ec] = std::from_chars(b, e, count);
-    if (ec != std::errc() || ptr != e || count == 0 || count > kMaxKeyframes) {
-      fail(l, count_tok,
-           "expected the number of keyframes (1.." + std::to_string(kMaxKeyframes) + "), got '" +
-               count_tok.text + "'");
-    }
+  const char* b = count_tok.text.data();
+  const char* e = b + count_tok.text.size();
+  auto [ptr, ec] = std::from_chars(b, e, count);
+  if (ec != std::errc() || ptr != e || count == 0 || count > kMaxKeyframes) {
+    fail(l, count_tok,
+         "expected the number of keyframes (1.." + std::to_string(kMaxKeyframes) + "), got '" +
+             count_tok.text + "'");
   }
-  expect_word(l, 2, "{");
-  expect_end(l, 3);
+  return count;
+}
+
+pipeline::Keyframe Parser::keyframe_row(const Line& row, std::size_t index) const {
   static const char* const kColumns[11] = {
       "time t (s)",         "position px (mm)",   "position py (mm)",   "position pz (mm)",
       "velocity vx (mm/s)", "velocity vy (mm/s)", "velocity vz (mm/s)", "orientation qw",
       "orientation qx",     "orientation qy",     "orientation qz"};
+  double v[11];
+  for (std::size_t i = 0; i < 11; ++i) v[i] = number(row, i, kColumns[i]);
+  const Token& reason_tok =
+      word(row, 11, "the keyframe's reason (first, last, inflection, angle, error_bound, break)");
+  const auto reason = parse_reason(reason_tok.text);
+  if (!reason) {
+    fail(row, reason_tok,
+         "unknown keyframe reason '" + reason_tok.text +
+             "' (first, last, inflection, angle, error_bound, break)");
+  }
+  expect_end(row, 12);
+  pipeline::Keyframe k;
+  k.s.t = v[0];
+  k.s.p = Eigen::Vector3d(v[1], v[2], v[3]);
+  k.s.v = Eigen::Vector3d(v[4], v[5], v[6]);
+  k.s.q = Eigen::Quaterniond(v[7], v[8], v[9], v[10]);
+  k.index = index;
+  k.reason = *reason;
+  return k;
+}
+
+void Parser::parse_keyframes(const Line& l, MrsScript& s) {
+  const std::size_t count = keyframe_count(l);
+  expect_word(l, 2, "{");
+  expect_end(l, 3);
   while (true) {
     auto row = next_statement();
     if (!row) fail(line_no_ + 1, 1, "end of text inside the keyframes table (missing '}')");
@@ -242,24 +286,7 @@ void Parser::parse_keyframes(const Line& l, MrsScript& s) {
     if (s.keyframes.size() == count) {
       fail(*row, row->tokens[0], "more keyframe rows than the declared " + std::to_string(count));
     }
-    double v[11];
-    for (std::size_t i = 0; i < 11; ++i) v[i] = number(*row, i, kColumns[i]);
-    const Token& reason_tok = word(
-        *row, 11, "the keyframe's reason (first, last, inflection, angle, error_bound, break)");
-    const auto reason = parse_reason(reason_tok.text);
-    if (!reason) {
-      fail(*row, reason_tok,
-           "unknown keyframe reason '" + reason_tok.text +
-               "' (first, last, inflection, angle, error_bound, break)");
-    }
-    expect_end(*row, 12);
-    pipeline::Keyframe k;
-    k.s.t = v[0];
-    k.s.p = Eigen::Vector3d(v[1], v[2], v[3]);
-    k.s.v = Eigen::Vector3d(v[4], v[5], v[6]);
-    k.s.q = Eigen::Quaterniond(v[7], v[8], v[9], v[10]);
-    k.index = s.keyframes.size();
-    k.reason = *reason;
+    pipeline::Keyframe k = keyframe_row(*row, s.keyframes.size());
     if (!s.keyframes.empty() && !(k.s.t > s.keyframes.back().s.t)) {
       fail(*row, row->tokens[0],
            "keyframe time " + row->tokens[0].text + " is not after the previous one");
@@ -313,9 +340,7 @@ void Parser::parse_interpolation(const Line& l) {
   }
 }
 
-MrsScript Parser::run() {
-  MrsScript s;
-  s.source_name = source_;
+void Parser::parse_version() {
   auto header = next_statement();
   if (!header) fail(1, 1, "empty script: expected 'mrscript 1'");
   expect_word(*header, 0, "mrscript");
@@ -323,7 +348,9 @@ MrsScript Parser::run() {
   if (ver.text != "1")
     fail(*header, ver, "unsupported mrscript version '" + ver.text + "' (this reader knows 1)");
   expect_end(*header, 2);
+}
 
+void Parser::parse_method_open(MrsScript& s) {
   auto m = next_statement();
   if (!m) fail(line_no_ + 1, 1, "expected 'method NAME {'");
   expect_word(*m, 0, "method");
@@ -339,81 +366,116 @@ MrsScript Parser::run() {
   s.method = name.text;
   expect_word(*m, 2, "{");
   expect_end(*m, 3);
+}
 
+void Parser::parse_units(const Line& l) const {
+  const Token& len = word(l, 1, "the length unit 'mm'");
+  if (len.text != "mm") fail(l, len, "unsupported length unit '" + len.text + "' (version 1: mm)");
+  const Token& tim = word(l, 2, "the time unit 's'");
+  if (tim.text != "s") fail(l, tim, "unsupported time unit '" + tim.text + "' (version 1: s)");
+  expect_end(l, 3);
+}
+
+void Parser::parse_origin(const Line& l, MrsScript& s) const {
+  s.origin = Eigen::Vector3d(number(l, 1, "origin x (mm)"), number(l, 2, "origin y (mm)"),
+                             number(l, 3, "origin z (mm)"));
+  expect_end(l, 4);
+}
+
+void Parser::parse_frame(const Line& l, MrsScript& s) const {
+  const Token& f = word(l, 1, "'relative' or 'absolute'");
+  if (f.text != "relative" && f.text != "absolute") {
+    fail(l, f, "expected 'relative' or 'absolute', got '" + f.text + "'");
+  }
+  s.relative = f.text == "relative";
+  expect_end(l, 2);
+}
+
+void Parser::parse_source(const Line& l, MrsScript& s) const {
+  if (l.tokens.size() < 2) fail_after(l, "expected a quoted string after 'source'");
+  if (!l.tokens[1].is_string) fail(l, l.tokens[1], "expected a quoted string after 'source'");
+  s.source = l.tokens[1].text;
+  expect_end(l, 2);
+}
+
+void Parser::parse_statement(const Line& l, MrsScript& s, Seen& seen) {
+  const std::string& kw = l.tokens[0].text;
   // Line of the first occurrence of each statement (0 = not yet seen).
-  std::size_t units = 0, origin = 0, frame = 0, source = 0, call = 0, keyframes = 0, interp = 0;
-  auto once = [&](std::size_t& seen, const Line& l) {
-    if (seen != 0) {
+  auto once = [&](std::size_t& first) {
+    if (first != 0) {
       fail(l, l.tokens[0],
-           "duplicate '" + l.tokens[0].text + "' statement (first at line " + std::to_string(seen) +
-               ")");
+           "duplicate '" + kw + "' statement (first at line " + std::to_string(first) + ")");
     }
-    seen = l.number;
+    first = l.number;
   };
+  if (kw == "units") {
+    once(seen.units);
+    parse_units(l);
+  } else if (kw == "origin") {
+    once(seen.origin);
+    parse_origin(l, s);
+  } else if (kw == "frame") {
+    once(seen.frame);
+    parse_frame(l, s);
+  } else if (kw == "source") {
+    once(seen.source);
+    parse_source(l, s);
+  } else if (kw == "call") {
+    once(seen.call);
+    parse_call(l, s);
+  } else if (kw == "keyframes") {
+    once(seen.keyframes);
+    parse_keyframes(l, s);
+  } else if (kw == "interpolation") {
+    once(seen.interpolation);
+    parse_interpolation(l);
+  } else {
+    fail(l, l.tokens[0],
+         "unknown statement '" + kw +
+             "' (units, origin, frame, source, call, keyframes, interpolation, '}')");
+  }
+}
+
+void Parser::parse_method_close(const Line& l, const Seen& seen) const {
+  expect_end(l, 1);
+  const std::pair<std::size_t, const char*> required[] = {{seen.units, "units"},
+                                                          {seen.origin, "origin"},
+                                                          {seen.frame, "frame"},
+                                                          {seen.keyframes, "keyframes"},
+                                                          {seen.interpolation, "interpolation"}};
+  for (const auto& [first, what] : required) {
+    if (first == 0) fail(l, l.tokens[0], std::string("method has no '") + what + "' statement");
+  }
+}
+
+void Parser::parse_method_body(MrsScript& s) {
+  Seen seen;
   while (true) {
     auto l = next_statement();
     if (!l) fail(line_no_ + 1, 1, "end of text inside method '" + s.method + "' (missing '}')");
     const Token& kw = word(*l, 0, "a statement");
     if (kw.text == "}") {
-      expect_end(*l, 1);
-      const std::pair<std::size_t, const char*> required[] = {{units, "units"},
-                                                              {origin, "origin"},
-                                                              {frame, "frame"},
-                                                              {keyframes, "keyframes"},
-                                                              {interp, "interpolation"}};
-      for (const auto& [seen, what] : required) {
-        if (seen == 0) fail(*l, kw, std::string("method has no '") + what + "' statement");
-      }
-      break;
+      parse_method_close(*l, seen);
+      return;
     }
-    if (kw.text == "units") {
-      once(units, *l);
-      const Token& len = word(*l, 1, "the length unit 'mm'");
-      if (len.text != "mm")
-        fail(*l, len, "unsupported length unit '" + len.text + "' (version 1: mm)");
-      const Token& tim = word(*l, 2, "the time unit 's'");
-      if (tim.text != "s") fail(*l, tim, "unsupported time unit '" + tim.text + "' (version 1: s)");
-      expect_end(*l, 3);
-    } else if (kw.text == "origin") {
-      once(origin, *l);
-      s.origin = Eigen::Vector3d(number(*l, 1, "origin x (mm)"), number(*l, 2, "origin y (mm)"),
-                                 number(*l, 3, "origin z (mm)"));
-      expect_end(*l, 4);
-    } else if (kw.text == "frame") {
-      once(frame, *l);
-      const Token& f = word(*l, 1, "'relative' or 'absolute'");
-      if (f.text != "relative" && f.text != "absolute") {
-        fail(*l, f, "expected 'relative' or 'absolute', got '" + f.text + "'");
-      }
-      s.relative = f.text == "relative";
-      expect_end(*l, 2);
-    } else if (kw.text == "source") {
-      once(source, *l);
-      if (l->tokens.size() < 2 || !l->tokens[1].is_string) {
-        if (l->tokens.size() < 2) fail_after(*l, "expected a quoted string after 'source'");
-        fail(*l, l->tokens[1], "expected a quoted string after 'source'");
-      }
-      s.source = l->tokens[1].text;
-      expect_end(*l, 2);
-    } else if (kw.text == "call") {
-      once(call, *l);
-      parse_call(*l, s);
-    } else if (kw.text == "keyframes") {
-      once(keyframes, *l);
-      parse_keyframes(*l, s);
-    } else if (kw.text == "interpolation") {
-      once(interp, *l);
-      parse_interpolation(*l);
-    } else {
-      fail(*l, kw,
-           "unknown statement '" + kw.text +
-               "' (units, origin, frame, source, call, keyframes, interpolation, '}')");
-    }
+    parse_statement(*l, s, seen);
   }
+}
+
+void Parser::expect_end_of_text() {
   if (auto extra = next_statement()) {
     fail(*extra, extra->tokens[0],
          "unexpected '" + extra->tokens[0].text + "' after the end of the method");
   }
+}
+
+MrsScript Parser::run() {
+  MrsScript s;
+  s.source_name = source_;
+  parse_version();
+  parse_method_open(s);
+  parse_method_body(s);
+  expect_end_of_text();
   return s;
 }
 
