@@ -4,7 +4,6 @@
 #include <algorithm>
 
 #include "drivers/registry.hpp"
-#include "pipeline/io/params_io.hpp"
 
 namespace wandrec::daemon {
 namespace {

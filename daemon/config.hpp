@@ -16,7 +16,7 @@
 #include "daemon/take_machine.hpp"
 #include "drivers/backend.hpp"
 #include "emit/emit.hpp"
-#include "pipeline/params.hpp"
+#include "pipeline/io/params_io.hpp"
 #include "tracker/detector_settings.hpp"
 
 namespace wandrec::daemon {
