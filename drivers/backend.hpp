@@ -49,7 +49,7 @@ template <class Product>
 struct Backend {
   std::string name;   // the value that chooses it ("v4l2")
   std::string table;  // its options table, dotted from the file's root ("camera.v4l2")
-  // Reads and validates the options table (ConfigError naming file:line:
+  // Reads and validates the options table (InputError naming file:line:
   // key); calls finish() on it.
   std::function<std::any(TomlReader&, const OptionContext&)> read_options;
   // Empty when the back end is not built in. Throws the back end's own error
