@@ -26,10 +26,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-nlohmann::json error_json(const pipeline::ErrorStats& e) {
-  return {{"rms", e.rms}, {"max", e.max}, {"count", e.count}};
-}
-
 JournalSummary summarize(const JournalContents& j) {
   return {j.good_bytes, j.total_bytes, j.tail_error, j.end ? j.end->reason : "none"};
 }
@@ -55,27 +51,10 @@ std::vector<SectionRecord> section_records(const std::vector<pipeline::Section>&
   return out;
 }
 
-nlohmann::json metrics_json(const pipeline::Metrics& m) {
-  return {
-      {"input_points", m.input_points},
-      {"outliers_removed", m.outliers_removed},
-      {"kept_points", m.kept_points},
-      {"keyframes", m.keyframes},
-      {"error_vs_optimized_mm", error_json(m.vs_optimized.position_mm)},
-      {"error_vs_input_mm", error_json(m.vs_input.position_mm)},
-      {"orientation_error_vs_optimized_deg", error_json(m.vs_optimized.orientation_deg)},
-  };
-}
-
 std::vector<fs::path> emit_scripts(const pipeline::Result& r, const DaemonConfig& config,
                                    const std::string& id, const fs::path& dir) {
-  emit::EmitInput in;
-  in.name = config.script_name;
-  in.keyframes = r.keyframes;
-  in.origin = r.origin;
-  in.relative = r.relative;
-  in.source = "wandrecd session " + id;
-  return emit::emit_files(in, config.formats, dir / "out");
+  return emit::emit_files(emit::input_from(r, config.script_name, "wandrecd session " + id),
+                          config.formats, dir / "out");
 }
 
 // One take through its steps; each step is a member so the outcome and the
@@ -179,7 +158,7 @@ class TakeProcessing {
     files_ = emit_scripts(r, config_, id_, dir_);
     done_.processing_s = seconds_since(t_pipe);
     out_.keyframes = done_.keyframes = r.keyframes.size();
-    done_.metrics = metrics_json(r.metrics);
+    done_.metrics = pipeline::metrics_json(r.metrics);
     for (const auto& f : files_) done_.files.push_back(f.filename().string());
   }
 

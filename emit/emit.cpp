@@ -157,6 +157,16 @@ std::vector<double> curve_times(const EmitInput& in) {
   return out;
 }
 
+EmitInput input_from(const pipeline::Result& r, std::string name, std::string source) {
+  EmitInput in;
+  in.name = std::move(name);
+  in.keyframes = r.keyframes;
+  in.origin = r.origin;
+  in.relative = r.relative;
+  in.source = std::move(source);
+  return in;
+}
+
 std::vector<std::filesystem::path> emit_files(const EmitInput& in,
                                               const std::vector<Format>& formats,
                                               const std::filesystem::path& dir) {

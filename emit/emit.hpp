@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pipeline/process.hpp"
 #include "pipeline/sample.hpp"
 
 namespace wandrec::emit {
@@ -39,6 +40,10 @@ struct EmitInput {
   Playback playback;             // defaults written into mrs/Lua/JS/JSON
   double curve_rate_hz = 100.0;  // dense sampling of the curve for JSON/CSV
 };
+
+// The input for a processed recording: its keyframes, origin and frame,
+// under `name` with `source` as provenance; playback and curve rate default.
+EmitInput input_from(const pipeline::Result& r, std::string name, std::string source);
 
 enum class Format { Mrs, Lua, Js, Gltf, Json, Csv };
 

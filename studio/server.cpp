@@ -205,12 +205,7 @@ struct Server::Impl {
     }
     const Run run = process(t, p);
     pipeline::write_outputs(run.result, p, t.export_dir);
-    emit::EmitInput ei;
-    ei.name = name;
-    ei.keyframes = run.result.keyframes;
-    ei.origin = run.result.origin;
-    ei.relative = run.result.relative;
-    ei.source = rel(t.samples);
+    emit::EmitInput ei = emit::input_from(run.result, name, rel(t.samples));
     ei.playback.time_scale = scale;
     json files = json::array();
     for (const char* f : {"optimized.csv", "keyframes.csv", "reproduced.csv", "report.json"})

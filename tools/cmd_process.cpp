@@ -121,17 +121,9 @@ void run(const ProcessOptions& o) {
 
   // --- outputs -------------------------------------------------------------
   pipeline::write_outputs(result, params, o.out);
-  // Further outputs (e.g. emitted scripts) are written here.
   std::vector<std::filesystem::path> emitted;
-  if (!formats.empty()) {
-    emit::EmitInput ei;
-    ei.name = o.name;
-    ei.keyframes = result.keyframes;
-    ei.origin = result.origin;
-    ei.relative = result.relative;
-    ei.source = o.in;
-    emitted = emit::emit_files(ei, formats, o.out);
-  }
+  if (!formats.empty())
+    emitted = emit::emit_files(emit::input_from(result, o.name, o.in), formats, o.out);
 
   print_summary(result, o.out);
   for (const auto& f : emitted) std::cout << "wrote " << f.string() << "\n";

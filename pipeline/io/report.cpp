@@ -9,15 +9,24 @@
 
 namespace wandrec::pipeline {
 
+nlohmann::json metrics_json(const Metrics& m) {
+  auto stats = [](const ErrorStats& e) {
+    return nlohmann::json{{"rms", e.rms}, {"max", e.max}, {"count", e.count}};
+  };
+  return {{"input_points", m.input_points},
+          {"outliers_removed", m.outliers_removed},
+          {"kept_points", m.kept_points},
+          {"keyframes", m.keyframes},
+          {"compression_ratio", m.compression_ratio},
+          {"error_vs_optimized_mm", stats(m.vs_optimized.position_mm)},
+          {"error_vs_input_mm", stats(m.vs_input.position_mm)},
+          {"orientation_error_vs_optimized_deg", stats(m.vs_optimized.orientation_deg)},
+          {"orientation_error_vs_input_deg", stats(m.vs_input.orientation_deg)}};
+}
+
 nlohmann::json report_json(const Result& r, const Params& params) {
-  const Metrics& m = r.metrics;
-  auto stats = [](const ErrorStats& e) { return nlohmann::json{{"rms", e.rms}, {"max", e.max}}; };
-  nlohmann::json j;
-  j["input_points"] = m.input_points;
-  j["outliers_removed"] = m.outliers_removed;
+  nlohmann::json j = metrics_json(r.metrics);
   j["outlier_indices"] = r.outlier_indices;
-  j["kept_points"] = m.kept_points;
-  j["keyframes"] = m.keyframes;
   nlohmann::json reasons = nlohmann::json::object();
   for (KeyframeReason k :
        {KeyframeReason::First, KeyframeReason::Last, KeyframeReason::Inflection,
@@ -27,11 +36,6 @@ nlohmann::json report_json(const Result& r, const Params& params) {
   for (const Keyframe& k : r.keyframes)
     reasons[to_string(k.reason)] = reasons[to_string(k.reason)].get<int>() + 1;
   j["keyframe_reasons"] = reasons;
-  j["compression_ratio"] = m.compression_ratio;
-  j["error_vs_optimized_mm"] = stats(m.vs_optimized.position_mm);
-  j["error_vs_input_mm"] = stats(m.vs_input.position_mm);
-  j["orientation_error_vs_optimized_deg"] = stats(m.vs_optimized.orientation_deg);
-  j["orientation_error_vs_input_deg"] = stats(m.vs_input.orientation_deg);
   j["origin_mm"] = {r.origin.x(), r.origin.y(), r.origin.z()};
   j["relative"] = r.relative;
   j["start_time_s"] = r.start_time_s;
