@@ -199,8 +199,7 @@ void check_control_socket(const fs::path& path, const std::string& group) {
 
 ControlServer::ControlServer(asio::io_context& io, fs::path path, const std::string& group,
                              Handler handler, ControlLimits limits)
-    : io_(io),
-      path_(std::move(path)),
+    : path_(std::move(path)),
       handler_(std::move(handler)),
       limits_(limits),
       acceptor_(io),

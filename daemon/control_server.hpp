@@ -77,7 +77,6 @@ class ControlServer {
  private:
   void accept();
 
-  asio::io_context& io_;
   std::filesystem::path path_;
   Handler handler_;
   ControlLimits limits_;

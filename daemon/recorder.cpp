@@ -9,8 +9,7 @@ namespace wandrec::daemon {
 
 Recorder::Recorder(asio::io_context& io, SessionStore& store, ButtonMap buttons,
                    std::chrono::milliseconds journal_sync, FinishedFn on_finished)
-    : io_(io),
-      store_(store),
+    : store_(store),
       machine_(std::move(buttons)),
       sync_every_(journal_sync),
       on_finished_(std::move(on_finished)),
@@ -53,7 +52,7 @@ std::string Recorder::start_now() {
 }
 
 std::string Recorder::stop_now(const std::string& reason) {
-  const std::string id = machine_.take_open() ? session_ : std::string();
+  std::string id = machine_.take_open() ? session_ : std::string();
   apply(machine_.force_stop(std::max(drivers::monotonic_ns(), last_ts_)), reason);
   return id;
 }

@@ -55,7 +55,6 @@ class Recorder {
   void end(std::int64_t ts, bool cancelled, const std::string& reason);
   void arm_sync();
 
-  asio::io_context& io_;
   SessionStore& store_;
   TakeMachine machine_;
   std::chrono::milliseconds sync_every_;

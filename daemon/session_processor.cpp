@@ -47,6 +47,7 @@ pipeline::Params take_params(const DaemonConfig& config, const JournalContents& 
 
 std::vector<SectionRecord> section_records(const std::vector<pipeline::Section>& sections) {
   std::vector<SectionRecord> out;
+  out.reserve(sections.size());
   for (const auto& s : sections) out.push_back({s.start, s.end, s.degree});
   return out;
 }

@@ -26,7 +26,7 @@ std::string utc_now_iso() {
   return buf;
 }
 
-SessionStore::SessionStore(fs::path spool_dir) : root_(std::move(spool_dir) / "sessions") {
+SessionStore::SessionStore(const fs::path& spool_dir) : root_(spool_dir / "sessions") {
   fs::create_directories(root_);
 }
 

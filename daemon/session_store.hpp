@@ -54,7 +54,7 @@ struct ProcessedTake {
 class SessionStore {
  public:
   // Creates <spool>/sessions if missing.
-  explicit SessionStore(std::filesystem::path spool_dir);
+  explicit SessionStore(const std::filesystem::path& spool_dir);
 
   // A fresh, unique id and its directory with session.json (status
   // recording, created_utc and take_start_ns set).

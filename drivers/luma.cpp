@@ -53,7 +53,7 @@ Frame yuyv_luma(const Frame& f, BufferPool& pool) {
   for (int y = 0; y < f.height; ++y) {
     const std::uint8_t* s = f.data.data() + static_cast<std::size_t>(y) * f.stride;
     std::uint8_t* d = buffer->data() + static_cast<std::size_t>(y) * f.width;
-    for (int x = 0; x < f.width; ++x) d[x] = s[2 * x];
+    for (std::size_t x = 0; x < static_cast<std::size_t>(f.width); ++x) d[x] = s[2 * x];
   }
   return pooled_frame(f, f.width, f.height, std::move(buffer));
 }
@@ -66,7 +66,7 @@ Frame rgb_luma(const Frame& f, BufferPool& pool, int red, int blue) {
     const std::uint8_t* s = f.data.data() + static_cast<std::size_t>(y) * f.stride;
     std::uint8_t* d = buffer->data() + static_cast<std::size_t>(y) * f.width;
     for (int x = 0; x < f.width; ++x) {
-      const std::uint8_t* p = s + 3 * x;
+      const std::uint8_t* p = s + static_cast<std::ptrdiff_t>(3) * x;
       d[x] = static_cast<std::uint8_t>((77 * p[red] + 150 * p[1] + 29 * p[blue] + 128) >> 8);
     }
   }
