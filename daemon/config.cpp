@@ -162,7 +162,7 @@ void read_emit(TomlReader& t, DaemonConfig& c) {
   t.finish();
 }
 
-void read_server(TomlReader& t, DaemonConfig& c) {
+void read_server(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
   c.server.enabled = t.get("enabled", c.server.enabled);
   c.server.host = t.get("host", c.server.host);
   if (c.server.host.empty()) t.fail("host", "must not be empty");
@@ -178,6 +178,13 @@ void read_server(TomlReader& t, DaemonConfig& c) {
   if (c.server.backoff_max < c.server.backoff_initial) {
     t.fail("backoff_max_ms", "must be >= backoff_initial_ms");
   }
+  c.server.tls.ca_file = path_key(t, "ca_file", ctx, c.server.tls.ca_file);
+  c.server.tls.cert_file = path_key(t, "cert_file", ctx, c.server.tls.cert_file);
+  c.server.tls.key_file = path_key(t, "key_file", ctx, c.server.tls.key_file);
+  c.server.tls.insecure_plaintext = t.get("insecure_plaintext", false);
+  if (c.server.tls.insecure_plaintext && !net::is_loopback_host(c.server.host))
+    t.fail("insecure_plaintext",
+           "is allowed only for a loopback host, not \"" + c.server.host + "\"");
   t.finish();
 }
 
@@ -205,7 +212,7 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   }
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
-  if (auto t = r.table("server")) read_server(*t, c);
+  if (auto t = r.table("server")) read_server(*t, c, ctx);
   c.status_led = read_status_led(r, ctx);
   r.finish();
   return c;

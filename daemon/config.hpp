@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/toml_reader.hpp"
+#include "daemon/net/tls.hpp"
 #include "daemon/take_machine.hpp"
 #include "drivers/backend.hpp"
 #include "emit/emit.hpp"
@@ -29,6 +30,9 @@ struct ServerSettings {
   std::chrono::milliseconds backoff_initial{200};
   std::chrono::milliseconds backoff_max{30000};
   bool enabled = true;  // false: sessions stay local, nothing is uploaded
+  // Mutual TLS: CA, the wand's certificate and key (`wandrec pki enroll`).
+  net::TlsSettings tls{"/etc/wandrec/pki/ca.crt", "/etc/wandrec/pki/wand.crt",
+                       "/etc/wandrec/pki/wand.key", false};
 };
 
 struct DaemonConfig {

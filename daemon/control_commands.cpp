@@ -56,11 +56,9 @@ nlohmann::json ControlCommands::status() const {
   s["progress"] = {{"processing", p.processing}, {"upload", p.upload}};
   if (d_.uploader) {
     const auto u = d_.uploader->status();
-    s["uploader"] = {{"connected", u.connected},
-                     {"acked", u.acked},
-                     {"failed", u.failed},
-                     {"attempt", u.attempt},
-                     {"last_error", u.last_error}};
+    s["uploader"] = {{"connected", u.connected}, {"acked", u.acked},
+                     {"failed", u.failed},       {"corrupt", u.corrupt},
+                     {"attempt", u.attempt},     {"last_error", u.last_error}};
   }
   if (d_.outbox) {
     const OutboxHealth h = d_.outbox->health();

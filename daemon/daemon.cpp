@@ -43,6 +43,7 @@ net::UploaderConfig uploader_config(const ServerSettings& s) {
   net::UploaderConfig u;
   u.host = s.host;
   u.port = s.port;
+  u.tls = s.tls;
   u.backoff.initial = s.backoff_initial;
   u.backoff.max = s.backoff_max;
   u.connect_timeout = s.connect_timeout;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "daemon/net/tls.hpp"
+
 namespace wandrec::studio {
 
 struct PushResult {
@@ -22,7 +24,9 @@ struct PushResult {
 
 // Throws std::invalid_argument when the session id or a file name breaks
 // the protocol's name rule, std::runtime_error on local I/O errors.
-PushResult push_files(const std::string& host, std::uint16_t port, const std::string& session_id,
+// `tls`: the wand's TLS files (as the daemon's [server] keys) or plaintext.
+PushResult push_files(const std::string& host, std::uint16_t port, const net::TlsSettings& tls,
+                      const std::string& session_id,
                       const std::vector<std::filesystem::path>& files,
                       std::chrono::milliseconds timeout);
 

@@ -18,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "daemon/net/tls.hpp"
 #include "studio/takes.hpp"
 
 namespace wandrec::studio {
@@ -29,6 +30,7 @@ struct ServerOptions {
   std::string token;              // "" = none required
   std::string push_host;          // MR server (reference receiver) for /api/push; "" = none
   std::uint16_t push_port = 0;
+  net::TlsSettings push_tls;  // the wand's TLS files for the push
   std::chrono::milliseconds push_timeout{15000};
 };
 

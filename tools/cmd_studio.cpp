@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "daemon/net/tls.hpp"
 #include "studio/server.hpp"
 #include "studio/takes.hpp"
 #include "tools/command.hpp"
@@ -23,6 +24,8 @@ struct StudioOptions {
   std::string listen = "127.0.0.1:8080";
   std::string web;
   std::string push;
+  std::string push_pki = "/etc/wandrec/pki";
+  bool push_insecure_plaintext = false;
   std::string token;
 };
 
@@ -69,6 +72,14 @@ void run(const StudioOptions& o) {
     const auto [ph, pp] = host_port(o.push, "--push");
     so.push_host = ph;
     so.push_port = static_cast<std::uint16_t>(pp);
+    const std::filesystem::path pki = o.push_pki;
+    so.push_tls = o.push_insecure_plaintext
+                      ? net::TlsSettings{{}, {}, {}, true}
+                      : net::TlsSettings{pki / "ca.crt", pki / "wand.crt", pki / "wand.key", false};
+    if (auto why = net::check_tls_settings(so.push_tls, ph))
+      throw CommandError("studio: --push " + o.push + ": " + *why, 2);
+    if (o.push_insecure_plaintext)
+      std::cerr << "studio: INSECURE: pushes go to " << o.push << " in plaintext, without TLS\n";
   }
   so.token = o.token;
   if (so.token.empty() && !studio::is_loopback(host)) so.token = studio::make_token();
@@ -115,6 +126,12 @@ const bool registered = register_command("studio", [](CLI::App& app) {
   sub->add_option("--token", o->token, "require this token on every API request");
   sub->add_option("--push", o->push,
                   "HOST:PORT of the MR server (or `wandrec receive`) that Push sends to");
+  sub->add_option("--push-pki", o->push_pki,
+                  "directory of the wand's ca.crt, wand.crt and wand.key (from `wandrec pki "
+                  "enroll`) for the push's mutual TLS")
+      ->capture_default_str();
+  sub->add_flag("--push-insecure-plaintext", o->push_insecure_plaintext,
+                "push without TLS (loopback addresses only)");
   sub->add_option("--web", o->web, "directory of the page (default: the installed one)");
   sub->callback([o] { run(*o); });
 });

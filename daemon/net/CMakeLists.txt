@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: MIT
 # wandrec_net: the upload protocol (docs/protocol.md), the crash-safe outbox,
-# the uploader (client, own thread) and the reference receiver (server, on a
-# caller's asio::io_context, hence Asio is a public dependency).
-add_library(wandrec_net protocol.cpp outbox.cpp uploader.cpp file_store.cpp receiver.cpp)
+# the uploader (client, own thread), the reference receiver (server, on a
+# caller's asio::io_context, hence Asio is a public dependency), both over
+# mutual TLS 1.3 (asio::ssl, OpenSSL), and the PKI that makes their keys.
+add_library(wandrec_net protocol.cpp outbox.cpp uploader.cpp file_store.cpp receiver.cpp tls.cpp
+                        pki.cpp)
 target_link_libraries(wandrec_net PUBLIC wandrec_common wandrec_asio spdlog::spdlog
-                                  PRIVATE OpenSSL::Crypto)
+                                  PRIVATE OpenSSL::SSL OpenSSL::Crypto)
 # GCC 12 at -O2 reports a false -Wmismatched-new-delete inside Asio's
 # coroutine frame (awaitable_frame_base::operator delete); the allocation and
 # deallocation are Asio's own matching pair.

@@ -16,6 +16,12 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kSeqDigits = 16;
+constexpr std::string_view kJobMagic = "wandrec-outbox 1 sha256 ";
+constexpr std::size_t kJobHeader = kJobMagic.size() + 64 + 1;
+
+std::string job_header(std::string_view content) {
+  return std::string(kJobMagic) + to_hex(sha256(content)) + "\n";
+}
 
 std::string job_file_name(std::uint64_t seq, const std::string& sid, const std::string& name) {
   char buf[kSeqDigits + 1];
@@ -74,8 +80,9 @@ std::vector<Job> Outbox::scan(const fs::path& dir) const {
     Job j;
     if (!e.is_regular_file(ec) || !parse_job_file_name(e.path().filename().string(), j)) continue;
     j.path = e.path();
-    j.size = static_cast<std::uint64_t>(e.file_size(ec));
+    const auto bytes = static_cast<std::uint64_t>(e.file_size(ec));
     if (ec) continue;  // vanished meanwhile
+    j.size = bytes > kJobHeader ? bytes - kJobHeader : 0;
     jobs.push_back(std::move(j));
   }
   std::sort(jobs.begin(), jobs.end(), [](const Job& a, const Job& b) { return a.seq < b.seq; });
@@ -104,7 +111,9 @@ Job Outbox::enqueue_content(const std::string& session_id, const std::string& na
   j.name = name;
   j.path = dir_ / job_file_name(j.seq, session_id, name);
   j.size = content.size();
-  write_file_atomic(j.path, content);
+  std::string file = job_header(content);
+  file.append(content);
+  write_file_atomic(j.path, file);
   // Only now drop an older job for the same file: a crash in between leaves
   // both, and the resend of the older one is harmless or a reported conflict.
   bool removed = false;
@@ -160,7 +169,17 @@ std::string Outbox::read(const Job& job) {
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw std::runtime_error("cannot read outbox job " + job.path.string());
-  return ss.str();
+  std::string file = ss.str();
+  if (file.size() < kJobHeader || file.compare(0, kJobMagic.size(), kJobMagic) != 0 ||
+      file[kJobHeader - 1] != '\n')
+    throw CorruptJob("outbox job " + job.path.string() + " has no valid header");
+  const std::string stored = file.substr(kJobMagic.size(), 64);
+  file.erase(0, kJobHeader);
+  const std::string actual = to_hex(sha256(file));
+  if (actual != stored)
+    throw CorruptJob("outbox job " + job.path.string() + " is corrupt: its content hashes to " +
+                     actual + ", the SHA-256 taken at enqueue is " + stored);
+  return file;
 }
 
 }  // namespace wandrec::net

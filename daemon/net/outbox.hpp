@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // On-disk upload outbox: a directory (under the daemon's spool) holding one
-// file per pending upload ("job"). A job file is a copy of the file to send,
-// named "<seq>+<session id>+<file name>" (seq: 16 decimal digits, the order
-// of enqueueing; '+' cannot occur in session ids or names). Jobs are written
+// file per pending upload ("job"). A job file is a one-line header holding
+// the SHA-256 of the content, taken at enqueue ("wandrec-outbox 1 sha256
+// <64 hex digits>\n"), then a copy of the file to send; it is named
+// "<seq>+<session id>+<file name>" (seq: 16 decimal digits, the order of
+// enqueueing; '+' cannot occur in session ids or names). read() checks the
+// content against that hash, so a job corrupted on disk is never sent as
+// if it were the take. Jobs are written
 // with write_file_atomic (temporary file, fsync, rename, directory fsync), so
 // after a crash a job is either complete or absent; they survive restarts and
 // leave only through complete() (after the server's ack) or fail() (after a
@@ -15,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,7 +31,14 @@ struct Job {
   std::string session_id;
   std::string name;            // file name on the server
   std::filesystem::path path;  // the job file holding the content
-  std::uint64_t size = 0;      // bytes
+  std::uint64_t size = 0;      // bytes of content
+};
+
+// A job file whose content does not match the SHA-256 stored at enqueue (or
+// whose header is damaged).
+class CorruptJob : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 class Outbox {
@@ -56,7 +68,9 @@ class Outbox {
   // Jobs in failed/, oldest first.
   std::vector<Job> failed() const;
 
-  // Reads a job's content. Throws std::runtime_error naming the path.
+  // Reads a job's content and checks it against the stored SHA-256. Throws
+  // CorruptJob when they differ, std::runtime_error naming the path when
+  // the file cannot be read.
   static std::string read(const Job& job);
 
   const std::filesystem::path& dir() const { return dir_; }

@@ -4,6 +4,7 @@
 #include <openssl/evp.h>
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 namespace wandrec::net {
@@ -161,9 +162,12 @@ std::optional<DecodeError> read_ids(Cursor& c, bool strict, std::string& session
 
 using BodyResult = std::variant<Frame, DecodeError>;
 
-BodyResult decode_upload(std::string_view frame, const Limits& limits) {
+// The fields before the payload. `frame` holds at least those fields or
+// the whole frame; `body` is the header's body length.
+std::variant<UploadHead, DecodeError> read_upload_head(std::string_view frame, std::uint64_t body,
+                                                       const Limits& limits) {
   Cursor c(frame, kHeaderSize);
-  Upload u;
+  UploadHead u;
   std::string sid, name;
   if (auto e = read_ids(c, true, u.session_id, u.name, sid, name)) return *e;
   WANDREC_NEED(c, 8, "payload size");
@@ -176,7 +180,6 @@ BodyResult decode_upload(std::string_view frame, const Limits& limits) {
                            std::to_string(limits.max_payload) + " bytes",
                        sid, name};
   const std::uint64_t expect = upload_body_length(sid.size(), name.size(), size);
-  const std::uint64_t body = frame.size() - kHeaderSize;
   if (expect != body)
     return DecodeError{ErrorCode::Malformed, size_at,
                        "payload size " + std::to_string(size) + " at byte " +
@@ -184,15 +187,25 @@ BodyResult decode_upload(std::string_view frame, const Limits& limits) {
                            std::to_string(expect) + " bytes, the header says " +
                            std::to_string(body),
                        sid, name};
-  const std::size_t hash_at = c.pos();
+  WANDREC_NEED(c, 32, "SHA-256");
   u.sha256 = c.hash();
-  u.payload = std::string(c.take(static_cast<std::size_t>(size)));
+  u.payload_size = size;
+  u.size = c.pos();
+  return u;
+}
+
+BodyResult decode_upload(std::string_view frame, const Limits& limits) {
+  auto h = read_upload_head(frame, frame.size() - kHeaderSize, limits);
+  if (auto* e = std::get_if<DecodeError>(&h)) return std::move(*e);
+  auto& head = std::get<UploadHead>(h);
+  Upload u{std::move(head.session_id), std::move(head.name), head.sha256,
+           std::string(frame.substr(head.size))};
   const Sha256 actual = sha256(u.payload);
-  if (actual != u.sha256)
-    return DecodeError{ErrorCode::HashMismatch, hash_at,
-                       "SHA-256 at byte " + std::to_string(hash_at) + " is " + to_hex(u.sha256) +
-                           ", the payload hashes to " + to_hex(actual),
-                       sid, name};
+  if (actual != u.sha256) {
+    head.session_id = u.session_id;
+    head.name = u.name;
+    return hash_mismatch(head, actual);
+  }
   return Frame{std::move(u)};
 }
 
@@ -282,6 +295,30 @@ Sha256 sha256(std::string_view data) {
   return out;
 }
 
+Sha256Hasher::Sha256Hasher() : ctx_(EVP_MD_CTX_new()) {
+  if (!ctx_ || EVP_DigestInit_ex(static_cast<EVP_MD_CTX*>(ctx_), EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("OpenSSL SHA-256 failed");
+}
+
+Sha256Hasher::~Sha256Hasher() {
+  EVP_MD_CTX_free(static_cast<EVP_MD_CTX*>(ctx_));
+}
+
+void Sha256Hasher::update(std::string_view data) {
+  if (EVP_DigestUpdate(static_cast<EVP_MD_CTX*>(ctx_), data.data(), data.size()) != 1)
+    throw std::runtime_error("OpenSSL SHA-256 failed");
+}
+
+Sha256 Sha256Hasher::finish() {
+  Sha256 out{};
+  unsigned int len = 0;
+  auto* ctx = static_cast<EVP_MD_CTX*>(ctx_);
+  if (EVP_DigestFinal_ex(ctx, out.data(), &len) != 1 || len != out.size() ||
+      EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("OpenSSL SHA-256 failed");
+  return out;
+}
+
 std::string to_hex(const Sha256& hash) {
   static const char* hex = "0123456789abcdef";
   std::string s;
@@ -306,7 +343,9 @@ Upload make_upload(std::string session_id, std::string name, std::string payload
 
 std::uint64_t upload_body_length(std::size_t session_id_length, std::size_t name_length,
                                  std::uint64_t payload_length) {
-  return 1 + session_id_length + 1 + name_length + 8 + 32 + payload_length;
+  const std::uint64_t fields = 1 + session_id_length + 1 + name_length + 8 + 32;
+  if (payload_length > ~0ull - fields) return ~0ull;
+  return fields + payload_length;
 }
 
 std::string encode(const Upload& u) {
@@ -423,23 +462,37 @@ HeaderResult decode_header(std::string_view b, const Limits& limits) {
   return r;
 }
 
-DecodeResult decode_frame(std::string_view bytes, const Limits& limits) {
-  DecodeResult r;
+namespace {
+// The complete header of `bytes`, or std::nullopt with the error or the
+// need for more bytes set in `r`.
+template <class Result>
+std::optional<FrameHeader> header_of(std::string_view bytes, const Limits& limits, Result& r) {
   auto h = decode_header(bytes, limits);
   if (h.error) {
     r.error = std::move(h.error);
-    return r;
-  }
-  if (!h.header) {
+  } else if (!h.header) {
     r.needed = kHeaderSize;
+  }
+  return h.header;
+}
+}  // namespace
+
+DecodeResult decode_frame(std::string_view bytes, const Limits& limits) {
+  DecodeResult r;
+  const auto header = header_of(bytes, limits, r);
+  if (!header) return r;
+  if (header->body_length > std::numeric_limits<std::size_t>::max() - kHeaderSize) {
+    r.error = DecodeError{
+        ErrorCode::SizeTooLarge, 8,
+        "body length " + std::to_string(header->body_length) + " at byte 8 does not fit in memory"};
     return r;
   }
-  const std::size_t total = kHeaderSize + static_cast<std::size_t>(h.header->body_length);
+  const std::size_t total = kHeaderSize + static_cast<std::size_t>(header->body_length);
   r.needed = total;
   if (bytes.size() < total) return r;
   const auto frame = bytes.substr(0, total);
   BodyResult body;
-  switch (h.header->type) {
+  switch (header->type) {
     case FrameType::Upload: body = decode_upload(frame, limits); break;
     case FrameType::Ack: body = decode_ack(frame); break;
     case FrameType::Error: body = decode_error(frame); break;
@@ -451,6 +504,32 @@ DecodeResult decode_frame(std::string_view bytes, const Limits& limits) {
     r.consumed = total;
   }
   return r;
+}
+
+UploadHeadResult decode_upload_head(std::string_view bytes, const Limits& limits) {
+  UploadHeadResult r;
+  const auto header = header_of(bytes, limits, r);
+  if (!header) return r;
+  const std::uint64_t body = header->body_length;
+  const std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(
+      kHeaderSize + std::min<std::uint64_t>(body, kMaxUploadHead), kMaxUploadHead));
+  r.needed = want;
+  if (bytes.size() < want) return r;
+  auto head = read_upload_head(bytes.substr(0, want), body, limits);
+  if (auto* e = std::get_if<DecodeError>(&head)) {
+    r.error = std::move(*e);
+  } else {
+    r.head = std::move(std::get<UploadHead>(head));
+  }
+  return r;
+}
+
+DecodeError hash_mismatch(const UploadHead& head, const Sha256& actual) {
+  const std::size_t hash_at = head.size - 32;
+  return DecodeError{ErrorCode::HashMismatch, hash_at,
+                     "SHA-256 at byte " + std::to_string(hash_at) + " is " + to_hex(head.sha256) +
+                         ", the payload hashes to " + to_hex(actual),
+                     head.session_id, head.name};
 }
 
 }  // namespace wandrec::net

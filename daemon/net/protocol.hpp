@@ -52,6 +52,19 @@ bool is_retryable(ErrorCode code);
 
 using Sha256 = std::array<std::uint8_t, 32>;
 Sha256 sha256(std::string_view data);
+// SHA-256 over data given in pieces.
+class Sha256Hasher {
+ public:
+  Sha256Hasher();
+  ~Sha256Hasher();
+  Sha256Hasher(const Sha256Hasher&) = delete;
+  Sha256Hasher& operator=(const Sha256Hasher&) = delete;
+  void update(std::string_view data);
+  Sha256 finish();  // then the hasher starts over
+
+ private:
+  void* ctx_;  // EVP_MD_CTX
+};
 std::string to_hex(const Sha256& hash);
 
 // Name rule for session ids (1..64 bytes) and file names (1..128 bytes):
@@ -132,7 +145,8 @@ std::string encode(const Ack& ack);
 std::string encode(const ErrorReply& error);
 std::string encode(const Frame& frame);
 
-// Body length of an UPLOAD frame with these field sizes.
+// Body length of an UPLOAD frame with these field sizes (saturates at
+// UINT64_MAX instead of wrapping around).
 std::uint64_t upload_body_length(std::size_t session_id_length, std::size_t name_length,
                                  std::uint64_t payload_length);
 
@@ -157,5 +171,29 @@ struct DecodeResult {
   std::size_t needed = 0;
 };
 DecodeResult decode_frame(std::string_view bytes, const Limits& limits);
+
+// The fields of an UPLOAD frame before its payload, for a receiver that
+// streams the payload elsewhere instead of holding the frame in memory.
+struct UploadHead {
+  std::string session_id;
+  std::string name;
+  std::uint64_t payload_size = 0;
+  Sha256 sha256{};
+  std::size_t size = 0;  // bytes of header + fields; the payload starts here
+};
+// `bytes` is the start of a frame whose header decode_header accepted as an
+// UPLOAD. Result is exactly one of: the head, an error (the same codes,
+// offsets and messages decode_frame gives), or need-more (`needed` = bytes
+// required, at most kMaxUploadHead).
+struct UploadHeadResult {
+  std::optional<UploadHead> head;
+  std::optional<DecodeError> error;
+  std::size_t needed = 0;
+};
+inline constexpr std::size_t kMaxUploadHead =
+    kHeaderSize + 1 + kMaxSessionIdLength + 1 + kMaxNameLength + 8 + 32;
+UploadHeadResult decode_upload_head(std::string_view bytes, const Limits& limits);
+// The error for a payload whose SHA-256 is `actual` instead of head.sha256.
+DecodeError hash_mismatch(const UploadHead& head, const Sha256& actual);
 
 }  // namespace wandrec::net

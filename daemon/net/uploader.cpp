@@ -13,11 +13,14 @@
 #include <stdexcept>
 #include <thread>
 
+#include "daemon/net/tls_context.hpp"
+
 namespace wandrec::net {
 namespace {
 
 using asio::awaitable;
 using asio::ip::tcp;
+using TlsStream = asio::ssl::stream<tcp::socket>;
 using namespace asio::experimental::awaitable_operators;
 constexpr auto kTuple = asio::experimental::as_tuple(asio::use_awaitable);
 
@@ -55,7 +58,10 @@ struct Uploader::Impl {
   Outbox& outbox;
   UploaderConfig cfg;
   asio::io_context io;
-  tcp::socket socket{io};
+  tcp::socket plain{io};                  // without TLS (insecure_plaintext)
+  std::optional<asio::ssl::context> ssl;  // per connection, so new files are picked up
+  std::optional<TlsStream> tls;           // with TLS
+  tcp::socket& lowest() { return tls ? tls->next_layer() : plain; }
   asio::steady_timer wake{io};
   asio::steady_timer backoff_timer{io};
   std::mt19937_64 rng;
@@ -79,32 +85,70 @@ struct Uploader::Impl {
   awaitable<void> run();
   awaitable<void> connect();
   awaitable<void> send_jobs(const std::vector<Job>& jobs);
-  awaitable<void> write_all(const Job& job, const std::string& frame);
-  awaitable<std::string> read_exact(std::size_t n, std::string_view what);
-  awaitable<Frame> read_reply();
+  template <class Stream>
+  awaitable<void> send_jobs_on(Stream& s, const std::vector<Job>& jobs);
+  template <class Stream>
+  awaitable<void> write_all(Stream& s, const Job& job, const std::string& frame);
+  template <class Stream>
+  awaitable<std::string> read_exact(Stream& s, std::size_t n, std::string_view what);
+  template <class Stream>
+  awaitable<Frame> read_reply(Stream& s);
+  void close();
 };
+
+void Uploader::Impl::close() {
+  asio::error_code ignored;
+  lowest().shutdown(tcp::socket::shutdown_both, ignored);
+  lowest().close(ignored);
+  tls.reset();
+  ssl.reset();
+}
 
 awaitable<void> Uploader::Impl::connect() {
   auto ex = co_await asio::this_coro::executor;
+  const std::string where = cfg.host + ":" + std::to_string(cfg.port);
+  if (auto why = check_tls_settings(cfg.tls, cfg.host)) throw TransientError(where + ": " + *why);
+  if (!cfg.tls.insecure_plaintext) {
+    try {
+      ssl.emplace(make_client_context(cfg.tls));
+    } catch (const std::exception& e) {
+      throw TransientError(e.what());
+    }
+    tls.emplace(io, *ssl);
+  }
   tcp::resolver resolver(ex);
   asio::steady_timer timer(ex);
   timer.expires_after(cfg.connect_timeout);
-  const std::string where = cfg.host + ":" + std::to_string(cfg.port);
   auto r = co_await (resolver.async_resolve(cfg.host, std::to_string(cfg.port), kTuple) ||
                      timer.async_wait(kTuple));
   if (r.index() == 1) throw TransientError("resolving " + where + " timed out");
   auto [rec, endpoints] = std::get<0>(r);
   if (rec) throw TransientError("cannot resolve " + where + ": " + describe(rec));
-  auto c = co_await (asio::async_connect(socket, endpoints, kTuple) || timer.async_wait(kTuple));
+  auto c = co_await (asio::async_connect(lowest(), endpoints, kTuple) || timer.async_wait(kTuple));
   if (c.index() == 1) throw TransientError("connecting to " + where + " timed out");
   auto [cec, ep] = std::get<0>(c);
   if (cec) throw TransientError("cannot connect to " + where + ": " + describe(cec));
   asio::error_code ignored;
-  socket.set_option(tcp::no_delay(true), ignored);
+  lowest().set_option(tcp::no_delay(true), ignored);
+  if (tls) {
+    expect_server_name(tls->native_handle(), cfg.host);
+    timer.expires_after(cfg.io_timeout);
+    auto h = co_await (tls->async_handshake(asio::ssl::stream_base::client, kTuple) ||
+                       timer.async_wait(kTuple));
+    if (h.index() == 1) throw TransientError("TLS handshake with " + where + " timed out");
+    if (auto [hec] = std::get<0>(h); hec) {
+      std::string why = describe(hec);
+      const long v = SSL_get_verify_result(tls->native_handle());
+      if (v != X509_V_OK) why += ": " + std::string(X509_verify_cert_error_string(v));
+      throw TransientError("TLS handshake with " + where + " failed (" + why +
+                           "); nothing was sent");
+    }
+  }
   update([](UploaderStatus& s) { s.connected = true; });
 }
 
-awaitable<void> Uploader::Impl::write_all(const Job& job, const std::string& frame) {
+template <class Stream>
+awaitable<void> Uploader::Impl::write_all(Stream& s, const Job& job, const std::string& frame) {
   auto ex = co_await asio::this_coro::executor;
   asio::steady_timer timer(ex);
   std::size_t sent = 0;
@@ -112,7 +156,7 @@ awaitable<void> Uploader::Impl::write_all(const Job& job, const std::string& fra
   while (sent < frame.size()) {
     const std::size_t n = std::min(chunk, frame.size() - sent);
     timer.expires_after(cfg.io_timeout);
-    auto r = co_await (asio::async_write(socket, asio::buffer(frame.data() + sent, n), kTuple) ||
+    auto r = co_await (asio::async_write(s, asio::buffer(frame.data() + sent, n), kTuple) ||
                        timer.async_wait(kTuple));
     if (r.index() == 1) throw TransientError("sending " + job.name + " timed out");
     auto [ec, written] = std::get<0>(r);
@@ -122,13 +166,13 @@ awaitable<void> Uploader::Impl::write_all(const Job& job, const std::string& fra
   }
 }
 
-awaitable<std::string> Uploader::Impl::read_exact(std::size_t n, std::string_view what) {
+template <class Stream>
+awaitable<std::string> Uploader::Impl::read_exact(Stream& s, std::size_t n, std::string_view what) {
   auto ex = co_await asio::this_coro::executor;
   asio::steady_timer timer(ex);
   timer.expires_after(cfg.io_timeout);
   std::string buf(n, '\0');
-  auto r =
-      co_await (asio::async_read(socket, asio::buffer(buf), kTuple) || timer.async_wait(kTuple));
+  auto r = co_await (asio::async_read(s, asio::buffer(buf), kTuple) || timer.async_wait(kTuple));
   if (r.index() == 1) throw TransientError("timed out waiting for " + std::string(what));
   auto [ec, got] = std::get<0>(r);
   if (ec)
@@ -137,12 +181,14 @@ awaitable<std::string> Uploader::Impl::read_exact(std::size_t n, std::string_vie
   co_return buf;
 }
 
-awaitable<Frame> Uploader::Impl::read_reply() {
-  std::string bytes = co_await read_exact(kHeaderSize, "the reply");
+template <class Stream>
+awaitable<Frame> Uploader::Impl::read_reply(Stream& s) {
+  std::string bytes = co_await read_exact(s, kHeaderSize, "the reply");
   const Limits limits;
   auto h = decode_header(bytes, limits);
   if (h.error) throw TransientError("bad reply from the server: " + h.error->message);
-  bytes += co_await read_exact(static_cast<std::size_t>(h.header->body_length), "the reply body");
+  bytes +=
+      co_await read_exact(s, static_cast<std::size_t>(h.header->body_length), "the reply body");
   auto d = decode_frame(bytes, limits);
   if (d.error) throw TransientError("bad reply from the server: " + d.error->message);
   co_return std::move(*d.frame);
@@ -150,12 +196,35 @@ awaitable<Frame> Uploader::Impl::read_reply() {
 
 awaitable<void> Uploader::Impl::send_jobs(const std::vector<Job>& jobs) {
   co_await connect();
+  if (tls)
+    co_await send_jobs_on(*tls, jobs);
+  else
+    co_await send_jobs_on(plain, jobs);
+}
+
+template <class Stream>
+awaitable<void> Uploader::Impl::send_jobs_on(Stream& link, const std::vector<Job>& jobs) {
   std::size_t left = jobs.size();
   for (const auto& job : jobs) {
     if (stopping) co_return;
     std::string content;
     try {
       content = Outbox::read(job);
+    } catch (const CorruptJob& e) {
+      outbox.fail(job, e.what());
+      --left;
+      update([&](UploaderStatus& st) {
+        ++st.failed;
+        ++st.corrupt;
+        st.pending = left;
+        st.last_error = e.what();
+      });
+      spdlog::error("upload: {}/{} not sent: {}; moved to {}", job.session_id, job.name, e.what(),
+                    (outbox.dir() / "failed").string());
+      if (cfg.on_failed)
+        cfg.on_failed(job, ErrorReply{ErrorCode::HashMismatch, kNoOffset, job.session_id, job.name,
+                                      e.what()});
+      continue;
     } catch (const std::exception&) {
       std::error_code ec;
       if (!std::filesystem::exists(job.path, ec)) {  // replaced by a newer enqueue
@@ -165,8 +234,8 @@ awaitable<void> Uploader::Impl::send_jobs(const std::vector<Job>& jobs) {
       throw;
     }
     const Upload up = make_upload(job.session_id, job.name, std::move(content));
-    co_await write_all(job, encode(up));
-    const Frame reply = co_await read_reply();
+    co_await write_all(link, job, encode(up));
+    const Frame reply = co_await read_reply(link);
     if (const auto* ack = std::get_if<Ack>(&reply)) {
       if (ack->session_id != job.session_id || ack->name != job.name || ack->sha256 != up.sha256)
         throw TransientError("the server acked " + ack->session_id + "/" + ack->name + " (" +
@@ -230,9 +299,7 @@ awaitable<void> Uploader::Impl::run() {
         failure = e.what();
       }
     }
-    asio::error_code ignored;
-    socket.shutdown(tcp::socket::shutdown_both, ignored);
-    socket.close(ignored);
+    close();
     update([](UploaderStatus& s) { s.connected = false; });
     if (stopping || failure.empty()) continue;
     const auto delay = backoff_delay(cfg.backoff, attempt, unit(rng));
@@ -258,6 +325,11 @@ void Uploader::start() {
   std::lock_guard lock(impl_->control);
   if (impl_->started) throw std::logic_error("Uploader::start called twice");
   impl_->started = true;
+  if (impl_->cfg.tls.insecure_plaintext)
+    spdlog::warn(
+        "upload: INSECURE: plaintext to {}:{}, no TLS: the server is not checked and anyone on "
+        "this machine can read the uploads (insecure_plaintext, loopback only)",
+        impl_->cfg.host, impl_->cfg.port);
   impl_->update([](UploaderStatus& s) { s.running = true; });
   Impl* impl = impl_.get();
   asio::co_spawn(impl->io, impl->run(), [impl](std::exception_ptr e) {
@@ -286,7 +358,7 @@ void Uploader::stop() {
   asio::post(impl->io, [impl] {
     impl->stopping = true;
     asio::error_code ignored;
-    impl->socket.close(ignored);
+    impl->lowest().close(ignored);
     impl->wake.cancel();
     impl->backoff_timer.cancel();
   });

@@ -1,8 +1,13 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Uploader: sends the outbox's pending jobs to the server (docs/protocol.md)
-// and removes each job only after the server's ACK for exactly that session
-// id, name and SHA-256. Connection failures, timeouts and retryable error
+// over mutual TLS 1.3 (the server's certificate must come from the CA of
+// `tls.ca_file` and name `host`; ours is `tls.cert_file`) and removes each
+// job only after the server's ACK for exactly that session id, name and
+// SHA-256. A server that fails the check gets nothing: the job stays. A job
+// whose content no longer matches the SHA-256 taken at enqueue is not sent
+// but moved to failed/ (counted in UploaderStatus::corrupt, on_failed is
+// called with a hash-mismatch reply). Connection failures, timeouts and retryable error
 // replies keep the job and retry after an exponential backoff with jitter;
 // permanent error replies (bad name, conflict, validation failure, ...) move
 // the job to the outbox's failed/ directory so it is neither lost nor
@@ -23,6 +28,7 @@
 
 #include "daemon/net/outbox.hpp"
 #include "daemon/net/protocol.hpp"
+#include "daemon/net/tls.hpp"
 
 namespace wandrec::net {
 
@@ -44,6 +50,7 @@ std::chrono::milliseconds backoff_delay(const BackoffParams& p, unsigned attempt
 struct UploaderConfig {
   std::string host = "127.0.0.1";
   std::uint16_t port = 0;
+  TlsSettings tls;  // CA, our certificate and key (TLS files are loaded per connection)
   BackoffParams backoff;
   std::chrono::milliseconds connect_timeout{5000};
   // Longest wait for one chunk to be written or for the reply to a frame.
@@ -61,11 +68,12 @@ struct UploaderConfig {
 struct UploaderStatus {
   bool running = false;
   bool connected = false;
-  std::size_t pending = 0;   // jobs in the outbox at the last scan
-  std::uint64_t acked = 0;   // jobs acked since start()
-  std::uint64_t failed = 0;  // jobs moved to failed/ since start()
-  unsigned attempt = 0;      // consecutive failures (0 when healthy)
-  std::string last_error;    // "" until something failed
+  std::size_t pending = 0;    // jobs in the outbox at the last scan
+  std::uint64_t acked = 0;    // jobs acked since start()
+  std::uint64_t failed = 0;   // jobs moved to failed/ since start() (corrupt ones included)
+  std::uint64_t corrupt = 0;  // jobs not sent: content differs from the hash taken at enqueue
+  unsigned attempt = 0;       // consecutive failures (0 when healthy)
+  std::string last_error;     // "" until something failed
 };
 
 class Uploader {

@@ -72,6 +72,26 @@ TEST(DaemonConfig, DefaultsAndRelativePaths) {
   EXPECT_TRUE(c.status_led.name.empty());
 }
 
+TEST(DaemonConfig, ServerTlsFilesResolveAndPlaintextStaysOnLoopback) {
+  const auto d = parse_config(kMinimal, "w.toml", "/base");
+  EXPECT_EQ(d.server.tls.ca_file, "/etc/wandrec/pki/ca.crt");
+  EXPECT_EQ(d.server.tls.cert_file, "/etc/wandrec/pki/wand.crt");
+  EXPECT_EQ(d.server.tls.key_file, "/etc/wandrec/pki/wand.key");
+  EXPECT_FALSE(d.server.tls.insecure_plaintext);
+  const auto c = parse_config(kMinimal +
+                                  "[server]\nca_file = \"pki/ca.crt\"\n"
+                                  "cert_file = \"pki/w.crt\"\nkey_file = \"/k/w.key\"\n",
+                              "w.toml", "/base");
+  EXPECT_EQ(c.server.tls.ca_file, "/base/pki/ca.crt");
+  EXPECT_EQ(c.server.tls.cert_file, "/base/pki/w.crt");
+  EXPECT_EQ(c.server.tls.key_file, "/k/w.key");
+  EXPECT_TRUE(parse_config(kMinimal + "[server]\ninsecure_plaintext = true\n", "w.toml", "/base")
+                  .server.tls.insecure_plaintext);
+  EXPECT_EQ(error_of(kMinimal + "[server]\nhost = \"192.0.2.7\"\ninsecure_plaintext = true\n"),
+            "w.toml:14:22: server.insecure_plaintext: is allowed only for a loopback host, not "
+            "\"192.0.2.7\"");
+}
+
 TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[extra]\n"), "w.toml:12:2: extra: unknown key");
   const std::string typo = std::string(kMinimal).insert(kMinimal.find("[tracker]"), "paec = 1\n");

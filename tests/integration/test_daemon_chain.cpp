@@ -127,13 +127,28 @@ class DaemonChain : public ::testing::Test {
     t += "[pipeline]\nrd = 5000.0\n";
     t += "[emit]\nformats = \"mrs,gltf,json\"\n";
     if (o.port) {
+      make_pki();
       t += "[server]\nhost = \"127.0.0.1\"\nport = " + std::to_string(o.port) +
-           "\nbackoff_initial_ms = 50\nbackoff_max_ms = 200\nconnect_timeout_ms = 1000\n";
+           "\nbackoff_initial_ms = 50\nbackoff_max_ms = 200\nconnect_timeout_ms = 1000\n" +
+           "ca_file = \"pki/wands/chain-wand/ca.crt\"\ncert_file = " +
+           "\"pki/wands/chain-wand/wand.crt\"\nkey_file = \"pki/wands/chain-wand/wand.key\"\n";
     } else {
       t += "[server]\nenabled = false\n";
     }
     write_file(dir / name, t);
     return dir / name;
+  }
+
+  // A throwaway PKI made with `wandrec pki` (once per test): the receiver's
+  // files in pki/, the wand "chain-wand" in pki/wands/chain-wand/.
+  void make_pki() {
+    if (fs::exists(dir / "pki/ca.crt")) return;
+    for (std::vector<std::string> args :
+         {std::vector<std::string>{"pki", "init", (dir / "pki").string()},
+          std::vector<std::string>{"pki", "enroll", (dir / "pki").string(), "chain-wand"}}) {
+      Child c(program_argv("tools/wandrec", args), dir / "pki.log");
+      ASSERT_EQ(c.wait(60s), std::optional<int>(0)) << c.log_text();
+    }
   }
 
   std::unique_ptr<Child> daemon(const fs::path& config, const std::string& log, bool once = true) {
@@ -145,9 +160,10 @@ class DaemonChain : public ::testing::Test {
   // Starts `wandrec receive`; returns it once it listens (port from its log).
   std::unique_ptr<Child> receiver(std::uint16_t& port, const std::string& log,
                                   std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv =
-        program_argv("tools/wandrec", {"receive", "--listen", "127.0.0.1:" + std::to_string(port),
-                                       "--dir", (dir / "received").string()});
+    make_pki();
+    std::vector<std::string> argv = program_argv(
+        "tools/wandrec", {"receive", "--listen", "127.0.0.1:" + std::to_string(port), "--dir",
+                          (dir / "received").string(), "--pki", (dir / "pki").string()});
     argv.insert(argv.end(), extra.begin(), extra.end());
     auto c = std::make_unique<Child>(argv, dir / log);
     std::smatch m;
@@ -187,7 +203,7 @@ class DaemonChain : public ::testing::Test {
     const auto files = s.at("files");
     ASSERT_GE(files.size(), 3u);
     std::size_t stored = 0;
-    for (const auto& e : fs::directory_iterator(dir / "received" / id)) {
+    for (const auto& e : fs::directory_iterator(dir / "received/chain-wand" / id)) {
       if (e.is_regular_file()) ++stored;
     }
     EXPECT_EQ(stored, files.size()) << "each file stored exactly once";
@@ -195,7 +211,7 @@ class DaemonChain : public ::testing::Test {
       const std::string name = f;
       const std::string mine = read_file(dir / "spool/sessions" / id / "out" / name);
       ASSERT_FALSE(mine.empty()) << name;
-      EXPECT_EQ(read_file(dir / "received" / id / name), mine) << name;
+      EXPECT_EQ(read_file(dir / "received/chain-wand" / id / name), mine) << name;
     }
   }
 

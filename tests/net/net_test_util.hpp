@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // Helpers of the wandrec_net tests: a scratch directory under the build
-// tree, whole-file reads, a receiver running on its own io thread, and
+// tree, whole-file reads, a receiver running on its own io thread (over TLS
+// with the test PKI, test_pki.hpp), and
 // bounded waiting for a condition (polling; the bound only stops a hung test).
 #include <asio.hpp>
 #include <chrono>
@@ -16,6 +17,7 @@
 #include <thread>
 
 #include "daemon/net/receiver.hpp"
+#include "test_pki.hpp"
 
 namespace wandrec::net::test {
 
@@ -88,10 +90,12 @@ inline std::uint16_t free_port() {
   return a.local_endpoint().port();
 }
 
-// A Receiver on its own io thread.
+// A Receiver on its own io thread; without TLS settings it uses the test
+// PKI's receiver certificate.
 class ReceiverThread {
  public:
   explicit ReceiverThread(ReceiverConfig cfg) {
+    if (cfg.tls.ca_file.empty() && !cfg.tls.insecure_plaintext) cfg.tls = test_pki().receiver();
     receiver_ = std::make_unique<Receiver>(io_, std::move(cfg));
     receiver_->start();
     thread_ = std::thread([this] { io_.run(); });
@@ -103,6 +107,7 @@ class ReceiverThread {
     thread_.join();
   }
   std::uint16_t port() const { return receiver_->port(); }
+  Receiver::Stats stats() const { return receiver_->stats(); }
 
  private:
   asio::io_context io_;

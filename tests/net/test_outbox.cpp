@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/net/outbox.hpp"
+#include "daemon/net/protocol.hpp"
 #include "net_test_util.hpp"
 
 namespace wandrec::net {
@@ -112,6 +113,29 @@ TEST(Outbox, FailMovesTheJobAsideWithItsReason) {
   EXPECT_EQ(Outbox::read(failed[0]), "A");
   EXPECT_EQ(read_file(tmp.path / "failed" / ("reason+" + a.path.filename().string())),
             "conflict: already stored\n");
+}
+
+TEST(Outbox, OneFlippedBitInAQueuedJobIsFoundOnRead) {
+  TempDir tmp("outbox");
+  Outbox box(tmp.path);
+  const std::string content = test::pattern(4000, 5);
+  const Job j = box.enqueue_content("S", "take.mrs", content);
+  EXPECT_EQ(Outbox::read(j), content);
+  std::string file = read_file(j.path);
+  ASSERT_EQ(file.size(), content.size() + 89);  // the header line, then the content
+  file[89 + 1234] = static_cast<char>(file[89 + 1234] ^ 0x10);
+  test::write_file(j.path, file);
+  try {
+    Outbox::read(j);
+    FAIL() << "a corrupted job was read as good";
+  } catch (const CorruptJob& e) {
+    EXPECT_NE(std::string(e.what()).find(to_hex(sha256(content))), std::string::npos) << e.what();
+  }
+  // A damaged header is corrupt too.
+  file[3] = 'X';
+  test::write_file(j.path, file);
+  EXPECT_THROW(Outbox::read(j), CorruptJob);
+  EXPECT_EQ(box.pending().at(0).size, content.size());
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "daemon/net/protocol.hpp"
+#include "net_test_util.hpp"
 
 namespace wandrec::net {
 namespace {
@@ -278,6 +279,49 @@ TEST(Protocol, CheckNameAndErrorCodeNames) {
   EXPECT_TRUE(is_retryable(ErrorCode::HashMismatch));
   EXPECT_FALSE(is_retryable(ErrorCode::Conflict));
   EXPECT_FALSE(is_retryable(ErrorCode::BadName));
+}
+
+TEST(Protocol, TheLargestPayloadLimitDoesNotOverflow) {
+  const Limits any{~0ull};
+  const std::string frame = encode(make_upload("S", "a.txt", std::string(300, 'x')));
+  auto r = decode_frame(frame, any);
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_TRUE(r.frame);
+  EXPECT_EQ(std::get<Upload>(*r.frame).payload.size(), 300u);
+  EXPECT_EQ(upload_body_length(64, 128, ~0ull), ~0ull);
+  // A body length that cannot be held is refused from the header.
+  std::string huge = frame.substr(0, kHeaderSize);
+  for (int i = 8; i < 16; ++i) huge[i] = '\xff';
+  auto h = decode_frame(huge, any);
+  ASSERT_TRUE(h.error);
+  EXPECT_EQ(h.error->code, ErrorCode::SizeTooLarge);
+  EXPECT_EQ(h.error->offset, 8u);
+}
+
+TEST(Protocol, UploadHeadMatchesTheWholeFrameDecoder) {
+  const Upload u = make_upload("S-01", "take.mrs", test::pattern(1000, 4));
+  const std::string f = encode(u);
+  // Need-more until the fields are there, then the head without the payload.
+  auto early = decode_upload_head(std::string_view(f).substr(0, 20), {});
+  EXPECT_FALSE(early.head);
+  EXPECT_FALSE(early.error);
+  EXPECT_EQ(early.needed, kMaxUploadHead);
+  auto r = decode_upload_head(std::string_view(f).substr(0, kMaxUploadHead), {});
+  ASSERT_TRUE(r.head);
+  EXPECT_EQ(r.head->session_id, "S-01");
+  EXPECT_EQ(r.head->name, "take.mrs");
+  EXPECT_EQ(r.head->payload_size, 1000u);
+  EXPECT_EQ(r.head->sha256, u.sha256);
+  EXPECT_EQ(r.head->size, f.size() - 1000);
+  // A bad name gives the same code, offset and message as decode_frame.
+  const std::string bad = encode(make_upload("S", "../x", "y"));
+  auto whole = decode_frame(bad, {});
+  auto head = decode_upload_head(bad, {});
+  ASSERT_TRUE(whole.error);
+  ASSERT_TRUE(head.error);
+  EXPECT_EQ(head.error->code, ErrorCode::BadName);
+  EXPECT_EQ(head.error->offset, whole.error->offset);
+  EXPECT_EQ(head.error->message, whole.error->message);
 }
 
 }  // namespace

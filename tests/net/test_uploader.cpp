@@ -4,6 +4,8 @@
 // dies mid-transfer, or stores and drops the connection before acking.
 #include <gtest/gtest.h>
 
+#include <asio/ssl.hpp>
+#include <atomic>
 #include <condition_variable>
 
 #include "daemon/net/uploader.hpp"
@@ -46,6 +48,15 @@ UploaderConfig fast_config(std::uint16_t port) {
   c.io_timeout = milliseconds(5000);
   c.poll_interval = milliseconds(50);
   c.seed = 7;
+  c.tls = test::test_pki().wand("wand-a");
+  return c;
+}
+
+// The same without TLS, for tests whose fake server speaks raw frames.
+UploaderConfig plaintext_config(std::uint16_t port) {
+  UploaderConfig c = fast_config(port);
+  c.tls = {};
+  c.tls.insecure_plaintext = true;
   return c;
 }
 
@@ -86,9 +97,9 @@ TEST(Uploader, SendsEveryJobByteIdenticalAndEmptiesTheOutbox) {
   up.stop();
 
   EXPECT_EQ(box.pending_count(), 0u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S1" / "take.mrs"), "mrs script\n");
-  EXPECT_EQ(read_file(tmp.path / "in" / "S1" / "take.bin"), big);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S2" / "take.mrs"), "another\n");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S1" / "take.mrs"), "mrs script\n");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S1" / "take.bin"), big);
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S2" / "take.mrs"), "another\n");
   EXPECT_EQ(log.fresh(), 3u);
   const std::uint64_t frame = kHeaderSize + upload_body_length(2, 8, big.size());
   EXPECT_EQ(last_total, frame);
@@ -120,8 +131,8 @@ TEST(Uploader, ReceiverDownAtStartThenUpLater) {
   ASSERT_TRUE(wait_until([&] { return up.status().acked == 2; }));
   up.stop();
   EXPECT_EQ(box.pending_count(), 0u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "script");
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.json"), "{}");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.mrs"), "script");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.json"), "{}");
   EXPECT_EQ(log.fresh(), 2u);
   EXPECT_EQ(up.status().attempt, 0u);
 }
@@ -136,7 +147,7 @@ TEST(Uploader, ReceiverKilledMidTransferIsResentAndStoredOnce) {
   asio::io_context io;
   tcp::acceptor acceptor(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
   const std::uint16_t port = acceptor.local_endpoint().port();
-  Uploader up(box, fast_config(port));
+  Uploader up(box, plaintext_config(port));
   up.start();
   {
     tcp::socket s = acceptor.accept();
@@ -151,13 +162,15 @@ TEST(Uploader, ReceiverKilledMidTransferIsResentAndStoredOnce) {
   EXPECT_EQ(box.pending_count(), 1u);
 
   StoreLog log;
-  ReceiverThread rx(receiver_config(tmp.path / "in", port, log));
+  auto rcfg = receiver_config(tmp.path / "in", port, log);
+  rcfg.tls.insecure_plaintext = true;
+  ReceiverThread rx(rcfg);
   ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; }));
   up.stop();
   EXPECT_EQ(box.pending_count(), 0u);
   EXPECT_EQ(log.total(), 1u);
   EXPECT_EQ(test::count_files(tmp.path / "in"), 1u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.bin"), content);
+  EXPECT_EQ(read_file(tmp.path / "in" / kPlaintextClient / "S" / "take.bin"), content);
 }
 
 TEST(Uploader, LostAckIsResentAndStoredOnce) {
@@ -178,7 +191,7 @@ TEST(Uploader, LostAckIsResentAndStoredOnce) {
   ASSERT_EQ(log.total(), 2u);  // stored, then the resend found it stored
   EXPECT_EQ(log.fresh(), 1u);
   EXPECT_EQ(test::count_files(tmp.path / "in"), 1u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), content);
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.mrs"), content);
   EXPECT_NE(up.status().last_error.find("connection lost"), std::string::npos)
       << up.status().last_error;
 }
@@ -209,7 +222,7 @@ TEST(Uploader, AJobStaysUntilItsAckArrivesEvenAcrossRestarts) {
   up.stop();
   EXPECT_EQ(box.pending_count(), 0u);
   EXPECT_EQ(log.fresh(), 1u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "script");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.mrs"), "script");
 }
 
 TEST(Uploader, PermanentRejectionMovesTheJobToFailedAndGoesOn) {
@@ -245,8 +258,8 @@ TEST(Uploader, PermanentRejectionMovesTheJobToFailedAndGoesOn) {
   EXPECT_EQ(
       read_file(tmp.path / "outbox" / "failed" / ("reason+" + failed[0].path.filename().string())),
       "validation-failed: bad.mrs:3:7: unknown statement\n");
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "good.mrs"), "fine");
-  EXPECT_FALSE(std::filesystem::exists(tmp.path / "in" / "S" / "bad.mrs"));
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "good.mrs"), "fine");
+  EXPECT_FALSE(std::filesystem::exists(tmp.path / "in" / "wand-a" / "S" / "bad.mrs"));
 }
 
 TEST(Uploader, AFileAboveTheReceiversLimitFailsInsteadOfRetryingForever) {
@@ -269,7 +282,7 @@ TEST(Uploader, AFileAboveTheReceiversLimitFailsInsteadOfRetryingForever) {
   EXPECT_EQ(rejected[0].code, ErrorCode::SizeTooLarge);
   EXPECT_EQ(rejected[0].offset, 8u);
   EXPECT_EQ(box.failed().size(), 1u);
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "small.txt"), "ok");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "small.txt"), "ok");
   EXPECT_EQ(log.total(), 1u);
 }
 
@@ -286,7 +299,7 @@ TEST(Uploader, ConflictingContentIsNotOverwritten) {
   up.notify();
   ASSERT_TRUE(wait_until([&] { return up.status().failed == 1; }));
   up.stop();
-  EXPECT_EQ(read_file(tmp.path / "in" / "S" / "take.mrs"), "first");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.mrs"), "first");
   EXPECT_NE(up.status().last_error.find("conflict"), std::string::npos) << up.status().last_error;
 }
 
@@ -297,7 +310,7 @@ TEST(Uploader, StopIsCleanWhileWaitingForAnAck) {
   tcp::acceptor acceptor(io, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
   Outbox box(tmp.path / "outbox");
   box.enqueue_content("S", "take.mrs", "script");
-  auto cfg = fast_config(acceptor.local_endpoint().port());
+  auto cfg = plaintext_config(acceptor.local_endpoint().port());
   cfg.io_timeout = milliseconds(60000);
   Uploader up(box, cfg);
   up.start();
@@ -308,6 +321,149 @@ TEST(Uploader, StopIsCleanWhileWaitingForAnAck) {
   up.stop();  // returns without waiting for the 60 s timeout
   EXPECT_FALSE(up.status().running);
   EXPECT_EQ(box.pending_count(), 1u);
+}
+
+// A TLS server that presents `files` (any certificate), takes any client and
+// counts the bytes it receives after a handshake: what a lying server gets.
+class FakeTlsServer {
+ public:
+  explicit FakeTlsServer(const TlsSettings& files)
+      : ctx_(asio::ssl::context::tls_server),
+        acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)) {
+    ctx_.use_certificate_chain_file(files.cert_file.string());
+    ctx_.use_private_key_file(files.key_file.string(), asio::ssl::context::pem);
+    ctx_.set_verify_mode(asio::ssl::verify_none);
+    accept();
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~FakeTlsServer() {
+    io_.stop();
+    thread_.join();
+  }
+  std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+  std::atomic<int> connections{0};
+  std::atomic<int> handshakes{0};
+  std::atomic<std::size_t> bytes{0};
+
+ private:
+  using Stream = asio::ssl::stream<tcp::socket>;
+  void accept() {
+    acceptor_.async_accept([this](asio::error_code ec, tcp::socket s) {
+      if (ec) return;
+      ++connections;
+      auto st = std::make_shared<Stream>(std::move(s), ctx_);
+      st->async_handshake(asio::ssl::stream_base::server, [this, st](asio::error_code hec) {
+        if (hec) return;
+        ++handshakes;
+        read(st);
+      });
+      accept();
+    });
+  }
+  void read(const std::shared_ptr<Stream>& st) {
+    auto buf = std::make_shared<std::array<char, 4096>>();
+    st->async_read_some(asio::buffer(*buf), [this, st, buf](asio::error_code ec, std::size_t n) {
+      bytes += n;
+      if (!ec) read(st);
+    });
+  }
+  asio::io_context io_;
+  asio::ssl::context ctx_;
+  tcp::acceptor acceptor_;
+  std::thread thread_;
+};
+
+// The uploader against `server` until it failed `attempts` times; the job
+// must still be pending and the server must have received nothing.
+void expect_nothing_sent(FakeTlsServer& server, const std::string& expected_error) {
+  TempDir tmp("upload");
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "the take");
+  Uploader up(box, fast_config(server.port()));
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 3; }));
+  up.stop();
+  EXPECT_GE(server.connections.load(), 3);
+  EXPECT_EQ(server.bytes.load(), 0u);
+  EXPECT_EQ(up.status().acked, 0u);
+  EXPECT_EQ(box.pending_count(), 1u);
+  EXPECT_NE(up.status().last_error.find(expected_error), std::string::npos)
+      << up.status().last_error;
+}
+
+TEST(UploaderTls, AServerWithACertificateFromAnotherCaGetsNothing) {
+  FakeTlsServer server(test::foreign_pki().receiver());
+  expect_nothing_sent(server, "certificate verify failed");
+}
+
+TEST(UploaderTls, AWandsCertificateCannotPoseAsTheReceiver) {
+  // Signed by the right CA, but made for a client (clientAuth), not a server.
+  FakeTlsServer server(test::test_pki().wand("wand-b"));
+  expect_nothing_sent(server, "unsuitable certificate purpose");
+}
+
+TEST(UploaderTls, TheReceiversCertificateMustNameTheAddressDialled) {
+  // The receiver's certificate names localhost, 127.0.0.1 and ::1 only.
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  rcfg.host = "127.0.0.2";
+  ReceiverThread rx(rcfg);
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "the take");
+  auto cfg = fast_config(rx.port());
+  cfg.host = "127.0.0.2";
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 2; }));
+  up.stop();
+  EXPECT_EQ(log.total(), 0u);
+  EXPECT_EQ(box.pending_count(), 1u);
+  EXPECT_NE(up.status().last_error.find("IP address mismatch"), std::string::npos)
+      << up.status().last_error;
+}
+
+TEST(UploaderTls, PlaintextIsRefusedForANonLoopbackServer) {
+  TempDir tmp("upload");
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "the take");
+  auto cfg = plaintext_config(9);
+  cfg.host = "192.0.2.1";
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 1; }));
+  up.stop();
+  EXPECT_NE(up.status().last_error.find("loopback"), std::string::npos) << up.status().last_error;
+  EXPECT_EQ(box.pending_count(), 1u);
+}
+
+TEST(Uploader, AQueuedJobWithOneFlippedBitIsNotSent) {
+  TempDir tmp("upload");
+  StoreLog log;
+  ReceiverThread rx(receiver_config(tmp.path / "in", 0, log));
+  Outbox box(tmp.path / "outbox");
+  const std::string content = test::pattern(10000, 12);
+  const Job bad = box.enqueue_content("S", "take.mrs", content);
+  box.enqueue_content("S", "take.json", "{}");
+  std::string file = read_file(bad.path);
+  file[file.size() - 5000] = static_cast<char>(file[file.size() - 5000] ^ 0x01);
+  test::write_file(bad.path, file);
+  std::vector<ErrorReply> failed;
+  auto cfg = fast_config(rx.port());
+  cfg.on_failed = [&](const Job&, const ErrorReply& e) { failed.push_back(e); };
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().acked == 1 && up.status().corrupt == 1; }));
+  up.stop();
+  EXPECT_EQ(up.status().failed, 1u);
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].name, "take.mrs");
+  EXPECT_NE(failed[0].message.find("corrupt"), std::string::npos) << failed[0].message;
+  EXPECT_EQ(log.total(), 1u);  // only the good file reached the receiver
+  EXPECT_FALSE(std::filesystem::exists(tmp.path / "in" / "wand-a" / "S" / "take.mrs"));
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.json"), "{}");
+  ASSERT_EQ(box.failed().size(), 1u);
+  EXPECT_EQ(box.pending_count(), 0u);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "daemon/net/pki.hpp"
 #include "daemon/net/receiver.hpp"
 #include "pipeline/io/csv.hpp"
 #include "pipeline/io/params_io.hpp"
@@ -410,9 +411,13 @@ TEST(StudioApi, EmitWritesTheOutputsAndFormatsIntoTheTake) {
 TEST(StudioApi, PushSendsTheExportThroughTheUploaderToAReceiver) {
   Spool s;
   TempDir received;
+  TempDir keys;
+  net::pki::init(keys.path);
+  const fs::path wand = net::pki::enroll(keys.path, "studio-test");
   asio::io_context io;
   net::ReceiverConfig rc;
   rc.dir = received.path;
+  rc.tls = {keys.path / "ca.crt", keys.path / "receiver.crt", keys.path / "receiver.key", false};
   net::Receiver receiver(io, rc);
   receiver.start();
   std::thread io_thread([&] { io.run(); });
@@ -424,6 +429,7 @@ TEST(StudioApi, PushSendsTheExportThroughTheUploaderToAReceiver) {
   ServerOptions o;
   o.push_host = "127.0.0.1";
   o.push_port = receiver.port();
+  o.push_tls = {wand / "ca.crt", wand / "wand.crt", wand / "wand.key", false};
   Running srv(s.root, o);
   EXPECT_EQ(srv.get("/api/takes")["push"], true);
   srv.post("/api/push", {{"take", s.session()}}, 404);  // nothing exported yet
@@ -433,7 +439,9 @@ TEST(StudioApi, PushSendsTheExportThroughTheUploaderToAReceiver) {
   EXPECT_EQ(r["acked"].size(), 2u) << r;
   const fs::path exported = s.root / s.session() / "studio";
   for (const char* f : {"motion.mrs", "motion.json"}) {
-    EXPECT_EQ(slurp(received.path / "20261215-101010-abcd" / f), slurp(exported / f)) << f;
+    EXPECT_EQ(slurp(received.path / "studio-test" / "20261215-101010-abcd" / f),
+              slurp(exported / f))
+        << f;
   }
   srv.post("/api/push", {{"take", s.session()}, {"files", {"../samples.csv"}}}, 403);
 
