@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/session_store.hpp"
 
+#include <sys/random.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
-#include <random>
 
 #include "common/atomic_file.hpp"
 
@@ -32,15 +33,18 @@ SessionStore::SessionStore(const fs::path& spool_dir) : root_(spool_dir / "sessi
 
 std::string SessionStore::create(std::int64_t take_start_ns) {
   std::lock_guard lock(mu_);
-  static thread_local std::mt19937 rng{std::random_device{}()};
   const std::time_t t = std::time(nullptr);
   std::tm tm{};
   gmtime_r(&t, &tm);
   for (int attempt = 0; attempt < 100; ++attempt) {
+    // 96 random bits from the kernel (getrandom), as 24 hex digits.
+    unsigned char bits[12];
+    if (::getrandom(bits, sizeof bits, 0) != static_cast<ssize_t>(sizeof bits))
+      throw std::runtime_error("cannot draw a session id: getrandom failed");
     char id[96];
-    std::snprintf(id, sizeof id, "%04d%02d%02d-%02d%02d%02d-%04x", tm.tm_year + 1900, tm.tm_mon + 1,
-                  tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
-                  static_cast<unsigned>(rng() & 0xFFFFu));
+    int n = std::snprintf(id, sizeof id, "%04d%02d%02d-%02d%02d%02d-", tm.tm_year + 1900,
+                          tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec);
+    for (unsigned char b : bits) n += std::snprintf(id + n, sizeof id - n, "%02x", b);
     std::error_code ec;
     if (!fs::create_directory(root_ / id, ec)) {
       if (ec) throw std::runtime_error((root_ / id).string() + ": " + ec.message());

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // SessionStore: the spool's sessions/ directory. One directory per take,
-// named by its session id (UTC time + random suffix, e.g.
-// 20261212-044512-3fa2, a valid upload session id), holding
+// named by its session id (UTC time + 96 random bits, e.g.
+// 20261212-044512-3fa2c1d09b7e55a0f4e2c871, a valid upload session id), holding
 //   session.json   the TakeRecord (written atomically on every move)
 //   journal.wjl    the take's pose samples as recorded (daemon/journal.hpp)
 //   samples.csv    the recovered raw samples (pipeline CSV format)

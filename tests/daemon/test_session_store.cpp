@@ -48,7 +48,7 @@ TEST(SessionStore, CreateAndList) {
   for (int i = 0; i < 20; ++i) ids.insert(store.create(1000 + i));
   EXPECT_EQ(ids.size(), 20u);
   for (const auto& id : ids) {
-    EXPECT_TRUE(std::regex_match(id, std::regex("[0-9]{8}-[0-9]{6}-[0-9a-f]{4}"))) << id;
+    EXPECT_TRUE(std::regex_match(id, std::regex("[0-9]{8}-[0-9]{6}-[0-9a-f]{24}"))) << id;
   }
   const std::string id = *ids.begin();
   const auto r = store.read(id);
