@@ -4,6 +4,7 @@
 # JSON, CSV). Depends on wandrec_pipeline and nlohmann-json; no hardware.
 add_library(wandrec_emit
   emit.cpp
+  bvh_writer.cpp
   gltf_writer.cpp
   js_writer.cpp
   lua_writer.cpp

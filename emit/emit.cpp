@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "emit/emit.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -12,8 +13,8 @@ namespace wandrec::emit {
 namespace {
 
 constexpr std::pair<Format, const char*> kFormats[] = {
-    {Format::Mrs, "mrs"},   {Format::Lua, "lua"},   {Format::Js, "js"},
-    {Format::Gltf, "gltf"}, {Format::Json, "json"}, {Format::Csv, "csv"},
+    {Format::Mrs, "mrs"}, {Format::Lua, "lua"}, {Format::Js, "js"},     {Format::Gltf, "gltf"},
+    {Format::Glb, "glb"}, {Format::Bvh, "bvh"}, {Format::Json, "json"}, {Format::Csv, "csv"},
 };
 
 std::string_view trim(std::string_view s) {
@@ -45,6 +46,60 @@ void check_text(std::string_view s, const char* what) {
 
 }  // namespace
 
+const char* to_string(Frame f) {
+  return f == Frame::World ? "world" : "camera";
+}
+
+Frame parse_frame(std::string_view s) {
+  if (s == "camera") return Frame::Camera;
+  if (s == "world") return Frame::World;
+  bad("unknown frame '" + std::string(s) + "' (valid: camera, world)");
+}
+
+Eigen::Matrix3d yup_from_input(Frame f) {
+  Eigen::Matrix3d m;
+  if (f == Frame::World) {
+    m << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  } else {
+    m << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  }
+  return m;
+}
+
+GltfSampling parse_gltf_sampling(std::string_view s) {
+  if (s == "cubic") return {};
+  constexpr std::string_view kLinear = "linear:";
+  if (s.substr(0, kLinear.size()) == kLinear) {
+    const std::string_view hz = s.substr(kLinear.size());
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(hz.data(), hz.data() + hz.size(), v);
+    if (ec == std::errc() && end == hz.data() + hz.size() && std::isfinite(v) && v >= 1.0 &&
+        v <= 10000.0) {
+      return GltfSampling{v};
+    }
+  }
+  bad("glTF sampling '" + std::string(s) + "' is not cubic or linear:HZ with HZ in 1..10000");
+}
+
+std::string to_string(const GltfSampling& s) {
+  return s.cubic() ? std::string("cubic") : "linear:" + detail::num(s.rate_hz);
+}
+
+Eigen::Vector3d tag_colour(int id) {
+  if (id < 0) return Eigen::Vector3d(0.5, 0.5, 0.5);
+  // Hues a golden-ratio turn apart: neighbouring ids far apart on the wheel.
+  const double h = std::fmod(id * 0.6180339887498949, 1.0) * 6.0;
+  const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
+  const int sector = static_cast<int>(h);
+  const Eigen::Vector3d rgb = sector == 0   ? Eigen::Vector3d(1, x, 0)
+                              : sector == 1 ? Eigen::Vector3d(x, 1, 0)
+                              : sector == 2 ? Eigen::Vector3d(0, 1, x)
+                              : sector == 3 ? Eigen::Vector3d(0, x, 1)
+                              : sector == 4 ? Eigen::Vector3d(x, 0, 1)
+                                            : Eigen::Vector3d(1, 0, x);
+  return 0.1 + 0.8 * rgb.array();
+}
+
 const char* to_string(Format f) {
   for (const auto& [fmt, name] : kFormats) {
     if (fmt == f) return name;
@@ -70,7 +125,7 @@ std::vector<Format> parse_formats(std::string_view list) {
     }
     if (!found) {
       bad("unknown output format '" + std::string(item) + "' in '" + std::string(list) +
-          "' (valid: mrs, lua, js, gltf, json, csv)");
+          "' (valid: mrs, lua, js, gltf, glb, bvh, json, csv)");
     }
     if (comma == std::string_view::npos) break;
     pos = comma + 1;
@@ -104,6 +159,18 @@ void validate_input(const EmitInput& in) {
   if (!std::isfinite(in.curve_rate_hz) || !(in.curve_rate_hz > 0.0)) {
     bad("curve sampling rate must be finite and > 0");
   }
+  if (!std::isfinite(in.bvh_rate_hz) || !(in.bvh_rate_hz >= 1.0 && in.bvh_rate_hz <= 10000.0)) {
+    bad("BVH frame rate must be in 1..10000 Hz");
+  }
+  if (!in.gltf_sampling.cubic() &&
+      !(std::isfinite(in.gltf_sampling.rate_hz) && in.gltf_sampling.rate_hz >= 1.0 &&
+        in.gltf_sampling.rate_hz <= 10000.0)) {
+    bad("glTF bake rate must be in 1..10000 Hz");
+  }
+  if (!std::isfinite(in.mesh.edge_mm) || !(in.mesh.edge_mm > 0.0)) {
+    bad("wand cube edge must be finite and > 0");
+  }
+  check_finite(in.start_time_s, "start time");
   for (std::size_t i = 0; i < in.keyframes.size(); ++i) {
     const auto& s = in.keyframes[i].s;
     const std::string where = "keyframe " + std::to_string(i);
@@ -119,6 +186,8 @@ void validate_input(const EmitInput& in) {
   }
   const double span = in.keyframes.back().s.t - in.keyframes.front().s.t;
   if (span * in.curve_rate_hz > 1e7) bad("curve sampling would exceed 10 million samples");
+  if (span * in.bvh_rate_hz > 1e7) bad("BVH would exceed 10 million frames");
+  if (span * in.gltf_sampling.rate_hz > 1e7) bad("glTF bake would exceed 10 million samples");
 }
 
 std::vector<std::string> file_names(std::string_view name, Format f) {
@@ -128,6 +197,8 @@ std::vector<std::string> file_names(std::string_view name, Format f) {
     case Format::Lua: return {n + ".lua"};
     case Format::Js: return {n + ".js"};
     case Format::Gltf: return {n + ".gltf"};
+    case Format::Glb: return {n + ".glb"};
+    case Format::Bvh: return {n + ".bvh"};
     case Format::Json: return {n + ".json"};
     case Format::Csv: return {n + ".keyframes.csv", n + ".curve.csv"};
   }
@@ -164,6 +235,7 @@ EmitInput input_from(const pipeline::Result& r, std::string name, std::string so
   in.origin = r.origin;
   in.relative = r.relative;
   in.source = std::move(source);
+  in.start_time_s = r.start_time_s;
   return in;
 }
 
@@ -180,6 +252,8 @@ std::vector<std::filesystem::path> emit_files(const EmitInput& in,
       case Format::Lua: files.emplace_back(dir / names[0], render_lua(in)); break;
       case Format::Js: files.emplace_back(dir / names[0], render_js(in)); break;
       case Format::Gltf: files.emplace_back(dir / names[0], render_gltf(in)); break;
+      case Format::Glb: files.emplace_back(dir / names[0], render_glb(in)); break;
+      case Format::Bvh: files.emplace_back(dir / names[0], render_bvh(in)); break;
       case Format::Json: files.emplace_back(dir / names[0], render_json(in)); break;
       case Format::Csv:
         files.emplace_back(dir / names[0], render_csv_keyframes(in));

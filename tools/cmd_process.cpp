@@ -2,12 +2,17 @@
 // `wandrec process`: runs the motion pipeline (pipeline/process.hpp) on a
 // sample CSV and writes its outputs. Parameters: defaults, then the
 // [pipeline] table of --config FILE, then command-line flags (flags win).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "common/atomic_file.hpp"
 #include "common/number_format.hpp"
 #include "common/toml_reader.hpp"
 #include "emit/emit.hpp"
@@ -17,6 +22,7 @@
 #include "pipeline/params.hpp"
 #include "pipeline/process.hpp"
 #include "tools/command.hpp"
+#include "tracker/cube_model.hpp"
 
 namespace wandrec::tools {
 namespace {
@@ -33,8 +39,13 @@ struct ProcessOptions {
   bool literal_inflection = false;
   bool no_orientation_smoothing = false;
   // Further output options (emitters) go here.
-  std::string emit;             // --emit: comma list of formats (emit/emit.hpp)
-  std::string name = "motion";  // --name of the emitted method and files
+  std::string emit;              // --emit: comma list of formats (emit/emit.hpp)
+  std::string name = "motion";   // --name of the emitted method and files
+  std::string frame = "camera";  // --frame of the input samples
+  std::string gltf_sampling = "cubic";
+  std::string gltf_mesh = "on";
+  std::string cube;  // --cube: wand cube TOML for the glTF mesh
+  double bvh_rate = 60.0;
 };
 
 pipeline::Params make_params(const ProcessOptions& o) {
@@ -108,9 +119,56 @@ std::vector<emit::Format> emit_formats(const ProcessOptions& o) {
   }
 }
 
+// The emitters' settings of the flags, checked before any work.
+emit::EmitInput emit_settings(const ProcessOptions& o) {
+  emit::EmitInput ei;
+  try {
+    ei.frame = emit::parse_frame(o.frame);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("process: --frame: ") + e.what(), 2);
+  }
+  try {
+    ei.gltf_sampling = emit::parse_gltf_sampling(o.gltf_sampling);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(std::string("process: --gltf-sampling: ") + e.what(), 2);
+  }
+  if (o.gltf_mesh != "on" && o.gltf_mesh != "off")
+    throw CommandError("process: --gltf-mesh: '" + o.gltf_mesh + "' is not on or off", 2);
+  ei.gltf_mesh = o.gltf_mesh == "on";
+  if (!std::isfinite(o.bvh_rate) || o.bvh_rate < 1.0 || o.bvh_rate > 10000.0)
+    throw CommandError("process: --bvh-rate: must be in 1..10000 Hz", 2);
+  ei.bvh_rate_hz = o.bvh_rate;
+  if (!o.cube.empty()) {
+    const tracker::CubeModel cube = tracker::load_cube_model(o.cube);
+    ei.mesh.edge_mm = cube.edge_mm;
+    ei.mesh.face_ids.fill(-1);
+    for (const auto& f : cube.faces) {
+      int axis = 0;
+      f.normal.cwiseAbs().maxCoeff(&axis);  // normals are cube axes
+      ei.mesh.face_ids[static_cast<std::size_t>(2 * axis + (f.normal[axis] < 0 ? 1 : 0))] = f.id;
+    }
+  }
+  return ei;
+}
+
+// report.json gains the bake error of a baked glTF (the pipeline writes
+// the rest of it).
+void report_gltf_bake(const emit::EmitInput& ei, const std::string& out) {
+  const emit::BakeError b = emit::gltf_bake_error(ei);
+  const std::filesystem::path path = std::filesystem::path(out) / "report.json";
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(std::ifstream(path));
+  j["gltf_bake"] = {{"rate_hz", b.rate_hz},
+                    {"samples", b.samples},
+                    {"position_max_mm", b.position_max_mm},
+                    {"position_rms_mm", b.position_rms_mm},
+                    {"rotation_max_deg", b.rotation_max_deg}};
+  write_file_atomic(path, j.dump(2) + "\n");
+}
+
 void run(const ProcessOptions& o) {
   const pipeline::Params params = make_params(o);
   const std::vector<emit::Format> formats = emit_formats(o);
+  emit::EmitInput ei = emit_settings(o);
   const pipeline::Samples samples = pipeline::read_samples_csv(o.in);
   pipeline::Result result;
   try {
@@ -122,8 +180,18 @@ void run(const ProcessOptions& o) {
   // --- outputs -------------------------------------------------------------
   pipeline::write_outputs(result, params, o.out);
   std::vector<std::filesystem::path> emitted;
-  if (!formats.empty())
-    emitted = emit::emit_files(emit::input_from(result, o.name, o.in), formats, o.out);
+  if (!formats.empty()) {
+    emit::EmitInput in = emit::input_from(result, o.name, o.in);
+    in.frame = ei.frame;
+    in.gltf_sampling = ei.gltf_sampling;
+    in.gltf_mesh = ei.gltf_mesh;
+    in.mesh = ei.mesh;
+    in.bvh_rate_hz = ei.bvh_rate_hz;
+    emitted = emit::emit_files(in, formats, o.out);
+    bool gltf = false;
+    for (emit::Format f : formats) gltf = gltf || f == emit::Format::Gltf || f == emit::Format::Glb;
+    if (gltf && !in.gltf_sampling.cubic()) report_gltf_bake(in, o.out);
+  }
 
   print_summary(result, o.out);
   for (const auto& f : emitted) std::cout << "wrote " << f.string() << "\n";
@@ -167,7 +235,19 @@ const bool registered = register_command("process", [](CLI::App& app) {
   // Further options (emitters) are added here.
   sub->add_option("--emit", o->emit,
                   "also write the motion into --out as these formats, comma-separated: mrs, "
-                  "lua, js, gltf, json, csv (docs/emitters.md)");
+                  "lua, js, gltf, glb, bvh, json, csv (docs/emitters.md)");
+  sub->add_option("--frame", o->frame,
+                  "frame of the input samples: camera (x right, y down, z forward; default) or "
+                  "world (+Z up, from [world_from_camera]); glTF and BVH convert it to +Y up");
+  sub->add_option("--gltf-sampling", o->gltf_sampling,
+                  "glTF/GLB samplers: cubic (exact curve; default) or linear:HZ (baked at HZ, "
+                  "for Blender; the bake error goes into report.json)");
+  sub->add_option("--gltf-mesh", o->gltf_mesh,
+                  "draw the wand cube on the glTF node: on (default) or off");
+  sub->add_option("--cube", o->cube,
+                  "wand cube TOML (edge and tag ids of the glTF mesh; default the 50 mm cube "
+                  "with ids 0..5)");
+  sub->add_option("--bvh-rate", o->bvh_rate, "BVH frame rate in Hz (default 60)");
   sub->add_option("--name", o->name,
                   "name of the emitted method and its files NAME.<format>: letters, digits, _ "
                   "and - (default motion)");

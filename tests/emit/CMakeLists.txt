@@ -8,6 +8,7 @@ find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
 
 wandrec_add_test(NAME test_emit_files SOURCES test_emit_files.cpp
                  LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)
+wandrec_add_test(NAME test_emit_bvh SOURCES test_emit_bvh.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_mrscript SOURCES test_mrscript.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_emit_interpreters SOURCES test_emit_interpreters.cpp
                  LIBS wandrec_emit LABELS unit)
@@ -33,8 +34,30 @@ target_compile_definitions(test_emit_gltf PRIVATE
   WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}"
   WANDREC_GLTF_VALIDATOR_PREFIX="${WANDREC_GLTF_VALIDATOR_PREFIX}")
 
+# three.js for the consumer test, into its own prefix (an npm install into
+# the validator's prefix would remove the validator).
+set(WANDREC_THREE_PREFIX ${PROJECT_BINARY_DIR}/node-tools/three)
+add_test(NAME emit_install_three
+         COMMAND ${CMAKE_COMMAND} -DNPM=${WANDREC_NPM_EXECUTABLE}
+                 -DPREFIX=${WANDREC_THREE_PREFIX} -DPACKAGE=three -DVERSION=0.187.0
+                 -P ${PROJECT_SOURCE_DIR}/tests/support/npm_install.cmake)
+set_tests_properties(emit_install_three PROPERTIES FIXTURES_SETUP three LABELS unit TIMEOUT 300)
+# Debian's blender (scripts/packages.txt); the test fails under CI=true
+# without it.
+find_program(WANDREC_BLENDER_EXECUTABLE NAMES blender)
+if(NOT WANDREC_BLENDER_EXECUTABLE)
+  set(WANDREC_BLENDER_EXECUTABLE "")
+endif()
+
 # `wandrec process --emit` through the built CLI.
 if(TARGET wandrec)
+  wandrec_add_test(NAME test_emit_consumers SOURCES test_emit_consumers.cpp
+                   LIBS wandrec_emit wandrec_pipeline nlohmann_json::nlohmann_json LABELS unit
+                   FIXTURES_REQUIRED three)
+  add_dependencies(test_emit_consumers wandrec)
+  target_compile_definitions(test_emit_consumers PRIVATE
+    WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}" WANDREC_THREE_PREFIX="${WANDREC_THREE_PREFIX}"
+    WANDREC_BLENDER="${WANDREC_BLENDER_EXECUTABLE}")
   wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
                    LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
   add_dependencies(test_emit_cli wandrec)

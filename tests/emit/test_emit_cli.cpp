@@ -82,6 +82,15 @@ TEST(EmitCli, BadEmitOrNameIsAUsageError) {
   r = wandrec_process(base + " --emit json --name report");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("report.json"), std::string::npos) << r.out;
+  for (const auto& [flag, what] : std::vector<std::pair<std::string, std::string>>{
+           {"--gltf-sampling linear:0", "--gltf-sampling"},
+           {"--gltf-mesh yes", "--gltf-mesh: 'yes'"},
+           {"--frame up", "--frame: unknown frame 'up'"},
+           {"--bvh-rate 0", "--bvh-rate"}}) {
+    r = wandrec_process(base + " --emit glb,bvh " + flag);
+    EXPECT_EQ(r.status, 2) << flag << ": " << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos) << flag << ": " << r.out;
+  }
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));  // refused before any work
 }
 

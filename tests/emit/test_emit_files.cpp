@@ -48,16 +48,36 @@ TEST(EmitFormats, ParsesTheList) {
   using F = Format;
   EXPECT_EQ(parse_formats("mrs,lua,js,gltf,json,csv"),
             (std::vector<F>{F::Mrs, F::Lua, F::Js, F::Gltf, F::Json, F::Csv}));
+  EXPECT_EQ(parse_formats("bvh, glb"), (std::vector<F>{F::Bvh, F::Glb}));
   EXPECT_EQ(parse_formats(" lua , mrs "), (std::vector<F>{F::Lua, F::Mrs}));
   EXPECT_EQ(parse_formats("gltf,gltf"), (std::vector<F>{F::Gltf}));
   EXPECT_NE(error_of([] { parse_formats("mrs,xml"); }).find("unknown output format 'xml'"),
             std::string::npos);
-  EXPECT_NE(error_of([] { parse_formats("mrs,xml"); }).find("valid: mrs, lua, js, gltf, json, csv"),
+  EXPECT_NE(error_of([] {
+              parse_formats("mrs,xml");
+            }).find("valid: mrs, lua, js, gltf, glb, bvh, json, csv"),
             std::string::npos);
   EXPECT_NE(error_of([] { parse_formats(""); }).find("unknown output format ''"),
             std::string::npos);
   EXPECT_NE(error_of([] { parse_formats("mrs,"); }).find("''"), std::string::npos);
   EXPECT_NE(error_of([] { parse_formats("MRS"); }).find("'MRS'"), std::string::npos);
+}
+
+TEST(EmitFormats, ParsesFrameAndGltfSampling) {
+  EXPECT_EQ(parse_frame("camera"), Frame::Camera);
+  EXPECT_EQ(parse_frame("world"), Frame::World);
+  EXPECT_NE(error_of([] { parse_frame("Z-up"); }).find("'Z-up' (valid: camera, world)"),
+            std::string::npos);
+  EXPECT_TRUE(parse_gltf_sampling("cubic").cubic());
+  EXPECT_EQ(parse_gltf_sampling("linear:60").rate_hz, 60.0);
+  EXPECT_EQ(parse_gltf_sampling("linear:29.97").rate_hz, 29.97);
+  EXPECT_EQ(to_string(parse_gltf_sampling("linear:60")), "linear:60");
+  for (const char* bad : {"linear", "linear:", "linear:0", "linear:-5", "linear:60hz", "linear:nan",
+                          "linear:1e9", "spline", ""}) {
+    EXPECT_NE(error_of([&] { parse_gltf_sampling(bad); }).find("'" + std::string(bad) + "'"),
+              std::string::npos)
+        << bad;
+  }
 }
 
 TEST(EmitFormats, ValidatesNames) {
@@ -94,14 +114,25 @@ TEST(EmitFormats, ValidatesTheInput) {
   expect([](EmitInput& in) { in.curve_rate_hz = -1; }, "sampling rate");
   expect([](EmitInput& in) { in.origin.z() = std::nan(""); }, "origin");
   expect([](EmitInput& in) { in.source = "a\nb"; }, "control character at byte 1");
+  expect([](EmitInput& in) { in.bvh_rate_hz = 0.5; }, "BVH frame rate");
+  expect([](EmitInput& in) { in.gltf_sampling.rate_hz = -3; }, "glTF bake rate");
+  expect([](EmitInput& in) { in.mesh.edge_mm = 0; }, "cube edge");
+  expect([](EmitInput& in) { in.start_time_s = INFINITY; }, "start time");
+  expect(
+      [](EmitInput& in) {
+        in.keyframes.back().s.t = 2e5;
+        in.curve_rate_hz = 1e-3;
+      },
+      "BVH would exceed");
 }
 
 TEST(EmitFiles, WritesEveryFormatAtomically) {
   const auto in = circle_case();
   const auto dir = scratch_dir("out") / "sub";  // created by emit_files
-  const auto files = emit_files(in, parse_formats("mrs,lua,js,gltf,json,csv"), dir);
+  const auto files = emit_files(in, parse_formats("mrs,lua,js,gltf,glb,bvh,json,csv"), dir);
   const std::vector<std::string> want = {
-      "exp2_circle.mrs",  "exp2_circle.lua",           "exp2_circle.js",       "exp2_circle.gltf",
+      "exp2_circle.mrs",  "exp2_circle.lua",           "exp2_circle.js",
+      "exp2_circle.gltf", "exp2_circle.glb",           "exp2_circle.bvh",
       "exp2_circle.json", "exp2_circle.keyframes.csv", "exp2_circle.curve.csv"};
   ASSERT_EQ(files.size(), want.size());
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_EQ(files[i], dir / want[i]);
