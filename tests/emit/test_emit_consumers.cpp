@@ -14,7 +14,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -22,6 +21,7 @@
 #include "emit/emit.hpp"
 #include "helpers.hpp"
 #include "pipeline/csv.hpp"
+#include "tests/support/skip.hpp"
 
 namespace wandrec::emit::testing {
 namespace {
@@ -148,12 +148,7 @@ Eigen::Matrix3d blender_from_yup() {
 
 TEST(EmitConsumers, BlenderImportsGlbAndBvh) {
   const std::string blender = WANDREC_BLENDER;
-  if (blender.empty()) {
-    const char* ci = std::getenv("CI");
-    if (ci && std::string(ci) == "true")
-      FAIL() << "blender not found (scripts/bootstrap installs it)";
-    GTEST_SKIP() << "blender not found: scripts/bootstrap installs Debian's blender";
-  }
+  if (blender.empty()) WANDREC_SKIP_UNLESS_CI("blender not found (scripts/bootstrap installs it)");
   const auto dir = scratch_dir("blender");
   write_text(dir / "cube.toml",
              "family = \"tag36h11\"\ntag_size_mm = 40.0\nedge_mm = 60.0\n"
