@@ -52,7 +52,7 @@ endif()
 # `wandrec process --emit` through the built CLI.
 if(TARGET wandrec)
   wandrec_add_test(NAME test_emit_consumers SOURCES test_emit_consumers.cpp
-                   LIBS wandrec_emit wandrec_pipeline nlohmann_json::nlohmann_json LABELS unit
+                   LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit
                    FIXTURES_REQUIRED three)
   add_dependencies(test_emit_consumers wandrec)
   target_compile_definitions(test_emit_consumers PRIVATE

@@ -20,7 +20,7 @@
 #include "common/number_format.hpp"
 #include "emit/emit.hpp"
 #include "helpers.hpp"
-#include "pipeline/csv.hpp"
+#include "pipeline/io/csv.hpp"
 #include "tests/support/skip.hpp"
 
 namespace wandrec::emit::testing {
