@@ -232,7 +232,6 @@ const bool registered = register_command("process", [](CLI::App& app) {
   sub->add_flag("--world", o->world, "keep world coordinates (default: relative to the start)");
   sub->add_flag("--no-orientation-smoothing", o->no_orientation_smoothing,
                 "leave orientations unsmoothed");
-  // Further options (emitters) are added here.
   sub->add_option("--emit", o->emit,
                   "also write the motion into --out as these formats, comma-separated: mrs, "
                   "lua, js, gltf, glb, bvh, json, csv (docs/emitters.md)");
