@@ -38,7 +38,7 @@ struct ProcessOptions {
   bool world = false;
   bool literal_inflection = false;
   bool no_orientation_smoothing = false;
-  // Further output options (emitters) go here.
+  // Emitted outputs.
   std::string emit;              // --emit: comma list of formats (emit/emit.hpp)
   std::string name = "motion";   // --name of the emitted method and files
   std::string frame = "camera";  // --frame of the input samples
