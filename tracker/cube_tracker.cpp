@@ -140,6 +140,131 @@ bool drop_weak_tags(Problem& p, const CameraModel& cam, const Eigen::Isometry3d&
   return dropped;
 }
 
+// The corners of every known tag in `seen` (the first of a repeated id: a
+// second one is a reflection or a misread), as 3D-2D pairs; tags of other
+// cubes are counted in `foreign`.
+Problem observe(const std::vector<TagObservation>& seen, const CubeModel& cube,
+                const CameraModel& camera, std::size_t& foreign) {
+  Problem p;
+  p.K = (cv::Mat_<double>(3, 3) << camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  p.dist = cv::Mat(1, 5, CV_64F);
+  for (int i = 0; i < 5; ++i) p.dist.at<double>(0, i) = camera.dist[static_cast<std::size_t>(i)];
+  for (const TagObservation& o : seen) {
+    const CubeFace* f = cube.face(o.id);
+    if (f == nullptr) {
+      ++foreign;
+      continue;
+    }
+    bool duplicate = false;
+    for (const CubeFace* g : p.faces) duplicate = duplicate || g == f;
+    if (duplicate) continue;
+    p.faces.push_back(f);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d c = cube.corner_in_cube(*f, k);
+      p.object.emplace_back(c.x(), c.y(), c.z());
+      p.image.emplace_back(o.corners[static_cast<std::size_t>(k)][0],
+                           o.corners[static_cast<std::size_t>(k)][1]);
+    }
+  }
+  return p;
+}
+
+// The starting pose for the refinement and its reprojection error.
+struct Choice {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  double err = std::numeric_limits<double>::infinity();
+  std::vector<Eigen::Isometry3d> single;  // both solutions of the only tag
+  bool mirror_mean = false;               // pose is the mean of both (not refined)
+  bool ambiguous = false;                 // one tag, flip not decidable: no pose
+};
+
+// The best of both IPPE solutions of every tag (by reprojection of all
+// corners), and of the previous pose when there is one.
+Choice best_candidate(const Problem& p, const CubeModel& cube, const CameraModel& camera,
+                      const Eigen::Isometry3d* previous) {
+  std::vector<cv::Point3d> square;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d c = cube.tag_corner(k);
+    square.emplace_back(c.x(), c.y(), c.z());
+  }
+  Choice c;
+  for (std::size_t i = 0; i < p.faces.size(); ++i) {
+    std::vector<cv::Point2d> corners(p.image.begin() + static_cast<std::ptrdiff_t>(4 * i),
+                                     p.image.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::solvePnPGeneric(square, corners, p.K, p.dist, rvecs, tvecs, false,
+                        cv::SOLVEPNP_IPPE_SQUARE);
+    for (std::size_t s = 0; s < rvecs.size(); ++s) {
+      const Eigen::Isometry3d T =
+          to_isometry(rvecs[s], tvecs[s]) * p.faces[i]->cube_from_tag.inverse();
+      if (p.faces.size() == 1) c.single.push_back(T);
+      const double e = candidate_error(p, camera, T, cube.edge_mm);
+      if (e < c.err) {
+        c.err = e;
+        c.pose = T;
+      }
+    }
+  }
+  if (p.faces.size() > 1 && previous != nullptr) {
+    const double e = candidate_error(p, camera, *previous, cube.edge_mm);
+    if (e < c.err) {
+      c.err = e;
+      c.pose = *previous;
+    }
+  }
+  return c;
+}
+
+// Flip ambiguity of one square: both solutions fit when the view is
+// shallow or the tag small. The previous pose decides; without one, a
+// nearly frontal view takes the mean of the two mirror solutions (they
+// straddle the truth), and a view where they are far apart gives no pose
+// rather than a possibly mirrored orientation.
+void resolve_single_tag(const Problem& p, const CubeModel& cube, const CameraModel& camera,
+                        const DetectorSettings& settings, const Eigen::Isometry3d* previous,
+                        Choice& c) {
+  std::vector<double> err;
+  for (const auto& T : c.single) err.push_back(candidate_error(p, camera, T, cube.edge_mm));
+  const double separation =
+      c.single.size() == 2 ? rotation_deg(c.single[0].linear(), c.single[1].linear()) : 0.0;
+  if (!(separation > kSameRotationDeg)) return;
+  const double lo = std::min(err[0], err[1]);
+  const double hi = std::max(err[0], err[1]);
+  if (hi > settings.ambiguity_ratio * std::max(lo, 0.05)) return;  // one clearly fits better
+  if (previous == nullptr) {
+    if (separation > kMaxMeanableDeg) {
+      c.ambiguous = true;
+      return;
+    }
+    c.pose = mean_pose(c.single[0], c.single[1]);
+    c.err = candidate_error(p, camera, c.pose, cube.edge_mm);
+    c.mirror_mean = true;
+    return;
+  }
+  const double d0 = rotation_deg(c.single[0].linear(), previous->linear());
+  const double d1 = rotation_deg(c.single[1].linear(), previous->linear());
+  c.pose = d0 <= d1 ? c.single[0] : c.single[1];
+  c.err = d0 <= d1 ? err[0] : err[1];
+}
+
+// One PnP over every corner, seeded with the choice. Tags seen nearly
+// edge-on have poorly located corners and pull the pose: they (and a tag
+// that disagrees with the others) are dropped and the pose solved again.
+// Returns the refined pose; `err` becomes its reprojection error.
+Eigen::Isometry3d refine_choice(Problem& p, const CubeModel& cube, const CameraModel& camera,
+                                const DetectorSettings& settings, const Choice& c, double& err) {
+  Eigen::Isometry3d refined =
+      c.mirror_mean ? c.pose : refine(p, camera, c.pose, c.err, cube.edge_mm);
+  err = candidate_error(p, camera, refined, cube.edge_mm);
+  if (p.faces.size() > 1 &&
+      drop_weak_tags(p, camera, refined, cube.edge_mm, settings.max_view_angle_deg)) {
+    const double e0 = candidate_error(p, camera, refined, cube.edge_mm);
+    refined = refine(p, camera, refined, e0, cube.edge_mm);
+    err = candidate_error(p, camera, refined, cube.edge_mm);
+  }
+  return refined;
+}
+
 }  // namespace
 
 CubeTracker::CubeTracker(CubeModel cube, CameraModel camera, DetectorSettings settings)
@@ -183,124 +308,37 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
                                 std::to_string(camera_.height));
   }
   ++stats_.frames;
-  const std::vector<TagObservation> seen = detector_.detect(image);
-
-  Problem p;
-  p.K = (cv::Mat_<double>(3, 3) << camera_.fx, 0, camera_.cx, 0, camera_.fy, camera_.cy, 0, 0, 1);
-  p.dist = cv::Mat(1, 5, CV_64F);
-  for (int i = 0; i < 5; ++i) p.dist.at<double>(0, i) = camera_.dist[static_cast<std::size_t>(i)];
-  for (const TagObservation& o : seen) {
-    const CubeFace* f = cube_.face(o.id);
-    if (f == nullptr) {
-      ++stats_.foreign_tags;
-      continue;
-    }
-    bool duplicate = false;  // the same id twice: a reflection or a misread
-    for (const CubeFace* g : p.faces) duplicate = duplicate || g == f;
-    if (duplicate) continue;
-    p.faces.push_back(f);
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d c = cube_.corner_in_cube(*f, k);
-      p.object.emplace_back(c.x(), c.y(), c.z());
-      p.image.emplace_back(o.corners[static_cast<std::size_t>(k)][0],
-                           o.corners[static_cast<std::size_t>(k)][1]);
-    }
-  }
+  Problem p = observe(detector_.detect(image), cube_, camera_, stats_.foreign_tags);
   if (p.faces.empty()) return reject(t, stats_.frames_without_tags);
 
   const bool have_previous = previous_ && std::abs(t - previous_t_) <= kPreviousMaxAge;
+  const Eigen::Isometry3d* previous = have_previous ? &*previous_ : nullptr;
+  Choice c = best_candidate(p, cube_, camera_, previous);
+  if (p.faces.size() == 1) resolve_single_tag(p, cube_, camera_, settings_, previous, c);
+  if (c.ambiguous) return reject(t, stats_.rejected_ambiguous);
+  if (!std::isfinite(c.err)) return reject(t, stats_.rejected_reprojection);
 
-  // Candidates: both IPPE solutions of every tag, and the previous pose.
-  std::vector<cv::Point3d> square;
-  for (int k = 0; k < 4; ++k) {
-    const Eigen::Vector3d c = cube_.tag_corner(k);
-    square.emplace_back(c.x(), c.y(), c.z());
-  }
-  Eigen::Isometry3d best = Eigen::Isometry3d::Identity();
-  double best_err = std::numeric_limits<double>::infinity();
-  std::vector<Eigen::Isometry3d> single;  // the solutions of the only tag
-  bool mirror_mean = false;               // pose is the mean of both (not refined)
-  for (std::size_t i = 0; i < p.faces.size(); ++i) {
-    std::vector<cv::Point2d> corners(p.image.begin() + static_cast<std::ptrdiff_t>(4 * i),
-                                     p.image.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
-    std::vector<cv::Mat> rvecs, tvecs;
-    cv::solvePnPGeneric(square, corners, p.K, p.dist, rvecs, tvecs, false,
-                        cv::SOLVEPNP_IPPE_SQUARE);
-    for (std::size_t s = 0; s < rvecs.size(); ++s) {
-      const Eigen::Isometry3d T =
-          to_isometry(rvecs[s], tvecs[s]) * p.faces[i]->cube_from_tag.inverse();
-      if (p.faces.size() == 1) single.push_back(T);
-      const double e = candidate_error(p, camera_, T, cube_.edge_mm);
-      if (e < best_err) {
-        best_err = e;
-        best = T;
-      }
-    }
-  }
-  if (p.faces.size() == 1) {
-    // Flip ambiguity of one square: both solutions fit when the view is
-    // shallow or the tag small. The previous pose decides; without one see
-    // below, never a possibly mirrored orientation.
-    std::vector<double> err;
-    for (const auto& T : single) err.push_back(candidate_error(p, camera_, T, cube_.edge_mm));
-    const double separation =
-        single.size() == 2 ? rotation_deg(single[0].linear(), single[1].linear()) : 0.0;
-    if (separation > kSameRotationDeg) {
-      const double lo = std::min(err[0], err[1]);
-      const double hi = std::max(err[0], err[1]);
-      if (!(hi > settings_.ambiguity_ratio * std::max(lo, 0.05))) {
-        if (!have_previous) {
-          // Nearly frontal: the two mirror solutions straddle the truth, so
-          // their mean is the better estimate. Far apart: a guess could be
-          // a flip, so no pose.
-          if (separation > kMaxMeanableDeg) return reject(t, stats_.rejected_ambiguous);
-          best = mean_pose(single[0], single[1]);
-          best_err = candidate_error(p, camera_, best, cube_.edge_mm);
-          mirror_mean = true;
-        } else {
-          const double d0 = rotation_deg(single[0].linear(), previous_->linear());
-          const double d1 = rotation_deg(single[1].linear(), previous_->linear());
-          best = d0 <= d1 ? single[0] : single[1];
-          best_err = d0 <= d1 ? err[0] : err[1];
-        }
-      }
-    }
-  } else if (have_previous) {
-    const double e = candidate_error(p, camera_, *previous_, cube_.edge_mm);
-    if (e < best_err) {
-      best_err = e;
-      best = *previous_;
-    }
-  }
-  if (!std::isfinite(best_err)) return reject(t, stats_.rejected_reprojection);
-
-  // One PnP over every corner, seeded with the best candidate.
-  Eigen::Isometry3d refined =
-      mirror_mean ? best : refine(p, camera_, best, best_err, cube_.edge_mm);
-  double err = candidate_error(p, camera_, refined, cube_.edge_mm);
-  // Tags seen nearly edge-on have poorly located corners and pull the pose:
-  // drop them (and a tag that disagrees with the others) and solve again.
-  if (p.faces.size() > 1 &&
-      drop_weak_tags(p, camera_, refined, cube_.edge_mm, settings_.max_view_angle_deg)) {
-    const double e0 = candidate_error(p, camera_, refined, cube_.edge_mm);
-    refined = refine(p, camera_, refined, e0, cube_.edge_mm);
-    err = candidate_error(p, camera_, refined, cube_.edge_mm);
-  }
+  double err = 0.0;
+  const Eigen::Isometry3d refined = refine_choice(p, cube_, camera_, settings_, c, err);
   if (!(err <= settings_.max_reprojection_px)) return reject(t, stats_.rejected_reprojection);
+  return accept(refined, err, static_cast<int>(p.faces.size()), t);
+}
 
-  previous_ = refined;
+TrackedPose CubeTracker::accept(const Eigen::Isometry3d& camera_from_cube, double err, int tags,
+                                double t) {
+  previous_ = camera_from_cube;
   previous_t_ = t;
   end_gap();
 
   TrackedPose out;
-  Eigen::Isometry3d pose = refined;
-  if (camera_.world_from_camera) pose = *camera_.world_from_camera * refined;
+  Eigen::Isometry3d pose = camera_from_cube;
+  if (camera_.world_from_camera) pose = *camera_.world_from_camera * camera_from_cube;
   out.sample.t = t;
   out.sample.p = pose.translation();
   out.sample.q = Eigen::Quaterniond(pose.linear()).normalized();
   if (out.sample.q.dot(last_q_) < 0.0) out.sample.q.coeffs() *= -1.0;  // continuous sign
   last_q_ = out.sample.q;
-  out.tags_used = static_cast<int>(p.faces.size());
+  out.tags_used = tags;
   out.reprojection_error_px = err;
   ++stats_.poses;
   stats_.last_reprojection_px = err;

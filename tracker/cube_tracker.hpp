@@ -80,6 +80,9 @@ class CubeTracker {
 
  private:
   std::optional<TrackedPose> reject(double t, std::size_t& counter);
+  // Records an accepted pose (previous pose, statistics) and returns it as
+  // a sample in the output frame.
+  TrackedPose accept(const Eigen::Isometry3d& camera_from_cube, double err, int tags, double t);
   void end_gap();
 
   CubeModel cube_;
