@@ -113,6 +113,22 @@ class DaemonChain : public ::testing::Test {
     fs::create_directories(dir);
   }
 
+  // The journal of the take being recorded once it holds at least `samples`
+  // samples (within 60 s), or an empty path.
+  fs::path journal_with(std::size_t samples) {
+    fs::path journal;
+    const bool ok = wait_until(
+        [&] {
+          const fs::path root = dir / "spool/sessions";
+          if (!fs::exists(root)) return false;
+          for (const auto& e : fs::directory_iterator(root)) journal = e.path() / "journal.wjl";
+          return !journal.empty() && fs::exists(journal) &&
+                 wandrec::daemon::read_journal(journal).samples.size() >= samples;
+        },
+        60s);
+    return ok ? journal : fs::path();
+  }
+
   fs::path write_config(const Options& o, const std::string& name = "wandrec.toml") {
     write_file(dir / "events.csv", o.events);
     std::string t;
@@ -320,17 +336,8 @@ TEST_F(DaemonChain, SigkillMidRecordingIsRecoveredOnRestart) {
   const auto config =
       write_config({.pace = "realtime", .events = "t,button,action\n0.1,record,press\n"});
   auto d = daemon(config, "daemon1.log", false);
-  fs::path journal;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const fs::path root = dir / "spool/sessions";
-        if (!fs::exists(root)) return false;
-        for (const auto& e : fs::directory_iterator(root)) journal = e.path() / "journal.wjl";
-        if (journal.empty() || !fs::exists(journal)) return false;
-        return wandrec::daemon::read_journal(journal).samples.size() >= 25;
-      },
-      60s))
-      << d->log_text();
+  const fs::path journal = journal_with(25);
+  ASSERT_FALSE(journal.empty()) << d->log_text();
   d->signal(SIGKILL);
   ASSERT_EQ(d->wait(10s), 128 + SIGKILL);
   const auto at_kill = wandrec::daemon::read_journal(journal);
@@ -541,17 +548,8 @@ TEST_F(DaemonChain, NotifiesSystemdReadyStatusWatchdogStopping) {
 // journal stays intact, and the take ends "incomplete" naming how many.
 TEST_F(DaemonChain, FullDiskMidTakeEndsIncompleteWithTheCount) {
   auto d = daemon(write_config({.pace = "realtime"}), "daemon.log");
-  fs::path journal;
-  ASSERT_TRUE(wait_until(
-      [&] {
-        const fs::path root = dir / "spool/sessions";
-        if (!fs::exists(root)) return false;
-        for (const auto& e : fs::directory_iterator(root)) journal = e.path() / "journal.wjl";
-        return !journal.empty() && fs::exists(journal) &&
-               wandrec::daemon::read_journal(journal).samples.size() >= 5;
-      },
-      60s))
-      << d->log_text();
+  const fs::path journal = journal_with(5);
+  ASSERT_FALSE(journal.empty()) << d->log_text();
   rlimit old{};
   ASSERT_EQ(::prlimit(d->pid(), RLIMIT_FSIZE, nullptr, &old), 0);
   rlimit full = old;
