@@ -104,6 +104,15 @@ struct LibcameraFrameSource::State : std::enable_shared_from_this<State> {
   }
 
   void on_complete(lc::Request* req);
+
+  // The steps of start(), in order; each throws naming the camera.
+  void select_camera(const LibcameraOptions& o);
+  void configure(const LibcameraOptions& o);
+  void map_buffers();
+  lc::ControlList controls(const LibcameraOptions& o) const;
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("libcamera: " + camera->id() + ": " + what);
+  }
 };
 
 namespace {
@@ -207,76 +216,71 @@ std::string LibcameraFrameSource::describe() const {
          " (not started)";
 }
 
-void LibcameraFrameSource::start(FrameSink& sink) {
-  if (state_) throw std::logic_error("LibcameraFrameSource: already started");
-  auto st = std::make_shared<State>();
-  st->manager = libcamera_compat::shared_camera_manager();
-  auto cams = st->manager->cameras();
+void LibcameraFrameSource::State::select_camera(const LibcameraOptions& o) {
+  auto cams = manager->cameras();
   std::sort(cams.begin(), cams.end(),
             [](const auto& a, const auto& b) { return a->id() < b->id(); });
   std::string ids;
   for (const auto& c : cams) ids += (ids.empty() ? "" : ", ") + c->id();
-  if (!options_.camera_id.empty()) {
-    st->camera = st->manager->get(options_.camera_id);
-    if (!st->camera) {
-      throw std::runtime_error("libcamera: no camera '" + options_.camera_id +
+  if (!o.camera_id.empty()) {
+    camera = manager->get(o.camera_id);
+    if (!camera) {
+      throw std::runtime_error("libcamera: no camera '" + o.camera_id +
                                "' (cameras: " + (ids.empty() ? "none" : ids) + ")");
     }
   } else {
-    if (options_.index >= static_cast<int>(cams.size())) {
-      throw std::runtime_error("libcamera: no camera #" + std::to_string(options_.index) + " (" +
+    if (o.index >= static_cast<int>(cams.size())) {
+      throw std::runtime_error("libcamera: no camera #" + std::to_string(o.index) + " (" +
                                std::to_string(cams.size()) + " found" +
                                (ids.empty() ? "" : ": " + ids) + ")");
     }
-    st->camera = cams[static_cast<std::size_t>(options_.index)];
+    camera = cams[static_cast<std::size_t>(o.index)];
   }
-  const std::string id = st->camera->id();
-  auto fail = [&id](const std::string& what) {
-    throw std::runtime_error("libcamera: " + id + ": " + what);
-  };
-  if (st->camera->acquire() < 0) fail("cannot acquire (in use by another process?)");
-  st->acquired = true;
+  if (camera->acquire() < 0) fail("cannot acquire (in use by another process?)");
+  acquired = true;
+}
 
-  st->config =
-      libcamera_compat::generate_configuration(*st->camera, lc::StreamRole::VideoRecording);
-  if (!st->config || st->config->empty()) fail("no configuration for a video stream");
-  lc::StreamConfiguration& sc = st->config->at(0);
-  sc.pixelFormat = format_table().at(options_.pixel_format);
-  sc.size = lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height));
-  if (options_.buffers > 0) sc.bufferCount = static_cast<unsigned>(options_.buffers);
-  const auto status = st->config->validate();
+void LibcameraFrameSource::State::configure(const LibcameraOptions& o) {
+  config = libcamera_compat::generate_configuration(*camera, lc::StreamRole::VideoRecording);
+  if (!config || config->empty()) fail("no configuration for a video stream");
+  lc::StreamConfiguration& sc = config->at(0);
+  sc.pixelFormat = format_table().at(o.pixel_format);
+  sc.size = lc::Size(static_cast<unsigned>(o.width), static_cast<unsigned>(o.height));
+  if (o.buffers > 0) sc.bufferCount = static_cast<unsigned>(o.buffers);
+  const auto status = config->validate();
   if (status == lc::CameraConfiguration::Invalid)
     fail("configuration " + sc.toString() + " invalid");
   const std::string got = format_name(sc.pixelFormat);
   if (!libcamera_format_supported(got)) {
-    fail("camera offers " + got + " instead of " + options_.pixel_format +
+    fail("camera offers " + got + " instead of " + o.pixel_format +
          "; choose one of the pixel_format values in docs/config-drivers.md");
   }
-  if (sc.size !=
-      lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height))) {
+  if (sc.size != lc::Size(static_cast<unsigned>(o.width), static_cast<unsigned>(o.height))) {
     // The camera model is calibrated for one size: refuse another one here
     // rather than have the tracker reject every frame.
-    fail("asked " + std::to_string(options_.width) + "x" + std::to_string(options_.height) +
+    fail("asked " + std::to_string(o.width) + "x" + std::to_string(o.height) +
          ", the camera offers " + sc.size.toString() +
          " instead: set camera.libcamera.width/height to a size it delivers (with a camera model "
          "calibrated for it)");
   }
   if (status == lc::CameraConfiguration::Adjusted) {
-    spdlog::warn("libcamera: {}: asked {} {}x{}, adjusted to {}", id, options_.pixel_format,
-                 options_.width, options_.height, sc.toString());
+    spdlog::warn("libcamera: {}: asked {} {}x{}, adjusted to {}", camera->id(), o.pixel_format,
+                 o.width, o.height, sc.toString());
   }
-  if (st->camera->configure(st->config.get()) < 0) fail("configure " + sc.toString() + " failed");
-  st->stream = sc.stream();
-  st->neg = {id,
-             got,
-             static_cast<int>(sc.size.width),
-             static_cast<int>(sc.size.height),
-             static_cast<int>(sc.stride),
-             0};
+  if (camera->configure(config.get()) < 0) fail("configure " + sc.toString() + " failed");
+  stream = sc.stream();
+  neg = {camera->id(),
+         got,
+         static_cast<int>(sc.size.width),
+         static_cast<int>(sc.size.height),
+         static_cast<int>(sc.stride),
+         0};
+}
 
-  st->allocator = std::make_unique<lc::FrameBufferAllocator>(st->camera);
-  if (st->allocator->allocate(st->stream) < 0) fail("buffer allocation failed");
-  for (const auto& buf : st->allocator->buffers(st->stream)) {
+void LibcameraFrameSource::State::map_buffers() {
+  allocator = std::make_unique<lc::FrameBufferAllocator>(camera);
+  if (allocator->allocate(stream) < 0) fail("buffer allocation failed");
+  for (const auto& buf : allocator->buffers(stream)) {
     // Map each dmabuf once, over the span of all planes that live in it.
     std::map<int, std::size_t> extent;
     for (const auto& p : buf->planes()) {
@@ -287,43 +291,57 @@ void LibcameraFrameSource::start(FrameSink& sink) {
     for (auto [fd, len] : extent) {
       void* addr = ::mmap(nullptr, len, PROT_READ, MAP_SHARED, fd, 0);
       if (addr == MAP_FAILED) fail("mmap of a frame buffer failed");
-      st->maps.push_back({addr, len});
+      maps.push_back({addr, len});
       base[fd] = static_cast<const std::uint8_t*>(addr);
     }
-    auto& spans = st->planes[buf.get()];
+    auto& spans = planes[buf.get()];
     for (const auto& p : buf->planes()) spans.emplace_back(base[p.fd.get()] + p.offset, p.length);
-    auto req = st->camera->createRequest();
-    if (!req || req->addBuffer(st->stream, buf.get()) < 0) fail("cannot create a request");
-    st->requests.push_back(std::move(req));
+    auto req = camera->createRequest();
+    if (!req || req->addBuffer(stream, buf.get()) < 0) fail("cannot create a request");
+    requests.push_back(std::move(req));
   }
-  st->neg.buffers = static_cast<int>(st->requests.size());
+  neg.buffers = static_cast<int>(requests.size());
+}
 
-  lc::ControlList controls;
-  const auto& info = st->camera->controls();
+lc::ControlList LibcameraFrameSource::State::controls(const LibcameraOptions& o) const {
+  lc::ControlList list;
+  const auto& info = camera->controls();
   auto supported = [&info](const lc::ControlId& c) { return info.find(&c) != info.end(); };
-  if (options_.exposure_us) {
+  if (o.exposure_us) {
     if (supported(lc::controls::ExposureTime)) {
-      controls.set(lc::controls::AeEnable, false);
-      controls.set(lc::controls::ExposureTime, static_cast<std::int32_t>(*options_.exposure_us));
+      list.set(lc::controls::AeEnable, false);
+      list.set(lc::controls::ExposureTime, static_cast<std::int32_t>(*o.exposure_us));
     } else {
-      spdlog::warn("libcamera: {}: ExposureTime not supported; left to the camera", id);
+      spdlog::warn("libcamera: {}: ExposureTime not supported; left to the camera", camera->id());
     }
   }
-  if (options_.analogue_gain) {
+  if (o.analogue_gain) {
     if (supported(lc::controls::AnalogueGain)) {
-      controls.set(lc::controls::AnalogueGain, static_cast<float>(*options_.analogue_gain));
+      list.set(lc::controls::AnalogueGain, static_cast<float>(*o.analogue_gain));
     } else {
-      spdlog::warn("libcamera: {}: AnalogueGain not supported; left to the camera", id);
+      spdlog::warn("libcamera: {}: AnalogueGain not supported; left to the camera", camera->id());
     }
   }
-  if (options_.frame_duration_us) {
+  if (o.frame_duration_us) {
     if (supported(lc::controls::FrameDurationLimits)) {
-      controls.set(lc::controls::FrameDurationLimits,
-                   {options_.frame_duration_us->first, options_.frame_duration_us->second});
+      list.set(lc::controls::FrameDurationLimits,
+               {o.frame_duration_us->first, o.frame_duration_us->second});
     } else {
-      spdlog::warn("libcamera: {}: FrameDurationLimits not supported; left to the camera", id);
+      spdlog::warn("libcamera: {}: FrameDurationLimits not supported; left to the camera",
+                   camera->id());
     }
   }
+  return list;
+}
+
+void LibcameraFrameSource::start(FrameSink& sink) {
+  if (state_) throw std::logic_error("LibcameraFrameSource: already started");
+  auto st = std::make_shared<State>();
+  st->manager = libcamera_compat::shared_camera_manager();
+  st->select_camera(options_);
+  st->configure(options_);
+  st->map_buffers();
+  lc::ControlList controls = st->controls(options_);
 
   st->camera->requestCompleted.connect(st.get(), &State::on_complete);
   st->sink = &sink;
@@ -331,10 +349,10 @@ void LibcameraFrameSource::start(FrameSink& sink) {
     std::lock_guard lock(st->queue_mutex);
     st->running = true;
   }
-  if (st->camera->start(&controls) < 0) fail("start failed");
+  if (st->camera->start(&controls) < 0) st->fail("start failed");
   st->started = true;
   for (auto& r : st->requests) {
-    if (st->camera->queueRequest(r.get()) < 0) fail("queueing a request failed");
+    if (st->camera->queueRequest(r.get()) < 0) st->fail("queueing a request failed");
   }
   spdlog::info("libcamera {}.{}.{}: negotiated {}", libcamera_compat::kVersionMajor,
                libcamera_compat::kVersionMinor, libcamera_compat::kVersionPatch,
