@@ -221,11 +221,19 @@ void Parser::parse_call(const Line& l, MrsScript& s) const {
 }
 
 std::optional<pipeline::KeyframeReason> parse_reason(std::string_view w) {
-  using R = pipeline::KeyframeReason;
-  for (R r : {R::First, R::Last, R::Inflection, R::Angle, R::ErrorBound, R::Break}) {
+  for (pipeline::KeyframeReason r : pipeline::kKeyframeReasons) {
     if (w == pipeline::to_string(r)) return r;
   }
   return std::nullopt;
+}
+
+// "first, last, ..." for messages.
+std::string reason_names() {
+  std::string o;
+  for (pipeline::KeyframeReason r : pipeline::kKeyframeReasons) {
+    o += (o.empty() ? "" : ", ") + std::string(pipeline::to_string(r));
+  }
+  return o;
 }
 
 std::size_t Parser::keyframe_count(const Line& l) const {
@@ -249,13 +257,12 @@ pipeline::Keyframe Parser::keyframe_row(const Line& row, std::size_t index) cons
       "orientation qx",     "orientation qy",     "orientation qz"};
   double v[11];
   for (std::size_t i = 0; i < 11; ++i) v[i] = number(row, i, kColumns[i]);
-  const Token& reason_tok =
-      word(row, 11, "the keyframe's reason (first, last, inflection, angle, error_bound, break)");
+  static const std::string reason_what = "the keyframe's reason (" + reason_names() + ")";
+  const Token& reason_tok = word(row, 11, reason_what.c_str());
   const auto reason = parse_reason(reason_tok.text);
   if (!reason) {
     fail(row, reason_tok,
-         "unknown keyframe reason '" + reason_tok.text +
-             "' (first, last, inflection, angle, error_bound, break)");
+         "unknown keyframe reason '" + reason_tok.text + "' (" + reason_names() + ")");
   }
   expect_end(row, 12);
   pipeline::Keyframe k;

@@ -15,6 +15,7 @@ const char* to_string(KeyframeReason r) {
     case KeyframeReason::Angle: return "angle";
     case KeyframeReason::ErrorBound: return "error_bound";
     case KeyframeReason::Break: return "break";
+    case KeyframeReason::Rotation: return "rotation";
   }
   return "unknown";
 }

@@ -101,12 +101,23 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
   const std::vector<std::size_t> infl =
       find_inflections(s, p.inflection, p.inflection_tolerance_deg);
   const double cos_rk = std::cos(p.rk_deg * std::numbers::pi / 180.0);
+  const double max_rotation = kMaxKeyframeRotationDeg * std::numbers::pi / 180.0;
   std::size_t next_infl = 0;
   std::size_t ref = 0;
+  auto rotated = [&](std::size_t i) { return angle_between(s[ref].q, s[i].q) > max_rotation; };
   for (std::size_t i = 1; i + 1 < s.size(); ++i) {
+    if (rotated(i) && i - 1 > ref) {
+      k.push_back(make(s, i - 1, KeyframeReason::Rotation));
+      ref = i - 1;
+    }
     while (next_infl < infl.size() && infl[next_infl] < i) ++next_infl;
     if (next_infl < infl.size() && infl[next_infl] == i) {
       k.push_back(make(s, i, KeyframeReason::Inflection));
+      ref = i;
+      continue;
+    }
+    if (rotated(i)) {  // one step of more than the limit
+      k.push_back(make(s, i, KeyframeReason::Rotation));
       ref = i;
       continue;
     }
@@ -117,6 +128,9 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
       k.push_back(make(s, i, KeyframeReason::Angle));
       ref = i;
     }
+  }
+  if (rotated(s.size() - 1) && s.size() - 2 > ref) {
+    k.push_back(make(s, s.size() - 2, KeyframeReason::Rotation));
   }
   k.push_back(make(s, s.size() - 1, KeyframeReason::Last));
   refine_keyframes(s, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});

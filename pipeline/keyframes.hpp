@@ -14,6 +14,11 @@
 //    two samples whose value projects least on the reference.
 //  - Angle rule (eq. 4): the direction has turned by more than R_K since the
 //    last keyframe of any kind.
+//  - Rotation rule: the orientation has turned more than
+//    kMaxKeyframeRotationDeg from the last keyframe of any kind; the
+//    keyframe goes to the sample before, so neighbouring keyframes are never
+//    more than that apart (unless a single step between samples is) and the
+//    shorter-arc slerp between them follows the recorded rotation.
 //  - First and last samples always.
 //  - Optional error bound: keyframes are added (greedily, at the worst
 //    sample) until the Bezier reproduction is within `tolerance_mm` and
@@ -24,6 +29,11 @@
 #include "pipeline/sample.hpp"
 
 namespace wandrec::pipeline {
+
+// Largest rotation (degrees) between neighbouring keyframes that the
+// rotation rule allows: a quarter turn, half of the half turn beyond which
+// slerp would go the other way round.
+inline constexpr double kMaxKeyframeRotationDeg = 90.0;
 
 // Indices of inflection samples (never the first or last sample).
 std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,

@@ -13,9 +13,9 @@
 // shorter piece on each side of their joint both fits are evaluated and
 // blended by slerp with a C2 weight (6x^5 - 15x^4 + 10x^3). The result is
 // smooth wherever the fits are, unit by construction, and right whatever
-// the total turn. A piece that would hold fewer than 4 samples and still
-// spans too far (more than about a quarter turn between samples) is left
-// unsmoothed and counted.
+// the total turn. A piece that cannot be halved any more (fewer than 8
+// samples) and still turns more than 120 degrees from its middle sample (40
+// degrees or more per sample step) is left as recorded and counted.
 #include <cstddef>
 #include <span>
 #include <vector>

@@ -1,15 +1,47 @@
 // SPDX-License-Identifier: MIT
 #include "pipeline/process.hpp"
 
+#include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
 #include "pipeline/bezier.hpp"
 #include "pipeline/keyframes.hpp"
+#include "pipeline/orientation.hpp"
 #include "pipeline/outliers.hpp"
 #include "pipeline/velocity.hpp"
 
 namespace wandrec::pipeline {
+namespace {
+
+// A step of more than a quarter turn between two recorded samples: sampled
+// orientations cannot tell a turn from the one the other way round (at half
+// a turn they are the same), so the curve, which follows the shorter way,
+// may turn the wrong way there.
+void warn_fast_turns(const Samples& kept, std::vector<std::string>& warnings) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  std::size_t count = 0;
+  double worst = 0.0, at = 0.0;
+  for (std::size_t i = 1; i < kept.size(); ++i) {
+    const double a = angle_between(kept[i - 1].q, kept[i].q) * kDeg;
+    if (!(a > kMaxKeyframeRotationDeg)) continue;
+    ++count;
+    if (a > worst) {
+      worst = a;
+      at = kept[i].t;
+    }
+  }
+  if (count == 0) return;
+  warnings.push_back(
+      "orientation turns " + format_double(std::round(worst * 10.0) / 10.0) +
+      " deg between two samples at t = " + format_double(std::round(at * 1e6) / 1e6) + " s (" +
+      std::to_string(count) + " steps of more than " + format_double(kMaxKeyframeRotationDeg) +
+      " deg): a turn of half a turn or more between samples cannot be told from "
+      "a shorter one the other way round; the curve takes the shorter way");
+}
+
+}  // namespace
 
 Result process(const Samples& in, const Params& params) {
   validate(params);
@@ -37,6 +69,7 @@ Result process(const Samples& in, const Params& params) {
                          format_double(params.rd_mm_s) + " mm/s) below the motion's speed?");
   }
 
+  warn_fast_turns(kept, r.warnings);
   r.optimized = kept;
   std::vector<Section> sections = params.sections;
   if (sections.empty() && params.section_length_s > 0.0) {
@@ -45,10 +78,10 @@ Result process(const Samples& in, const Params& params) {
   r.sections = smooth(r.optimized, sections, {params.joint_continuity, params.smooth_orientation});
   for (const SectionFit& f : r.sections) {
     if (f.orientation_unsmoothed == 0) continue;
-    r.warnings.push_back("orientation turns more than a quarter turn between samples in section " +
-                         format_double(f.section.start) + ":" + format_double(f.section.end) +
-                         "; " + std::to_string(f.orientation_unsmoothed) +
-                         " orientations left unsmoothed");
+    r.warnings.push_back(
+        "orientation turns too fast to smooth in section " + format_double(f.section.start) + ":" +
+        format_double(f.section.end) + " (more than 120 deg within 3 sample steps); " +
+        std::to_string(f.orientation_unsmoothed) + " orientations left as recorded");
   }
 
   r.relative = !params.world;

@@ -20,7 +20,13 @@ struct Sample {
 using Samples = std::vector<Sample>;
 
 // Why a sample became a keyframe.
-enum class KeyframeReason { First, Last, Inflection, Angle, ErrorBound, Break };
+enum class KeyframeReason { First, Last, Inflection, Angle, ErrorBound, Break, Rotation };
+
+// Every reason, in the order files list them.
+inline constexpr KeyframeReason kKeyframeReasons[] = {
+    KeyframeReason::First,   KeyframeReason::Last,       KeyframeReason::Inflection,
+    KeyframeReason::Angle,   KeyframeReason::ErrorBound, KeyframeReason::Break,
+    KeyframeReason::Rotation};
 
 const char* to_string(KeyframeReason r);
 

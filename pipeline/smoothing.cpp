@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include "common/number_format.hpp"
-#include "pipeline/orientation.hpp"
 #include "pipeline/orientation_smoothing.hpp"
 #include "pipeline/velocity.hpp"
 
@@ -34,24 +33,10 @@ struct Piece {
   double x_of(double t) const { return (t - mid) / half; }
 };
 
-Eigen::Quaterniond mean_orientation(const Samples& s, std::size_t first, std::size_t last) {
-  Eigen::Quaterniond ref = s[first].q.normalized();
-  for (int iter = 0; iter < 3; ++iter) {
-    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-    for (std::size_t i = first; i < last; ++i) acc += quaternion_log(ref.conjugate() * s[i].q);
-    acc /= static_cast<double>(last - first);
-    ref = (ref * quaternion_exp(acc)).normalized();
-  }
-  return ref;
-}
-
-void fit_chain(Samples& s, std::vector<Piece>& chain, bool orientation,
-               std::vector<SectionFit>& report) {
-  const int channels = orientation ? 6 : 3;
-  const std::size_t first = chain.front().first;
-  const std::size_t last = chain.back().first + chain.back().count;  // one past
-  Eigen::Quaterniond qref = Eigen::Quaterniond::Identity();
-  if (orientation) qref = mean_orientation(s, first, last);
+// Positions only: orientations are fitted in local charts afterwards
+// (orientation_smoothing.hpp), never in one chart for a whole chain.
+void fit_chain(Samples& s, std::vector<Piece>& chain, std::vector<SectionFit>& report) {
+  constexpr int channels = 3;
 
   // Per-section QR reduction.
   std::vector<double> basis;
@@ -66,7 +51,6 @@ void fit_chain(Samples& s, std::vector<Piece>& chain, bool orientation,
       const auto row = static_cast<Eigen::Index>(r);
       for (int c = 0; c < n; ++c) A(row, c) = basis[static_cast<std::size_t>(c)];
       B.block(row, 0, 1, 3) = x.p.transpose();
-      if (orientation) B.block(row, 3, 1, 3) = quaternion_log(qref.conjugate() * x.q).transpose();
     }
     Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
     pc.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
@@ -174,7 +158,6 @@ void fit_chain(Samples& s, std::vector<Piece>& chain, bool orientation,
       sq += (p - x.p).squaredNorm();
       x.p = p;
       x.v = df.head<3>() / pc.half;
-      if (orientation) x.q = (qref * quaternion_exp(f.tail<3>())).normalized();
     }
     SectionFit fit;
     fit.section = pc.sec;
@@ -292,7 +275,7 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
       }
       chain.push_back(pc);
     }
-    fit_chain(s, chain, false, report);
+    fit_chain(s, chain, report);
     j = e + 1;
   }
   if (opt.orientation) {

@@ -28,11 +28,7 @@ nlohmann::json report_json(const Result& r, const Params& params) {
   nlohmann::json j = metrics_json(r.metrics);
   j["outlier_indices"] = r.outlier_indices;
   nlohmann::json reasons = nlohmann::json::object();
-  for (KeyframeReason k :
-       {KeyframeReason::First, KeyframeReason::Last, KeyframeReason::Inflection,
-        KeyframeReason::Angle, KeyframeReason::ErrorBound, KeyframeReason::Break}) {
-    reasons[to_string(k)] = 0;
-  }
+  for (KeyframeReason k : kKeyframeReasons) reasons[to_string(k)] = 0;
   for (const Keyframe& k : r.keyframes)
     reasons[to_string(k.reason)] = reasons[to_string(k.reason)].get<int>() + 1;
   j["keyframe_reasons"] = reasons;

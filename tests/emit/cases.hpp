@@ -138,8 +138,30 @@ inline EmitInput random_case(unsigned seed) {
   return in;
 }
 
+// A wand spinning 1.5 rev/s about its nodding z axis along a slow
+// arc: 5.85 turns in 3.9 s, keyframes 0.15 s (81 degrees of spin) apart as the rotation
+// rule keeps them, quaternion signs alternating (the same rotations).
+inline EmitInput spin_case() {
+  EmitInput in;
+  in.name = "spin";
+  in.source = "a wand spinning 1.5 rev/s";
+  const double pi = std::numbers::pi;
+  for (int i = 0; i <= 26; ++i) {
+    const double t = 0.15 * i;
+    const Eigen::Vector3d p(100 * std::cos(0.8 * t), 100 * std::sin(0.8 * t), 20 * t);
+    const Eigen::Vector3d v(-80 * std::sin(0.8 * t), 80 * std::cos(0.8 * t), 20);
+    Eigen::Quaterniond q(Eigen::AngleAxisd(0.4 * std::sin(1.3 * t), Eigen::Vector3d::UnitX()) *
+                         Eigen::AngleAxisd(3 * pi * t, Eigen::Vector3d::UnitZ()));
+    if (i % 2) q.coeffs() = -q.coeffs();
+    in.keyframes.push_back(key(t, p, v, q, pipeline::KeyframeReason::Rotation));
+  }
+  mark_ends(in.keyframes);
+  in.origin = Eigen::Vector3d(20, 30, 40);
+  return in;
+}
+
 inline std::vector<EmitInput> all_cases() {
-  std::vector<EmitInput> out = {sine_case(), circle_case(), crescent_case()};
+  std::vector<EmitInput> out = {sine_case(), circle_case(), crescent_case(), spin_case()};
   for (unsigned s = 1; s <= 12; ++s) out.push_back(random_case(s));
   return out;
 }

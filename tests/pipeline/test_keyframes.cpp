@@ -6,6 +6,7 @@
 
 #include "pipeline/bezier.hpp"
 #include "pipeline/keyframes.hpp"
+#include "pipeline/orientation.hpp"
 #include "pipeline/smoothing.hpp"
 #include "pipeline/velocity.hpp"
 #include "synth.hpp"
@@ -124,6 +125,47 @@ TEST(Keyframes, ErrorBoundAddsKeyframesUntilWithinTolerance) {
     EXPECT_GT(k.size(), coarse.size());
     for (std::size_t j = 1; j < k.size(); ++j) EXPECT_LT(k[j - 1].index, k[j].index);
   }
+}
+
+// A wand carried along a straight line (no rule of the path fires) while it
+// turns 7 degrees per sample about a fixed axis, 693 degrees in all. The
+// rotation rule puts a keyframe every 12 samples (84 degrees): the 13th step
+// would be 91 degrees from the last keyframe, past the quarter-turn limit.
+// Between them slerp is then the recorded turn exactly (a uniform turn about
+// one axis); with only the first and last keyframes it would go 27 degrees
+// the shorter way instead of 693 degrees round.
+TEST(Keyframes, RotationRuleKeepsNeighboursWithinAQuarterTurn) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, 2) / 3.0;
+  auto truth = [&](double steps) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(7.0 * pi / 180.0 * steps, axis));
+  };
+  Samples s =
+      test::sample_curve([](double t) { return Eigen::Vector3d(30 * t, 0, 0); }, 100, 1.0 / 30);
+  for (std::size_t i = 0; i < s.size(); ++i) s[i].q = truth(static_cast<double>(i));
+  compute_velocities(s);
+  const Keyframes k = extract_keyframes(s, {});
+  std::vector<std::size_t> idx, want;
+  for (const Keyframe& x : k) idx.push_back(x.index);
+  for (std::size_t i = 0; i <= 96; i += 12) want.push_back(i);
+  want.push_back(99);
+  EXPECT_EQ(idx, want);
+  for (std::size_t j = 1; j + 1 < k.size(); ++j) EXPECT_EQ(k[j].reason, KeyframeReason::Rotation);
+  double worst = 0;
+  for (int j = 0; j <= 99 * 4; ++j) {  // between the samples too
+    const double steps = j / 4.0;
+    worst = std::max(worst, angle_between(evaluate(k, steps / 30.0).q, truth(steps)));
+  }
+  EXPECT_LT(worst * 180 / pi, 1e-9);
+
+  // Steps of more than the limit: every sample is a keyframe, and each
+  // neighbouring pair is one step apart.
+  Samples fast =
+      test::sample_curve([](double t) { return Eigen::Vector3d(30 * t, 0, 0); }, 5, 1.0 / 30);
+  for (std::size_t i = 0; i < fast.size(); ++i) {
+    fast[i].q = Eigen::AngleAxisd(100.0 * pi / 180.0 * static_cast<double>(i), axis);
+  }
+  compute_velocities(fast);
+  EXPECT_EQ(extract_keyframes(fast, {}).size(), 5u);
 }
 
 TEST(Keyframes, SingleAndTwoSamples) {

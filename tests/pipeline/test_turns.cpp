@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "pipeline/keyframes.hpp"
 #include "pipeline/orientation.hpp"
 #include "pipeline/process.hpp"
 #include "pipeline/smoothing.hpp"
@@ -53,6 +54,25 @@ AngleStats angle_vs_truth(const Samples& s, double rev_s) {
   a.rms = std::sqrt(a.rms / static_cast<double>(s.size()));
   return a;
 }
+
+// Outlier gate open for the helix, automatic sections; bounds 0 = off.
+Params spin_params(double section_s, int degree, double tolerance_mm, double angle_deg) {
+  Params p;
+  p.rd_mm_s = 2000;
+  p.section_length_s = section_s;
+  p.section_degree = degree;
+  p.tolerance_mm = tolerance_mm;
+  p.angle_tolerance_deg = angle_deg;
+  return p;
+}
+
+double widest_keyframe_pair_deg(const Keyframes& k) {
+  double m = 0;
+  for (std::size_t j = 1; j < k.size(); ++j) {
+    m = std::max(m, angle_between(k[j - 1].s.q, k[j].s.q) / kDeg);
+  }
+  return m;
+}
 }  // namespace
 
 TEST(Turns, SmoothingFollowsThreeTurnsInOneSection) {
@@ -88,15 +108,11 @@ TEST(Turns, JoinedSectionsBlendWithoutAStep) {
 TEST(Turns, SpinningWandIsReproducedWithinTheAngleBound) {
   // 1.5 rev/s for 4 s at 60 Hz with 0.3 deg noise. The bound holds against
   // the optimised samples exactly; against the truth the reproduction can
-  // only add the smoothing error (below the noise) to it.
+  // only add the smoothing error (below the noise) to it. Measured: 43
+  // keyframes, optimised vs truth 0.14 deg rms / 0.28 max, reproduction vs
+  // truth 0.20 rms / 0.56 max.
   const Samples in = spinning_wand(4.0, 1.5, 0.3, 7);
-  Params p;
-  p.rd_mm_s = 2000;
-  p.section_length_s = 1.0;
-  p.section_degree = 5;
-  p.tolerance_mm = 0.5;
-  p.angle_tolerance_deg = 0.5;
-  const Result r = process(in, p);
+  const Result r = process(in, spin_params(1.0, 5, 0.5, 0.5));
   EXPECT_LE(r.metrics.vs_optimized.orientation_deg.max, 0.5 + 1e-9);
   EXPECT_LE(r.metrics.vs_optimized.position_mm.max, 0.5 + 1e-9);
   const AngleStats opt = angle_vs_truth(r.optimized, 1.5);
@@ -105,10 +121,8 @@ TEST(Turns, SpinningWandIsReproducedWithinTheAngleBound) {
   EXPECT_LT(rep.rms, 0.5 + 0.3);  // tolerance + noise
   EXPECT_LT(rep.max, 0.5 + opt.max + 1e-6);
   // Slerp follows the recorded turn only while neighbouring keyframes are
-  // less than half a turn apart; the bound keeps them well inside that.
-  for (std::size_t j = 1; j < r.keyframes.size(); ++j) {
-    EXPECT_LT(angle_between(r.keyframes[j - 1].s.q, r.keyframes[j].s.q) / kDeg, 150.0);
-  }
+  // less than half a turn apart; the rotation rule keeps them within a quarter.
+  EXPECT_LE(widest_keyframe_pair_deg(r.keyframes), kMaxKeyframeRotationDeg);
   std::cout << "spin: " << r.keyframes.size() << " keyframes for " << in.size()
             << " samples; optimised vs truth rms " << opt.rms << " max " << opt.max
             << " deg; reproduction vs truth rms " << rep.rms << " max " << rep.max << " deg\n";
@@ -125,12 +139,111 @@ TEST(Turns, AngleBoundAddsKeyframesWherePositionAloneDoesNot) {
   Params p;
   p.rd_mm_s = 1e6;
   p.tolerance_mm = 0.5;
+  // Without the angle bound only the rotation rule adds keyframes: pi t^2
+  // rad is 720 deg in 2 s, at least 8 quarter turns, and slerp at a steady
+  // rate between them misses the accelerating turn by degrees.
   Result r = process(s, p);
-  EXPECT_EQ(r.keyframes.size(), 2u);
-  EXPECT_GT(r.metrics.vs_optimized.orientation_deg.max, 90.0);  // pi t^2 rad: 720 deg in 2 s
+  EXPECT_GE(r.keyframes.size(), 9u);
+  EXPECT_LE(widest_keyframe_pair_deg(r.keyframes), kMaxKeyframeRotationDeg);
+  EXPECT_GT(r.metrics.vs_optimized.orientation_deg.max, 5.0);
   p.angle_tolerance_deg = 1.0;
   r = process(s, p);
   EXPECT_GT(r.keyframes.size(), 10u);
   EXPECT_LE(r.metrics.vs_optimized.orientation_deg.max, 1.0 + 1e-9);
   EXPECT_LE(r.metrics.vs_optimized.position_mm.max, 0.5 + 1e-9);
+}
+
+TEST(Turns, SpinIsFollowedWithoutAnAngleBound) {
+  // The same spin with no angle bound: the rotation rule alone keeps
+  // neighbouring keyframes within a quarter turn, so slerp turns the
+  // recorded way round; what remains is slerp's error over up to 90 degrees
+  // of a turn whose axis nods. Measured: 27 keyframes, reproduction vs truth
+  // 0.47 deg rms, 1.03 deg max (keyframes from the path alone: ~100 deg rms).
+  const Samples in = spinning_wand(4.0, 1.5, 0.3, 7);
+  const Result r = process(in, spin_params(1.0, 5, 0.0, 0.0));
+  EXPECT_TRUE(r.warnings.empty());
+  EXPECT_LE(widest_keyframe_pair_deg(r.keyframes), kMaxKeyframeRotationDeg);
+  std::size_t rotation = 0;
+  for (const Keyframe& k : r.keyframes) rotation += k.reason == KeyframeReason::Rotation;
+  EXPECT_GE(rotation, 20u);  // 2160 degrees of spin: at least 24 quarter turns
+  const AngleStats rep = angle_vs_truth(r.reproduced, 1.5);
+  EXPECT_LT(rep.rms, 1.0);
+  EXPECT_LT(rep.max, 2.0);
+  std::cout << "spin, no angle bound: " << r.keyframes.size() << " keyframes (" << rotation
+            << " rotation); reproduction vs truth rms " << rep.rms << " max " << rep.max
+            << " deg; vs optimised rms " << r.metrics.vs_optimized.orientation_deg.rms << " max "
+            << r.metrics.vs_optimized.orientation_deg.max << "\n";
+}
+
+TEST(Turns, FastSpinOfSixTurnsPerSection) {
+  // 3 rev/s for 8 s (18 degrees per sample), 2 s sections of degree 7: six
+  // turns within every section. Smoothing stays within the noise of the
+  // truth and the reproduction within the angle bound of the optimised
+  // samples. Measured (noise 0.31 deg rms): 117 keyframes for 481 samples,
+  // optimised vs truth 0.18 deg rms / 0.41 max, reproduction vs truth 0.26
+  // rms / 0.61 max, vs optimised 0.49 max.
+  const Samples in = spinning_wand(8.0, 3.0, 0.3, 11);
+  const Result r = process(in, spin_params(2.0, 7, 0.5, 0.5));
+  EXPECT_TRUE(r.warnings.empty());
+  const AngleStats raw = angle_vs_truth(in, 3.0);
+  const AngleStats opt = angle_vs_truth(r.optimized, 3.0);
+  const AngleStats rep = angle_vs_truth(r.reproduced, 3.0);
+  EXPECT_LE(r.metrics.vs_optimized.orientation_deg.max, 0.5 + 1e-9);
+  EXPECT_LT(widest_keyframe_pair_deg(r.keyframes), kMaxKeyframeRotationDeg);
+  EXPECT_LT(opt.rms, 0.8 * raw.rms);
+  EXPECT_LT(opt.max, raw.max);
+  EXPECT_LT(rep.rms, raw.rms);
+  EXPECT_LT(rep.max, opt.max + 0.5 + 1e-6);  // triangle: smoothing error + bound
+  std::cout << "fast spin: " << r.keyframes.size() << " keyframes for " << in.size()
+            << " samples; noise rms " << raw.rms << " max " << raw.max
+            << "; optimised vs truth rms " << opt.rms << " max " << opt.max
+            << " deg; reproduction vs truth rms " << rep.rms << " max " << rep.max
+            << " deg; vs optimised rms " << r.metrics.vs_optimized.orientation_deg.rms << " max "
+            << r.metrics.vs_optimized.orientation_deg.max << "; vs input rms "
+            << r.metrics.vs_input.orientation_deg.rms << " max "
+            << r.metrics.vs_input.orientation_deg.max << "\n";
+}
+
+TEST(Turns, HalfTurnBetweenSamplesWarns) {
+  // A still wand with one sample flipped by half a turn (a tracker's flip
+  // ambiguity): two steps of 180 degrees, which no curve can tell from a
+  // flip the other way round.
+  Samples in =
+      test::sample_curve([](double t) { return Eigen::Vector3d(50 * t, 0, 0); }, 61, 1.0 / 60.0);
+  in[30].q = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitY());
+  Params p;
+  p.rd_mm_s = 1e6;
+  const Result r = process(in, p);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("turns 180 deg between two samples at t = 0.5 s (2 steps"),
+            std::string::npos)
+      << r.warnings[0];
+  // Just within the limit (89 degrees per sample): no warning.
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    in[i].q = Eigen::AngleAxisd(89.0 * kDeg * static_cast<double>(i), Eigen::Vector3d::UnitY());
+  }
+  EXPECT_TRUE(process(in, p).warnings.empty());
+}
+
+TEST(Turns, TooFastToSmoothIsKeptAsRecordedAndWarned) {
+  // 8 rev/s at 60 Hz: 48 degrees per sample, more than the local charts can
+  // fit (120 degrees within 3 steps). The orientations stay as recorded, one
+  // warning per 1 s section says so, and the rotation rule still keeps the
+  // reproduction on the recorded turn: within the noise of the truth.
+  const Samples in = spinning_wand(4.0, 8.0, 0.3, 5);
+  const Result r = process(in, spin_params(1.0, 5, 0.0, 0.0));
+  ASSERT_EQ(r.sections.size(), 4u);
+  ASSERT_EQ(r.warnings.size(), 4u);
+  for (const std::string& w : r.warnings) {
+    EXPECT_NE(w.find("too fast to smooth"), std::string::npos) << w;
+  }
+  for (const SectionFit& f : r.sections) EXPECT_GT(f.orientation_unsmoothed, 0u);
+  EXPECT_LE(widest_keyframe_pair_deg(r.keyframes), kMaxKeyframeRotationDeg);
+  const AngleStats raw = angle_vs_truth(in, 8.0);
+  const AngleStats rep = angle_vs_truth(r.reproduced, 8.0);
+  EXPECT_LT(rep.rms, raw.rms + 0.05);
+  EXPECT_LT(rep.max, 1.0);
+  std::cout << "too fast to smooth: " << r.keyframes.size() << " keyframes for " << in.size()
+            << " samples; noise rms " << raw.rms << " max " << raw.max
+            << " deg; reproduction vs truth rms " << rep.rms << " max " << rep.max << " deg\n";
 }
