@@ -4,5 +4,5 @@ wandrec_add_test(NAME test_pipeline
           test_experiments.cpp test_properties.cpp test_tum.cpp test_process.cpp test_turns.cpp
   LIBS wandrec_pipeline_io LABELS unit)
 wandrec_add_test(NAME test_cmd_process SOURCES test_cmd_process.cpp
-                 LIBS nlohmann_json::nlohmann_json LABELS unit)
+                 LIBS nlohmann_json::nlohmann_json Eigen3::Eigen LABELS unit)
 add_dependencies(test_cmd_process wandrec)

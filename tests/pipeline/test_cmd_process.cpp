@@ -3,10 +3,13 @@
 // config file with command-line precedence, and errors naming the place.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <string>
 
 #include "tests/support/programs.hpp"
@@ -33,6 +36,22 @@ std::string circle_csv() {
     const double t = i / 30.0, a = 0.7 * t;
     s += std::to_string(t) + "," + std::to_string(100 * std::cos(a)) + "," +
          std::to_string(100 * std::sin(a)) + ",0,0,0," + std::to_string(a) + "\n";
+  }
+  return s;
+}
+
+// A wand spinning 1.5 rev/s about z for 3 s at 60 Hz along a circle, as
+// quaternion columns; `flip` turns one sample by half a turn about x.
+std::string spin_csv(bool flip) {
+  std::string s = "t,x,y,z,qw,qx,qy,qz\n";
+  for (int i = 0; i <= 180; ++i) {
+    const double t = i / 60.0, a = 3 * std::numbers::pi * t;
+    Eigen::Quaterniond q(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()));
+    if (flip && i == 90) q = q * Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX());
+    char row[256];
+    std::snprintf(row, sizeof row, "%.17g,%.17g,%.17g,0,%.17g,%.17g,%.17g,%.17g\n", t,
+                  100 * std::cos(0.5 * t), 100 * std::sin(0.5 * t), q.w(), q.x(), q.y(), q.z());
+    s += row;
   }
   return s;
 }
@@ -100,4 +119,42 @@ TEST(CmdProcess, ErrorsNameTheirPlace) {
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --rd -5");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("rd: must be > 0"), std::string::npos) << r.out;
+}
+
+TEST(CmdProcess, SpinPrintsAndReportsTheOrientationErrors) {
+  const fs::path in = write("spin.csv", spin_csv(false));
+  const fs::path out = work / "spin";
+  Outcome r = run("--in " + in.string() + " --out " + out.string() +
+                  " --rd 2000 --section-length 1 --tolerance 0.5 --angle-tolerance 0.5");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json j = report(out);
+  const nlohmann::json& vo = j["orientation_error_vs_optimized_deg"];
+  const nlohmann::json& vi = j["orientation_error_vs_input_deg"];
+  EXPECT_LE(vo["max"].get<double>(), 0.5 + 1e-9);  // the angle bound
+  EXPECT_GT(vo["max"].get<double>(), 0.0);
+  EXPECT_EQ(vi["count"], 181);
+  EXPECT_EQ(j["parameters"]["angle_tolerance_deg"], 0.5);
+  // 1620 degrees of spin: at least 17 quarter turns between keyframes.
+  EXPECT_GE(j["keyframe_reasons"]["rotation"].get<int>() +
+                j["keyframe_reasons"]["error_bound"].get<int>(),
+            17);
+  EXPECT_TRUE(j["warnings"].empty()) << j["warnings"].dump();
+  // The summary prints the same numbers as the report.
+  const std::string key = "orientation error vs optimized: rms ";
+  const std::size_t at = r.out.find(key);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_DOUBLE_EQ(std::stod(r.out.substr(at + key.size())), vo["rms"].get<double>());
+  const std::size_t at_max = r.out.find(" deg, max ", at);
+  ASSERT_NE(at_max, std::string::npos) << r.out;
+  EXPECT_DOUBLE_EQ(std::stod(r.out.substr(at_max + 10)), vo["max"].get<double>());
+  EXPECT_NE(r.out.find("; vs input: rms "), std::string::npos) << r.out;
+
+  // One sample flipped by half a turn: warned on stderr and in the report.
+  const fs::path flipped = write("spin_flip.csv", spin_csv(true));
+  r = run("--in " + flipped.string() + " --out " + out.string() + " --rd 2000");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("warning: orientation turns 180 deg between two samples at t = 1.5 s"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(report(out)["warnings"].size(), 1u);
 }
