@@ -101,10 +101,10 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
   const std::vector<std::size_t> infl =
       find_inflections(s, p.inflection, p.inflection_tolerance_deg);
   const double cos_rk = std::cos(p.rk_deg * std::numbers::pi / 180.0);
-  const double max_rotation = kMaxKeyframeRotationDeg * std::numbers::pi / 180.0;
+  const RotationLimit max_rotation(kMaxKeyframeRotationDeg * std::numbers::pi / 180.0);
   std::size_t next_infl = 0;
   std::size_t ref = 0;
-  auto rotated = [&](std::size_t i) { return angle_between(s[ref].q, s[i].q) > max_rotation; };
+  auto rotated = [&](std::size_t i) { return max_rotation.exceeded(s[ref].q, s[i].q); };
   for (std::size_t i = 1; i + 1 < s.size(); ++i) {
     if (rotated(i) && i - 1 > ref) {
       k.push_back(make(s, i - 1, KeyframeReason::Rotation));

@@ -44,4 +44,9 @@ double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
+RotationLimit::RotationLimit(double angle_rad) {
+  const double c = std::cos(0.5 * angle_rad);
+  cos2_ = c * c;
+}
+
 }  // namespace wandrec::pipeline

@@ -21,4 +21,19 @@ Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w);
 // Angle between two orientations in radians, in [0, pi] (sign of q ignored).
 double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 
+// Whether the rotation between two orientations is larger than a fixed angle
+// (radians, [0, pi]): the same test as angle_between(a, b) > angle, by one
+// dot product (|a . b| = cos(angle / 2) |a| |b|), for per-sample scans.
+class RotationLimit {
+ public:
+  explicit RotationLimit(double angle_rad);
+  bool exceeded(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) const {
+    const double d = a.coeffs().dot(b.coeffs());
+    return d * d < cos2_ * a.coeffs().squaredNorm() * b.coeffs().squaredNorm();
+  }
+
+ private:
+  double cos2_;  // cos^2(angle / 2)
+};
+
 }  // namespace wandrec::pipeline

@@ -21,11 +21,12 @@ namespace {
 // may turn the wrong way there.
 void warn_fast_turns(const Samples& kept, std::vector<std::string>& warnings) {
   constexpr double kDeg = 180.0 / std::numbers::pi;
+  const RotationLimit limit(kMaxKeyframeRotationDeg / kDeg);
   std::size_t count = 0;
   double worst = 0.0, at = 0.0;
   for (std::size_t i = 1; i < kept.size(); ++i) {
+    if (!limit.exceeded(kept[i - 1].q, kept[i].q)) continue;
     const double a = angle_between(kept[i - 1].q, kept[i].q) * kDeg;
-    if (!(a > kMaxKeyframeRotationDeg)) continue;
     ++count;
     if (a > worst) {
       worst = a;

@@ -62,6 +62,24 @@ TEST(Orientation, EulerRoundTripAndLogExp) {
   EXPECT_NEAR(angle_between(q, mq), 0.0, 1e-15);
 }
 
+// The dot-product test agrees with angle_between on either side of the
+// limit, for any sign and scale of the quaternions.
+TEST(Orientation, RotationLimitIsTheAngleTest) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, -2, 2) / 3.0;
+  const Eigen::Quaterniond a(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()));
+  for (double limit_deg : {10.0, 90.0, 170.0}) {
+    const RotationLimit limit(limit_deg * std::numbers::pi / 180.0);
+    for (double d : {-1e-6, 1e-6}) {
+      const double angle = (limit_deg + d) * std::numbers::pi / 180.0;
+      Eigen::Quaterniond b = a * Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis));
+      for (double scale : {1.0, -3.0}) {
+        b.coeffs() *= scale;
+        EXPECT_EQ(limit.exceeded(a, b), d > 0) << limit_deg << " " << d << " " << scale;
+      }
+    }
+  }
+}
+
 TEST(Metrics, RigidFitRecoversAKnownTransform) {
   std::vector<Eigen::Vector3d> a, b;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
