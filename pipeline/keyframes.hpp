@@ -16,9 +16,11 @@
 //    last keyframe of any kind.
 //  - Rotation rule: the orientation has turned more than
 //    kMaxKeyframeRotationDeg from the last keyframe of any kind; the
-//    keyframe goes to the sample before, so neighbouring keyframes are never
-//    more than that apart (unless a single step between samples is) and the
-//    shorter-arc slerp between them follows the recorded rotation.
+//    keyframe goes to the sample before, so the rules' neighbouring
+//    keyframes are never more than that apart (unless a single step between
+//    samples is), every sample between them lies within that of the first,
+//    and the shorter-arc slerp between them (or between keyframes the error
+//    bound adds there) follows the recorded rotation.
 //  - First and last samples always.
 //  - Optional error bound: keyframes are added (greedily, at the worst
 //    sample) until the Bezier reproduction is within `tolerance_mm` and
