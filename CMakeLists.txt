@@ -19,6 +19,8 @@ option(WANDREC_WERROR "Treat compiler warnings as errors" OFF)
 option(WANDREC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(WANDREC_BUILD_TESTS "Build the tests" ON)
 option(WANDREC_BUILD_BENCH "Build the benchmarks" ON)
+# libFuzzer targets of tests/fuzz (clang only; the `fuzz` preset, docs/testing.md).
+option(WANDREC_FUZZ "Build the libFuzzer targets, everything instrumented for them" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(WandrecWarnings)

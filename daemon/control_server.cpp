@@ -254,6 +254,10 @@ std::string ControlServer::answer(const Handler& handler, const std::string& lin
     } catch (const nlohmann::json::parse_error& e) {
       ++stats.bad_requests;
       return error_reply("bad request: not JSON: " + parse_problem(e));
+    } catch (const nlohmann::json::out_of_range&) {
+      // A number too large for a double ("1e999"); its text is not echoed.
+      ++stats.bad_requests;
+      return error_reply("bad request: not JSON: a number is out of range");
     }
     return handler(request).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   } catch (const std::exception& e) {

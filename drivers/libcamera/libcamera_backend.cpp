@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "drivers/libcamera/libcamera_backend.hpp"
 
+#include "drivers/frame.hpp"
 #include "drivers/libcamera/libcamera_options.hpp"
 #ifdef WANDREC_HAVE_LIBCAMERA
 #include "drivers/libcamera/libcamera_source.hpp"

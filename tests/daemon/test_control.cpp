@@ -203,6 +203,25 @@ TEST(ControlSocket, UntrustedBytesGetErrorRepliesWithoutTheirBytes) {
   EXPECT_EQ(server.stats().bad_requests, 7u);  // the throwing handler is not a bad request
 }
 
+TEST(ControlSocket, OutOfRangeNumberIsABadRequestThatDoesNotEchoIt) {
+  ControlStats stats;
+  bool called = false;
+  const ControlServer::Handler h = [&](const nlohmann::json&) {
+    called = true;
+    return nlohmann::json{{"ok", true}};
+  };
+  for (const std::string line : {"2.5e3888", "{\"cmd\":\"status\",\"n\":-7e4321}"}) {
+    const auto j = nlohmann::json::parse(ControlServer::answer(h, line, stats));
+    EXPECT_FALSE(j.value("ok", true));
+    const std::string error = j.value("error", "");
+    EXPECT_EQ(error.rfind("bad request: not JSON", 0), 0u) << error;
+    EXPECT_EQ(error.find("e3888"), std::string::npos) << error;
+    EXPECT_EQ(error.find("e4321"), std::string::npos) << error;
+  }
+  EXPECT_FALSE(called);
+  EXPECT_EQ(stats.bad_requests, 2u);
+}
+
 TEST(ControlSocket, OverlongRequestGetsTheDocumentedError) {
   const auto dir = fresh_dir("long");
   asio::io_context io;

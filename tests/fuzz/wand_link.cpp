@@ -1,23 +1,20 @@
 // SPDX-License-Identifier: MIT
-// libFuzzer target for the wand-link parser (built with -DWANDREC_FUZZ=ON and
-// clang only). Feeds the input once whole and once in chunks whose sizes come
-// from the input itself, and aborts if the two disagree or the counters
-// break their invariants. Run: build/<dir>/tests/drivers/fuzz_wand_link -max_total_time=60
+// Fuzz target: the serial wand-link parser (drivers/serial/wand_link.hpp).
+// Feeds the input once whole and once in chunks whose sizes come from the
+// input itself, and aborts if the two disagree or the counters break their
+// invariants.
+#include "drivers/serial/wand_link.hpp"
+
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <span>
 #include <vector>
 
-#include "drivers/serial/wand_link.hpp"
+#include "tests/fuzz/fuzz_check.hpp"
 
 using namespace wandrec::drivers;
 
 namespace {
-void check(bool ok) {
-  if (!ok) std::abort();
-}
-
 bool same(const WandLinkMessage& a, const WandLinkMessage& b) {
   if (a.index() != b.index()) return false;
   if (auto* x = std::get_if<ButtonEvent>(&a)) {
@@ -47,18 +44,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     chunked.feed(in.subspan(i, take), static_cast<std::int64_t>(i), b);
     i += take;
   }
-  check(a.size() == b.size());
-  for (std::size_t j = 0; j < a.size(); ++j) check(same(a[j], b[j]));
+  FUZZ_CHECK(a.size() == b.size());
+  for (std::size_t j = 0; j < a.size(); ++j) FUZZ_CHECK(same(a[j], b[j]));
 
   const auto& c = whole.counters();
-  check(c.bytes == size);
-  check(c.lines_ok == a.size());
-  check(c.garbage_bytes <= size);
+  FUZZ_CHECK(c.bytes == size);
+  FUZZ_CHECK(c.lines_ok == a.size());
+  FUZZ_CHECK(c.garbage_bytes <= size);
   // Every dropped or decoded line began with a '$' of the input.
   std::uint64_t dollars = 0;
   for (std::uint8_t byte : in) dollars += byte == '$';
-  check(c.lines_ok + c.partial_lines + c.overlong_lines + c.bad_checksum + c.malformed +
-            c.unknown_type <=
-        dollars);
+  FUZZ_CHECK(c.lines_ok + c.partial_lines + c.overlong_lines + c.bad_checksum + c.malformed +
+                 c.unknown_type <=
+             dollars);
   return 0;
 }
