@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/net/outbox.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -46,6 +48,24 @@ bool parse_job_file_name(const std::string& file, Job& job) {
   return !check_session_id(job.session_id) && !check_file_name(job.name);
 }
 
+// Whether a job file's first bytes are no header at all, rather than a
+// damaged one: more than kMaxHeaderDamage of the magic's bytes differ.
+constexpr std::size_t kMaxHeaderDamage = 3;
+bool lacks_header(std::string_view file) {
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < kJobMagic.size(); ++i)
+    differ += i >= file.size() || file[i] != kJobMagic[i];
+  return differ > kMaxHeaderDamage;
+}
+
+std::string read_whole(const fs::path& path, bool& ok) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  ok = in.good() || in.eof();
+  return ss.str();
+}
+
 void make_dir(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -67,8 +87,20 @@ Outbox::Outbox(fs::path dir) : dir_(std::move(dir)) {
         fs::remove(e.path(), ec);
     }
   }
-  for (const auto& j : scan(dir_)) next_seq_ = std::max(next_seq_, j.seq + 1);
+  for (const auto& j : scan(dir_)) {
+    next_seq_ = std::max(next_seq_, j.seq + 1);
+    add_header_if_missing(j);
+  }
   for (const auto& j : scan(dir_ / "failed")) next_seq_ = std::max(next_seq_, j.seq + 1);
+}
+
+void Outbox::add_header_if_missing(const Job& job) {
+  bool ok = false;
+  const std::string file = read_whole(job.path, ok);
+  if (!ok || !lacks_header(file)) return;
+  write_file_atomic(job.path, job_header(file) + file);
+  spdlog::warn("outbox: {} had no stored SHA-256 (written without one); hashed now, {} bytes",
+               job.path.string(), file.size());
 }
 
 std::vector<Job> Outbox::scan(const fs::path& dir) const {

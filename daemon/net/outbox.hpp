@@ -44,7 +44,12 @@ class CorruptJob : public std::runtime_error {
 class Outbox {
  public:
   // Creates the directory (and failed/) if missing; removes temporary files
-  // a crash left behind. Throws std::runtime_error naming the path.
+  // a crash left behind. A pending job file without the header line (one
+  // written by a version without hashes: its first bytes differ from the
+  // header's in more than 3 places, where a damaged header differs in a few)
+  // gets the header with the SHA-256 of its content as it is now, logged,
+  // and is then sent like any other job. Throws std::runtime_error naming
+  // the path.
   explicit Outbox(std::filesystem::path dir);
 
   // Copies `file` into the outbox as a job for session `session_id`, named
@@ -77,6 +82,7 @@ class Outbox {
 
  private:
   std::vector<Job> scan(const std::filesystem::path& dir) const;
+  void add_header_if_missing(const Job& job);
 
   std::filesystem::path dir_;
   mutable std::mutex mutex_;

@@ -138,5 +138,47 @@ TEST(Outbox, OneFlippedBitInAQueuedJobIsFoundOnRead) {
   EXPECT_EQ(box.pending().at(0).size, content.size());
 }
 
+TEST(Outbox, AJobWithoutAStoredHashIsHashedOnOpeningAndSent) {
+  TempDir tmp("outbox");
+  const std::string content = "mrscript 1\nmethod m {\n}\n" + test::pattern(300, 7);
+  {
+    Outbox box(tmp.path);
+    box.enqueue_content("S", "first.json", "{}");
+  }
+  // A job file as written without hashes: the bare content, next sequence number.
+  const std::filesystem::path legacy = tmp.path / "0000000000000005+S+take.mrs";
+  test::write_file(legacy, content);
+  Outbox box(tmp.path);
+  const auto jobs = box.pending();
+  ASSERT_EQ(jobs.size(), 2u);
+  EXPECT_EQ(jobs[1].path, legacy);
+  EXPECT_EQ(jobs[1].size, content.size());
+  EXPECT_EQ(Outbox::read(jobs[1]), content);
+  EXPECT_EQ(read_file(legacy).substr(0, 89),
+            "wandrec-outbox 1 sha256 " + to_hex(sha256(content)) + "\n");
+  EXPECT_TRUE(box.failed().empty());
+  // Opening again leaves it as it is; the next job comes after it.
+  Outbox again(tmp.path);
+  EXPECT_EQ(read_file(legacy).size(), content.size() + 89);
+  EXPECT_EQ(again.enqueue_content("S", "x.json", "[]").seq, 6u);
+}
+
+TEST(Outbox, ADamagedHeaderIsNotTakenForAMissingOne) {
+  TempDir tmp("outbox");
+  Job j;
+  {
+    Outbox box(tmp.path);
+    j = box.enqueue_content("S", "take.mrs", "content");
+  }
+  std::string file = read_file(j.path);
+  file[2] = 'X';  // three bytes of the magic damaged
+  file[9] = 'X';
+  file[20] = 'X';
+  test::write_file(j.path, file);
+  Outbox box(tmp.path);
+  EXPECT_EQ(read_file(j.path), file);  // not given a second header
+  EXPECT_THROW(Outbox::read(box.pending().at(0)), CorruptJob);
+}
+
 }  // namespace
 }  // namespace wandrec::net
