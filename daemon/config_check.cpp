@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "daemon/control_server.hpp"
+#include "daemon/net/tls.hpp"
 #include "daemon/sources.hpp"
 #include "daemon/spool_lock.hpp"
 #include "drivers/registry.hpp"
@@ -21,6 +22,8 @@ void check_inputs(const DaemonConfig& c) {
   check_spool(c.spool_dir);
   check_control_socket(c.control_socket, c.control_group);
   (void)drivers::make_status_led(c.status_led);
+  if (c.server.enabled && !c.server.tls.insecure_plaintext)
+    net::check_client_tls_files(c.server.tls, "server.");
 }
 
 std::string summary(const DaemonConfig& c) {

@@ -6,7 +6,9 @@
 // frames.csv and events.csv) loaded exactly as the daemon does, the
 // tracker built, the spool a writable directory no other daemon holds,
 // the control socket path usable and its group present, the status LED
-// opened; and a short human-readable summary of the effective settings.
+// opened, the upload link's TLS files (readable, key matching certificate,
+// certificate signed by the CA and valid now); and a short human-readable
+// summary of the effective settings.
 #include <string>
 
 #include "daemon/config.hpp"

@@ -1,8 +1,13 @@
 // SPDX-License-Identifier: MIT
 #include <openssl/err.h>
+#include <openssl/pem.h>
 #include <openssl/x509v3.h>
 
 #include <asio/ip/address.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <memory>
 #include <stdexcept>
 
 #include "daemon/net/tls_context.hpp"
@@ -60,6 +65,96 @@ std::optional<std::string> check_tls_settings(const TlsSettings& tls, const std:
   if (tls.cert_file.empty()) return std::string("no certificate file");
   if (tls.key_file.empty()) return std::string("no private key file");
   return std::nullopt;
+}
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+using X509Ptr = std::unique_ptr<X509, decltype(&X509_free)>;
+using KeyPtr = std::unique_ptr<EVP_PKEY, decltype(&EVP_PKEY_free)>;
+
+[[noreturn]] void tls_file_error(const std::string& key, const std::filesystem::path& file,
+                                 const std::string& why) {
+  throw std::runtime_error(key + ": " + file.string() + ": " + why);
+}
+
+File open_pem(const std::string& key, const std::filesystem::path& file) {
+  if (file.empty()) throw std::runtime_error(key + ": no file configured");
+  File f(std::fopen(file.c_str(), "rb"));
+  if (!f) tls_file_error(key, file, std::string("cannot read: ") + std::strerror(errno));
+  return f;
+}
+
+X509Ptr read_certificate(const std::string& key, const std::filesystem::path& file) {
+  const File f = open_pem(key, file);
+  ERR_clear_error();
+  X509Ptr cert(PEM_read_X509(f.get(), nullptr, nullptr, nullptr), X509_free);
+  if (!cert) tls_file_error(key, file, "not a PEM certificate (" + openssl_errors() + ")");
+  return cert;
+}
+
+std::string asn1_time(const ASN1_TIME* t) {
+  BIO* bio = BIO_new(BIO_s_mem());
+  ASN1_TIME_print(bio, t);
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(bio, &data);
+  std::string out(data, static_cast<std::size_t>(n > 0 ? n : 0));
+  BIO_free(bio);
+  return out;
+}
+
+// Not yet valid or expired, said with the date.
+void check_validity(const std::string& key, const std::filesystem::path& file, X509* cert) {
+  if (X509_cmp_current_time(X509_get0_notBefore(cert)) >= 0)
+    tls_file_error(key, file, "not valid before " + asn1_time(X509_get0_notBefore(cert)));
+  if (X509_cmp_current_time(X509_get0_notAfter(cert)) <= 0)
+    tls_file_error(key, file, "expired on " + asn1_time(X509_get0_notAfter(cert)));
+}
+
+}  // namespace
+
+void check_client_tls_files(const TlsSettings& tls, const std::string& prefix) {
+  const std::string ca_key = prefix + "ca_file", cert_key = prefix + "cert_file",
+                    key_key = prefix + "key_file";
+  const X509Ptr ca = read_certificate(ca_key, tls.ca_file);
+  const X509Ptr cert = read_certificate(cert_key, tls.cert_file);
+  KeyPtr key(nullptr, EVP_PKEY_free);
+  {
+    const File f = open_pem(key_key, tls.key_file);
+    ERR_clear_error();
+    key.reset(PEM_read_PrivateKey(f.get(), nullptr, nullptr, nullptr));
+    if (!key)
+      tls_file_error(key_key, tls.key_file, "not a PEM private key (" + openssl_errors() + ")");
+  }
+  if (X509_check_private_key(cert.get(), key.get()) != 1) {
+    ERR_clear_error();
+    tls_file_error(
+        key_key, tls.key_file,
+        "does not belong to the certificate " + tls.cert_file.string() + " (" + cert_key + ")");
+  }
+  check_validity(ca_key, tls.ca_file, ca.get());
+  check_validity(cert_key, tls.cert_file, cert.get());
+  std::unique_ptr<X509_STORE, decltype(&X509_STORE_free)> store(X509_STORE_new(), X509_STORE_free);
+  X509_STORE_add_cert(store.get(), ca.get());
+  std::unique_ptr<X509_STORE_CTX, decltype(&X509_STORE_CTX_free)> ctx(X509_STORE_CTX_new(),
+                                                                      X509_STORE_CTX_free);
+  X509_STORE_CTX_init(ctx.get(), store.get(), cert.get(), nullptr);
+  X509_STORE_CTX_set_purpose(ctx.get(), X509_PURPOSE_SSL_CLIENT);
+  if (X509_verify_cert(ctx.get()) != 1) {
+    const int err = X509_STORE_CTX_get_error(ctx.get());
+    ERR_clear_error();
+    const std::string why = X509_verify_cert_error_string(err);
+    if (err == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY ||
+        err == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT || err == X509_V_ERR_CERT_SIGNATURE_FAILURE ||
+        err == X509_V_ERR_DEPTH_ZERO_SELF_SIGNED_CERT)
+      tls_file_error(cert_key, tls.cert_file,
+                     "not signed by the CA " + tls.ca_file.string() + " (" + ca_key + "): " + why);
+    tls_file_error(cert_key, tls.cert_file,
+                   "rejected against the CA " + tls.ca_file.string() + " (" + ca_key + "): " + why);
+  }
 }
 
 std::string openssl_errors() {

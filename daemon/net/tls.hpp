@@ -26,4 +26,13 @@ bool is_loopback_host(const std::string& host);
 // plaintext on a non-loopback address, or a missing file name.
 std::optional<std::string> check_tls_settings(const TlsSettings& tls, const std::string& host);
 
+// The files of a client's `tls` checked without connecting (what
+// `wandrecd --check-config` runs): each one readable PEM, the private key
+// the certificate's, the certificate signed by the CA, for client use
+// (clientAuth) and valid now, the CA valid now. Throws std::runtime_error
+// whose message starts with the configuration key of the file at fault,
+// `key_prefix` + "ca_file" / "cert_file" / "key_file" (e.g.
+// "server.cert_file: /etc/wandrec/pki/wand.crt: expired on ...").
+void check_client_tls_files(const TlsSettings& tls, const std::string& key_prefix);
+
 }  // namespace wandrec::net

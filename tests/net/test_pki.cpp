@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "daemon/net/pki.hpp"
+#include "daemon/net/tls.hpp"
 #include "net_test_util.hpp"
 
 namespace wandrec::net {
@@ -73,6 +74,64 @@ TEST(Pki, NothingIsOverwrittenAndBadNamesAreRefused) {
   EXPECT_FALSE(fs::exists(tmp.path / "w2"));
   TempDir empty("pki");
   EXPECT_THROW(pki::enroll(empty.path, "w1"), std::runtime_error);  // no CA there
+}
+
+// The message check_client_tls_files throws for `tls`, or "" when it passes.
+std::string tls_files_problem(const TlsSettings& tls) {
+  try {
+    check_client_tls_files(tls, "server.");
+    return "";
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+}
+
+TEST(Pki, ClientTlsFilesAreCheckedWithTheKeyAtFault) {
+  TempDir tmp("pki");
+  pki::init(tmp.path / "a");
+  pki::init(tmp.path / "b");
+  const fs::path w1 = pki::enroll(tmp.path / "a", "w1");
+  const fs::path w2 = pki::enroll(tmp.path / "a", "w2");
+  const fs::path other = pki::enroll(tmp.path / "b", "w1");
+  const fs::path old = pki::enroll(tmp.path / "a", "old", -1);  // expired yesterday
+  const TlsSettings good{w1 / "ca.crt", w1 / "wand.crt", w1 / "wand.key", false};
+  EXPECT_EQ(tls_files_problem(good), "");
+  test::write_file(tmp.path / "junk.pem", "not PEM\n");
+
+  auto with = [&](auto change) {
+    TlsSettings t = good;
+    change(t);
+    return tls_files_problem(t);
+  };
+  auto starts = [](const std::string& text, const std::string& prefix) {
+    return text.rfind(prefix, 0) == 0;
+  };
+  std::string e = with([&](TlsSettings& t) { t.ca_file = tmp.path / "none.crt"; });
+  EXPECT_TRUE(starts(e, "server.ca_file: " + (tmp.path / "none.crt").string() + ": cannot read"))
+      << e;
+  e = with([&](TlsSettings& t) { t.cert_file = tmp.path / "junk.pem"; });
+  EXPECT_TRUE(starts(e, "server.cert_file: ") && e.find("not a PEM certificate") != e.npos) << e;
+  e = with([&](TlsSettings& t) { t.key_file = tmp.path / "junk.pem"; });
+  EXPECT_TRUE(starts(e, "server.key_file: ") && e.find("not a PEM private key") != e.npos) << e;
+  e = with([&](TlsSettings& t) { t.key_file = w2 / "wand.key"; });
+  EXPECT_TRUE(starts(e, "server.key_file: ") &&
+              e.find("does not belong to the certificate") != e.npos)
+      << e;
+  e = with([&](TlsSettings& t) {  // a wand of another CA, with its own key
+    t.cert_file = other / "wand.crt";
+    t.key_file = other / "wand.key";
+  });
+  EXPECT_TRUE(starts(e, "server.cert_file: ") && e.find("not signed by the CA") != e.npos) << e;
+  e = with([&](TlsSettings& t) {
+    t.cert_file = old / "wand.crt";
+    t.key_file = old / "wand.key";
+  });
+  EXPECT_TRUE(starts(e, "server.cert_file: ") && e.find("expired on") != e.npos) << e;
+  e = with([&](TlsSettings& t) {  // the receiver's certificate is for servers only
+    t.cert_file = tmp.path / "a/receiver.crt";
+    t.key_file = tmp.path / "a/receiver.key";
+  });
+  EXPECT_TRUE(starts(e, "server.cert_file: ") && e.find("rejected against the CA") != e.npos) << e;
 }
 
 }  // namespace
