@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
@@ -105,7 +106,18 @@ void JournalWriter::append(const JournalSample& s) {
   for (int i = 0; i < 3; ++i) p += " " + format_double(s.p[i]);
   p += " " + format_double(s.q.w()) + " " + format_double(s.q.x()) + " " + format_double(s.q.y()) +
        " " + format_double(s.q.z());
-  write_record(p);
+  try {
+    // Samples refused earlier (disk full) are noted before the next one
+    // that fits, so that the count survives a crash of the writer.
+    if (refused_samples_ > noted_refused_) {
+      write_record("L " + std::to_string(refused_samples_));
+      noted_refused_ = refused_samples_;
+    }
+    write_record(p);
+  } catch (const std::exception&) {
+    ++refused_samples_;
+    throw;
+  }
 }
 
 void JournalWriter::append(const JournalMark& m) {
@@ -150,7 +162,7 @@ bool read_header(const std::vector<std::string>& w, JournalContents& c) {
   return true;
 }
 
-// One S, M or E record into `c`; false when it is malformed.
+// One S, M, L or E record into `c`; false when it is malformed.
 bool read_body_record(const std::vector<std::string>& w, JournalContents& c) {
   if (w.empty()) return false;
   if (w[0] == "S" && w.size() == 9) {
@@ -169,6 +181,12 @@ bool read_body_record(const std::vector<std::string>& w, JournalContents& c) {
     if (!parse_int(w[1], m.ts_ns) || (w[2] != "open" && w[2] != "close")) return false;
     m.open = w[2] == "open";
     c.marks.push_back(m);
+    return true;
+  }
+  if (w[0] == "L" && w.size() == 2) {
+    std::int64_t n = 0;
+    if (!parse_int(w[1], n) || n < 1) return false;
+    c.refused_samples = std::max(c.refused_samples, static_cast<std::size_t>(n));
     return true;
   }
   if (w[0] == "E" && w.size() == 3) {
@@ -196,7 +214,7 @@ namespace {
 std::size_t find_glued_record(const std::string& line) {
   for (std::size_t p = 1; p + 10 < line.size(); ++p) {
     const char c = line[p];
-    if ((c != 'S' && c != 'M' && c != 'E') || line[p + 1] != ' ') continue;
+    if ((c != 'S' && c != 'M' && c != 'E' && c != 'L') || line[p + 1] != ' ') continue;
     const std::optional<std::string> payload = checked_payload(line.substr(p));
     JournalContents probe;
     if (payload && read_body_record(split_spaces(*payload), probe)) return p;

@@ -9,6 +9,7 @@
 //   wandrec-journal 1 <session id> <take start ns>      header, first line
 //   S <ts ns> <px> <py> <pz> <qw> <qx> <qy> <qz>          pose sample (mm)
 //   M <ts ns> open|close                                 smoothing-section mark
+//   L <n>                                                n samples refused so far
 //   E <ts ns> <reason>                                   end of take
 // Timestamps are CLOCK_MONOTONIC ns; numbers use the round-trip format.
 //
@@ -17,7 +18,10 @@
 // durable (fdatasync) and the owner calls it at least every 100 ms while
 // recording; close() fsyncs. A write that fails part-way (disk full) is
 // cut back to the last complete record, so the records appended after it
-// are intact. Recovery (read_journal) skips a record that is incomplete,
+// are intact; the next sample that fits is preceded by an L record with
+// the number of samples refused so far in the take, so that a crash after
+// a full disk still knows the take is short. Recovery (read_journal) skips
+// a record that is incomplete,
 // fails its checksum or is malformed, and keeps every good one around it.
 //
 // Threads: a JournalWriter belongs to one thread (the recorder's).
@@ -68,6 +72,8 @@ class JournalWriter {
   std::size_t records() const { return records_; }
   // Appends that failed (their records are not in the file).
   std::size_t failed() const { return failed_; }
+  // Sample appends that failed.
+  std::size_t refused_samples() const { return refused_samples_; }
   const std::filesystem::path& path() const { return path_; }
 
  private:
@@ -78,6 +84,8 @@ class JournalWriter {
   std::size_t size_ = 0;  // bytes of complete records written
   bool torn_ = false;     // a partial record could not be cut off
   std::size_t failed_ = 0;
+  std::size_t refused_samples_ = 0;
+  std::size_t noted_refused_ = 0;  // the count of the last L record written
   bool dirty_ = false;
   std::size_t records_ = 0;
 };
@@ -91,6 +99,7 @@ struct JournalContents {
   std::size_t good_bytes = 0;       // length of the intact prefix
   std::size_t total_bytes = 0;      // file size
   std::size_t skipped_records = 0;  // incomplete, corrupt or malformed
+  std::size_t refused_samples = 0;  // the largest L record: samples the disk refused
   std::string tail_error;           // where the first bad record is ("" when intact)
 };
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/session_processor.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "daemon/journal.hpp"
@@ -122,10 +123,12 @@ class TakeProcessing {
   }
 
   // Samples the recorder took that are not in the journal: refused by a
-  // full disk, or recorded and then lost to a bad record or a power cut
+  // full disk (the recorder's count, or after a crash the journal's own L
+  // record), or recorded and then lost to a bad record or a power cut
   // (without the recorder's count, after a crash: one per bad record).
   void note_losses() {
-    const std::size_t unwritten = record_.samples_unwritten.value_or(0);
+    const std::size_t unwritten =
+        std::max(record_.samples_unwritten.value_or(0), journal_.refused_samples);
     const std::size_t in_journal = journal_.samples.size();
     const std::size_t missing =
         record_.samples_recorded

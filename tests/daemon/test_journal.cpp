@@ -189,7 +189,7 @@ TEST(Journal, WriteFailingPartWayIsRolledBack) {
   for (int i = 0; i < 4; ++i) w.append(samples[i]);
   const auto size = fs::file_size(dir / "journal.wjl");
   rlimit full = restore.old;
-  full.rlim_cur = size + 25;  // room for part of one record
+  full.rlim_cur = size + 10;  // room for part of one record
   ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &full), 0);
   for (int i = 4; i < 8; ++i) {
     EXPECT_THROW(w.append(samples[i]), std::runtime_error);
@@ -199,12 +199,21 @@ TEST(Journal, WriteFailingPartWayIsRolledBack) {
   for (int i = 8; i < 12; ++i) w.append(samples[i]);
   w.close();
   EXPECT_EQ(w.failed(), 4u);
+  EXPECT_EQ(w.refused_samples(), 4u);
   const auto c = read_journal(dir / "journal.wjl");
   EXPECT_TRUE(c.tail_error.empty()) << c.tail_error;
   ASSERT_EQ(c.samples.size(), 8u);
   for (std::size_t i = 0; i < 8; ++i) {
     EXPECT_EQ(c.samples[i].p, samples[i < 4 ? i : i + 4].p) << i;
   }
+  // The refusals are in the file itself, once, before the next sample: a
+  // crash of the writer does not lose them.
+  EXPECT_EQ(c.refused_samples, 4u);
+  const std::string text = slurp(dir / "journal.wjl");
+  const std::size_t note = text.find(journal_record("L 4"));
+  ASSERT_NE(note, std::string::npos) << text;
+  EXPECT_EQ(note, size);
+  EXPECT_EQ(text.find("\nL ", note + 1), std::string::npos) << "noted once";
 }
 
 TEST(Journal, BadHeaderIsAnError) {

@@ -142,6 +142,31 @@ TEST(SessionProcessor, ATakeThatLostSamplesEndsIncompleteAndSaysHowMany) {
   EXPECT_EQ(store.acked(id, "take.json", "ab", true).status, TakeStatus::Incomplete);
 }
 
+TEST(SessionProcessor, ARecoveredTakeKnowsTheSamplesAFullDiskRefused) {
+  const fs::path spool = fresh_spool("refused");
+  SessionStore store(spool);
+  const std::int64_t t0 = 5'000'000'000;
+  const std::string id = store.create(t0);
+  {
+    JournalWriter w(store.dir(id) / "journal.wjl", id, t0);
+    for (int i = 0; i < 40; ++i)
+      w.append(JournalSample{t0 + i * 33'000'000, kStart + Eigen::Vector3d(i, 0, 0),
+                             Eigen::Quaterniond::Identity()});
+  }
+  // What the writer leaves when 3 samples were refused and the next one
+  // fitted, then the daemon was killed (no end record, no recorder count).
+  std::ofstream(store.dir(id) / "journal.wjl", std::ios::binary | std::ios::app)
+      << journal_record("L 3") << journal_record("S 6452000000 40 0 0 1 0 0 0");
+  store.recovered(id);
+  const ProcessOutcome r = process_session(store, id, config_with(true, spool), nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Incomplete) << r.error;
+  EXPECT_EQ(r.samples, 41u);
+  EXPECT_EQ(r.samples_lost, 3u);
+  const TakeRecord rec = *store.read(id);
+  ASSERT_FALSE(rec.warnings.empty());
+  EXPECT_EQ(rec.warnings.front(), "3 samples lost: 3 could not be written to the journal");
+}
+
 TEST(SessionProcessor, ATakeKilledBeforeItsJournalIsEmptyNotFailed) {
   const fs::path spool = fresh_spool("nojournal");
   SessionStore store(spool);
