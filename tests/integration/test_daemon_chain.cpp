@@ -2,27 +2,38 @@
 // The daemon end to end, as processes on loopback: replayed frames and
 // button events -> wandrecd -> `wandrec receive`; crash recovery; bad input;
 // a full disk mid-take, an outbox that cannot be listed, a second daemon on
-// the spool, start-up problems that --check-config must find.
+// the spool, start-up problems that --check-config must find; and a
+// campaign of random faults (kills, a flapping receiver, a full disk, a
+// corrupted outbox file) against the whole chain.
 // Frames are rendered once per build tree by `wandrec render` from a known
 // crescent trajectory, so the recorded samples have a ground truth.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <signal.h>
+#include <sys/mount.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <regex>
+#include <set>
+#include <thread>
 
 #include "daemon/journal.hpp"
 #include "pipeline/io/csv.hpp"
 #include "tests/integration/process_runner.hpp"
 #include "tests/support/programs.hpp"
+#include "tests/support/skip.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -654,5 +665,374 @@ TEST_F(DaemonChain, CheckConfigFindsWhatStartUpWouldFailOn) {
   expect_rejected(cases, "startup");
   EXPECT_EQ(read_file(not_a_socket), "keep");
   fs::remove(not_a_socket);
+}
+
+// --check-config reads the TLS files as the uploader will, and names the
+// key of the one at fault (start-up itself only retries: the files may be
+// put in place later).
+TEST_F(DaemonChain, CheckConfigFindsBadTlsFiles) {
+  const std::string base = read_file(write_config({.port = 7450}));
+  for (std::vector<std::string> args :
+       {std::vector<std::string>{"pki", "enroll", (dir / "pki").string(), "second-wand"},
+        std::vector<std::string>{"pki", "init", (dir / "other").string()},
+        std::vector<std::string>{"pki", "enroll", (dir / "other").string(), "chain-wand"}}) {
+    Child c(program_argv("tools/wandrec", args), dir / "pki2.log");
+    ASSERT_EQ(c.wait(60s), std::optional<int>(0)) << c.log_text();
+  }
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  const std::string cert = "cert_file = \"pki/wands/chain-wand/wand.crt\"";
+  const std::string key = "key_file = \"pki/wands/chain-wand/wand.key\"";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {with(cert, "cert_file = \"pki/wands/none.crt\""),
+       "server\\.cert_file: .*none\\.crt: cannot read: No such file or directory"},
+      {with(key, "key_file = \"pki/wands/second-wand/wand.key\""),
+       "server\\.key_file: .*second-wand/wand\\.key: does not belong to the certificate"},
+  };
+  int n = 0;
+  for (const auto& [text, expected] : cases) {
+    write_file(dir / "wandrec.toml", text);
+    Child c(
+        program_argv("daemon/wandrecd", {"-c", (dir / "wandrec.toml").string(), "--check-config"}),
+        dir / ("tls" + std::to_string(n++) + ".log"));
+    EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+    EXPECT_TRUE(std::regex_search(c.log_text(), std::regex(expected)))
+        << "expected /" << expected << "/ in: " << c.log_text();
+  }
+  // A wand certificate of another CA, with its own key.
+  std::string foreign = with(cert, "cert_file = \"other/wands/chain-wand/wand.crt\"");
+  foreign.replace(foreign.find(key), key.size(), "key_file = \"other/wands/chain-wand/wand.key\"");
+  write_file(dir / "wandrec.toml", foreign);
+  Child c(
+      program_argv("daemon/wandrecd", {"-c", (dir / "wandrec.toml").string(), "--check-config"}),
+      dir / "tls-foreign.log");
+  EXPECT_EQ(c.wait(30s), 2) << c.log_text();
+  EXPECT_TRUE(std::regex_search(
+      c.log_text(), std::regex("server\\.cert_file: .*other/wands/chain-wand/wand\\.crt: "
+                               "not signed by the CA .* \\(server\\.ca_file\\)")))
+      << c.log_text();
+  // The good files pass.
+  write_file(dir / "wandrec.toml", base);
+  Child ok(
+      program_argv("daemon/wandrecd", {"-c", (dir / "wandrec.toml").string(), "--check-config"}),
+      dir / "tls-ok.log");
+  EXPECT_EQ(ok.wait(30s), 0) << ok.log_text();
+}
+
+// ---- the fault campaign ----
+
+// A tmpfs mounted on `dir` for the life of this object (root only).
+class Tmpfs {
+ public:
+  Tmpfs(const fs::path& dir, const std::string& size) : dir_(dir) {
+    fs::create_directories(dir);
+    const std::string opts = "size=" + size + ",mode=0755";
+    if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, opts.c_str()) != 0)
+      error_ = std::string("cannot mount a tmpfs on ") + dir.string() + ": " + std::strerror(errno);
+  }
+  ~Tmpfs() {
+    if (error_.empty()) ::umount2(dir_.c_str(), MNT_DETACH);
+  }
+  Tmpfs(const Tmpfs&) = delete;
+  Tmpfs& operator=(const Tmpfs&) = delete;
+  const std::string& error() const { return error_; }
+
+  // Writes a file until the file system is full; returns the bytes written.
+  std::size_t fill(const fs::path& file) const {
+    const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    if (fd < 0) return 0;
+    const std::string chunk(1 << 16, 'f');
+    std::size_t total = 0;
+    for (;;) {
+      const ssize_t n = ::write(fd, chunk.data(), chunk.size());
+      if (n <= 0) break;
+      total += static_cast<std::size_t>(n);
+    }
+    ::close(fd);
+    return total;
+  }
+
+ private:
+  fs::path dir_;
+  std::string error_;
+};
+
+// Random faults against the whole chain, the seed printed (set
+// WANDREC_FAULT_SEED to replay one): >= 21 SIGKILLs of wandrecd, taken in
+// turn while a take records, while it is processed and while its files are
+// uploaded; the receiver SIGKILLed and restarted or SIGSTOPped for a while
+// at random moments; the spool's tmpfs filled to the last byte during a
+// take until a journal write is refused, the take then killed while it
+// records; one queued outbox file corrupted on disk. Then one clean
+// run with --once. Every take whose journal was seen holding samples is
+// still there and settled, none twice, the receiver holds each uploaded
+// file once and byte-identical, the corrupted copy was never sent, and
+// every take that lost samples says `incomplete` and how many.
+TEST_F(DaemonChain, FaultCampaignLosesDuplicatesAndCorruptsNothing) {
+  if (::geteuid() != 0) WANDREC_SKIP_UNLESS_CI("the disk-full tmpfs of the campaign needs root");
+  Tmpfs tmpfs(dir / "spool", "64m");
+  if (!tmpfs.error().empty()) WANDREC_SKIP_UNLESS_CI(tmpfs.error());
+
+  const char* seed_env = std::getenv("WANDREC_FAULT_SEED");
+  const std::uint32_t seed =
+      seed_env ? static_cast<std::uint32_t>(std::stoul(seed_env)) : std::random_device{}();
+  std::printf("fault campaign seed %u (WANDREC_FAULT_SEED=%u replays it)\n", seed, seed);
+  std::mt19937 rng(seed);
+  auto uniform = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+
+  std::uint16_t port = 0;
+  int receivers = 0;
+  auto recv = receiver(port, "receiver0.log");
+  const auto config = write_config({.pace = "realtime", .port = port});
+  const fs::path sessions_dir = dir / "spool/sessions";
+  // The full disk's take is longer (each frame three times, 7.5 s): a tmpfs
+  // refuses a write only when the journal needs a new page, so the disk
+  // stays full until the daemon says a write failed.
+  fs::create_directories(dir / "repeat");
+  std::string repeat = "t,file\n";
+  for (int i = 0; i < 3 * kFrames; ++i) {
+    char row[512];
+    std::snprintf(row, sizeof row, "%.6f,%s/frame_%05d.png\n", i / kFps, frames.c_str(), i / 3);
+    repeat += row;
+  }
+  write_file(dir / "repeat/frames.csv", repeat);
+  write_file(dir / "events-long.csv",
+             "t,button,action\n0.2,record,press\n0.3,record,release\n7.2,record,press\n"
+             "7.3,record,release\n");
+  std::string long_config = read_file(config);
+  long_config.replace(long_config.find(frames.string()), frames.string().size(),
+                      (dir / "repeat").string());
+  long_config.replace(long_config.find("file = \"events.csv\""), 19, "file = \"events-long.csv\"");
+  write_file(dir / "long.toml", long_config);
+
+  auto session_ids = [&] {
+    std::set<std::string> ids;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(sessions_dir, ec)) ids.insert(e.path().filename());
+    return ids;
+  };
+  auto status_of = [&](const std::string& id) {
+    try {
+      return nlohmann::json::parse(read_file(sessions_dir / id / "session.json"))
+          .value("status", "");
+    } catch (const std::exception&) {
+      return std::string();
+    }
+  };
+  auto journal_samples = [&](const std::string& id) -> std::size_t {
+    const fs::path j = sessions_dir / id / "journal.wjl";
+    std::error_code ec;
+    if (!fs::exists(j, ec)) return 0;
+    try {
+      return wandrec::daemon::read_journal(j).samples.size();
+    } catch (const std::exception&) {
+      return 0;
+    }
+  };
+  auto outbox_jobs = [&](const std::string& id) {
+    std::vector<fs::path> jobs;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir / "spool/outbox", ec)) {
+      const std::string n = e.path().filename();
+      if (e.is_regular_file(ec) && n.find("+" + id + "+") != std::string::npos)
+        jobs.push_back(e.path());
+    }
+    return jobs;
+  };
+  // Polls every 2 ms (the processing phase is short).
+  auto poll = [](const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      if (pred()) return true;
+      std::this_thread::sleep_for(2ms);
+    }
+    return pred();
+  };
+
+  std::map<std::string, std::size_t> seen_samples;  // take -> most samples seen in its journal
+  std::map<std::string, int> kills_in;              // phase -> SIGKILLs
+  std::string full_disk_take, corrupt_take, corrupt_name;
+  constexpr int kCycles = 21;
+  const int full_disk_cycle = uniform(3, 8), corrupt_cycle = uniform(10, 15);
+  int receiver_kills = 0, receiver_stops = 0;
+  for (int cycle = 0; cycle < kCycles; ++cycle) {
+    const auto before = session_ids();
+    auto d = daemon(cycle == full_disk_cycle ? dir / "long.toml" : config,
+                    "daemon" + std::to_string(cycle) + ".log", false);
+    std::string take;
+    auto new_take = [&] {
+      for (const auto& id : session_ids())
+        if (!before.count(id)) take = id;
+      return !take.empty();
+    };
+    // The receiver's fault for this cycle, at a random moment of it.
+    const int fault = cycle == corrupt_cycle ? 3 : uniform(0, 3);  // 1 kill, 2 stop, 3 down
+    std::thread receiver_fault;
+    if (fault == 3) {
+      recv.reset();  // down for the whole cycle
+      ++receiver_kills;
+    } else if (fault == 1 || fault == 2) {
+      receiver_fault =
+          std::thread([&, fault, delay = uniform(0, 2500), pause = uniform(200, 1000)] {
+            std::this_thread::sleep_for(std::chrono::milliseconds(delay));
+            if (fault == 1) {
+              recv->signal(SIGKILL);
+              recv->wait(10s);
+              recv = receiver(port, "receiver" + std::to_string(++receivers) + ".log");
+              ++receiver_kills;
+            } else {
+              recv->signal(SIGSTOP);
+              std::this_thread::sleep_for(std::chrono::milliseconds(pause));
+              recv->signal(SIGCONT);
+              ++receiver_stops;
+            }
+          });
+    }
+    // 0 record, 1 process, 2 upload; the full disk's take is killed while
+    // it still records (its refused samples known only from the journal),
+    // the corrupted file's take is queued by then.
+    int phase = cycle % 3;
+    if (cycle == full_disk_cycle) phase = 0;
+    if (cycle == corrupt_cycle) phase = 2;
+    ASSERT_TRUE(poll(new_take, 30s)) << "cycle " << cycle << ": no take\n" << d->log_text();
+    if (cycle == full_disk_cycle) {
+      ASSERT_TRUE(poll([&] { return journal_samples(take) >= 5; }, 30s)) << d->log_text();
+      const std::size_t filled = tmpfs.fill(dir / "spool/filler");
+      const bool refused =
+          poll([&] { return d->log_text().find("journal write failed") != std::string::npos; }, 5s);
+      std::this_thread::sleep_for(300ms);
+      fs::remove(dir / "spool/filler");
+      std::printf("cycle %d: spool full (%zu bytes of filler) during take %s\n", cycle, filled,
+                  take.c_str());
+      EXPECT_TRUE(refused) << "the full disk refused no journal write\n" << d->log_text();
+      full_disk_take = take;
+    }
+    if (phase == 0) {
+      std::size_t k = static_cast<std::size_t>(uniform(1, 50));
+      if (cycle == full_disk_cycle) k = journal_samples(take) + 5;  // recorded again after it
+      ASSERT_TRUE(poll([&] { return journal_samples(take) >= k; }, 30s)) << d->log_text();
+    } else if (phase == 1) {
+      ASSERT_TRUE(poll(
+          [&] {
+            const std::string st = status_of(take);
+            return st == "recorded" || st == "processing" || st == "processed" ||
+                   st == "incomplete";
+          },
+          30s))
+          << d->log_text();
+      std::this_thread::sleep_for(std::chrono::milliseconds(uniform(0, 20)));
+    } else {
+      ASSERT_TRUE(poll(
+          [&] {
+            const std::string st = status_of(take);
+            return st == "processed" || st == "incomplete" || st == "uploaded";
+          },
+          30s))
+          << d->log_text();
+      std::this_thread::sleep_for(std::chrono::milliseconds(uniform(0, 40)));
+    }
+    const std::string at_kill = status_of(take);
+    const bool queued = !outbox_jobs(take).empty();
+    d->signal(SIGKILL);
+    ASSERT_EQ(d->wait(10s), 128 + SIGKILL);
+    ++kills_in[at_kill == "recording"                             ? "record"
+               : at_kill == "recorded" || at_kill == "processing" ? "process"
+               : queued                                           ? "upload"
+                                                                  : "after upload"];
+    if (receiver_fault.joinable()) receiver_fault.join();
+    for (const auto& id : session_ids())
+      seen_samples[id] = std::max(seen_samples[id], journal_samples(id));
+    if (cycle == corrupt_cycle) {
+      // The receiver is down: the take's files wait in the outbox. One
+      // byte of one of them changes on disk.
+      const auto jobs = outbox_jobs(take);
+      if (!jobs.empty()) {
+        const fs::path job = jobs[static_cast<std::size_t>(uniform(0, int(jobs.size()) - 1))];
+        std::string bytes = read_file(job);
+        bytes[bytes.size() - 1 - static_cast<std::size_t>(uniform(0, 20))] ^= 0x04;
+        write_file(job, bytes);
+        corrupt_take = take;
+        corrupt_name = job.filename().string().substr(job.filename().string().rfind('+') + 1);
+        std::printf("cycle %d: corrupted the queued %s of take %s\n", cycle, corrupt_name.c_str(),
+                    take.c_str());
+      }
+    }
+    if (!recv) recv = receiver(port, "receiver" + std::to_string(++receivers) + ".log");
+  }
+  for (const auto& [phase, n] : kills_in) std::printf("SIGKILLs %s: %d\n", phase.c_str(), n);
+  std::printf("receiver: %d kills, %d stops\n", receiver_kills, receiver_stops);
+  EXPECT_GE(kills_in["record"], 5);
+  EXPECT_GE(kills_in["process"] + kills_in["upload"], 5);
+  EXPECT_FALSE(corrupt_take.empty()) << "no queued file to corrupt";
+  EXPECT_FALSE(full_disk_take.empty());
+
+  // The clean run: no new take, everything settled, then --once ends it.
+  write_file(dir / "events.csv", "t,button,action\n");
+  auto last = daemon(config, "daemon-final.log");
+  const auto rc = last->wait(120s);
+  ASSERT_TRUE(rc.has_value()) << last->log_text();
+
+  const auto ids = session_ids();
+  EXPECT_LE(ids.size(), static_cast<std::size_t>(kCycles)) << "at most one take per start";
+  std::size_t not_uploaded = 0;
+  for (const auto& [id, samples] : seen_samples) {
+    if (samples == 0) continue;  // killed before its first sample: nothing to keep
+    SCOPED_TRACE("take " + id);
+    ASSERT_TRUE(ids.count(id)) << "a take with " << samples << " journaled samples is gone";
+    const auto s = nlohmann::json::parse(read_file(sessions_dir / id / "session.json"));
+    const std::string status = s.value("status", "");
+    // Nothing journaled is lost, and every loss is counted and named.
+    EXPECT_GE(s.value("samples", 0u), samples) << s.dump(2);
+    if (samples < 2 && status == "empty") continue;  // killed after one sample: no curve
+    const std::size_t lost = s.value("samples_lost", 0u);
+    if (s.value("samples_unwritten", 0u) > 0 || lost > 0) {
+      EXPECT_EQ(status, "incomplete") << s.dump(2);
+      EXPECT_FALSE(s["warnings"].empty()) << s.dump(2);
+    }
+    if (id == full_disk_take) {
+      EXPECT_EQ(status, "incomplete") << s.dump(2);
+      EXPECT_GE(lost, 1u) << s.dump(2);
+    }
+    if (id == corrupt_take) {
+      EXPECT_EQ(status, "upload-failed") << s.dump(2);
+      EXPECT_NE(s["upload_rejected"].value(corrupt_name, "").find("corrupt"), std::string::npos)
+          << s.dump(2);
+      EXPECT_FALSE(fs::exists(dir / "received/chain-wand" / id / corrupt_name))
+          << "the corrupted copy was sent";
+    } else {
+      EXPECT_TRUE(status == "uploaded" || status == "incomplete") << s.dump(2);
+    }
+    not_uploaded += status != "uploaded";
+    // Every file of the take arrived once, byte for byte.
+    std::size_t stored = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir / "received/chain-wand" / id, ec))
+      stored += e.is_regular_file() && e.path().filename().string()[0] != '.';
+    const auto files = s.value("files", nlohmann::json::array());
+    EXPECT_GE(files.size(), 3u) << s.dump(2);
+    EXPECT_EQ(stored, files.size() - (id == corrupt_take ? 1 : 0)) << "each file stored once";
+    for (const auto& f : files) {
+      const std::string name = f;
+      if (id == corrupt_take && name == corrupt_name) continue;
+      EXPECT_EQ(read_file(dir / "received/chain-wand" / id / name),
+                read_file(sessions_dir / id / "out" / name))
+          << name;
+    }
+  }
+  // The receiver holds no take the spool does not.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir / "received/chain-wand", ec)) {
+    const std::string id = e.path().filename();
+    EXPECT_TRUE(id[0] == '.' || ids.count(id)) << "received a take the spool lacks: " << id;
+  }
+  // --once reports what its own run met (exit 1 for a take it found
+  // incomplete or a file rejected); the earlier runs were killed.
+  EXPECT_TRUE(rc == 0 || rc == 1) << last->log_text();
+  std::printf("%zu takes, %zu not uploaded (incomplete or upload-failed)\n", ids.size(),
+              not_uploaded);
 }
 }  // namespace
