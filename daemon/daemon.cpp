@@ -8,6 +8,7 @@
 #include <asio/signal_set.hpp>
 #include <asio/steady_timer.hpp>
 #include <atomic>
+#include <fstream>
 #include <set>
 
 #include "daemon/control_commands.hpp"
@@ -213,16 +214,30 @@ struct Daemon::Impl {
   // ---- recorder thread ----
   // No file of the take other than `except` waits in the outbox; nullopt
   // when the outbox cannot be listed (the take is settled later).
+  // A file of the take in outbox/failed/ (rejected, or found corrupt on
+  // disk) means it is never done.
   std::optional<bool> outbox_done(const std::string& id, const std::string& except = "") {
     const auto pending = outbox_view->pending();
-    if (!pending) {
+    const auto failed_jobs = outbox_view->failed();
+    if (!pending || !failed_jobs) {
       unsettled.insert(id);
       return std::nullopt;
     }
     for (const auto& p : *pending) {
       if (p.session_id == id && p.name != except) return false;
     }
+    for (const auto& f : *failed_jobs) {
+      if (f.session_id == id) return false;
+    }
     return true;
+  }
+
+  // The reason the outbox kept for a job in failed/.
+  std::string failed_reason(const net::Job& job) const {
+    std::ifstream in(outbox->dir() / "failed" / ("reason+" + job.path.filename().string()));
+    std::string line;
+    std::getline(in, line);
+    return line.empty() ? "moved to outbox/failed/ (no reason kept)" : line;
   }
 
   void on_acked(const net::Job& job, const std::string& hash) {
@@ -279,7 +294,16 @@ struct Daemon::Impl {
         }
         bool left = false;
         for (const auto& j : *pending) left = left || j.session_id == s.id;
-        for (const auto& j : *failed_jobs) left = left || j.session_id == s.id;
+        for (const auto& j : *failed_jobs) {
+          if (j.session_id != s.id) continue;
+          left = true;
+          // Moved to failed/ just before a crash, the take not yet told.
+          if (!s.upload_rejected.count(j.name)) {
+            const std::string why = failed_reason(j);
+            spdlog::error("upload {}/{} rejected: {} (kept in outbox/failed)", s.id, j.name, why);
+            store.upload_failed(s.id, j.name, why);
+          }
+        }
         if (!left) store.uploaded(s.id);
       } else if (s.status == TakeStatus::Recorded || s.status == TakeStatus::Processing) {
         spdlog::info("session {}: {} at shutdown; processing it now", s.id, to_string(s.status));

@@ -5,12 +5,13 @@
 // table, the pipeline parameters alone (what `wandrec process --params`
 // reads). Any input is a configuration or an InputError that names the
 // file and a line; never another exception, a crash or a hang.
+#include "daemon/config.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 #include "common/toml_reader.hpp"
-#include "daemon/config.hpp"
 #include "pipeline/io/params_io.hpp"
 #include "tests/fuzz/fuzz_check.hpp"
 

@@ -5,13 +5,14 @@
 // accepted samples have finite values, unit quaternions and strictly
 // increasing times, and survive a write/read round trip (times and
 // positions exactly; the quaternion is normalised again on reading).
+#include "pipeline/io/csv.hpp"
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
 #include "common/csv_reader.hpp"
-#include "pipeline/io/csv.hpp"
 #include "tests/fuzz/fuzz_check.hpp"
 
 using namespace wandrec;
@@ -40,7 +41,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pipeline::CsvWriteOptions opt;
   opt.euler = false;
   opt.velocity = false;
-  const pipeline::Samples back = pipeline::parse_samples_csv(pipeline::format_samples_csv(s, opt), "back.csv");
+  const pipeline::Samples back =
+      pipeline::parse_samples_csv(pipeline::format_samples_csv(s, opt), "back.csv");
   FUZZ_CHECK(back.size() == s.size());
   for (std::size_t i = 0; i < s.size(); ++i)
     FUZZ_CHECK(back[i].t == s[i].t && back[i].p == s[i].p &&

@@ -10,11 +10,12 @@
 //  - need-more asks for more than the input holds;
 //  - decode_header and decode_upload_head (the streaming receiver's
 //    path) agree with decode_frame.
+#include "daemon/net/protocol.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
 
-#include "daemon/net/protocol.hpp"
 #include "tests/fuzz/fuzz_check.hpp"
 
 using namespace wandrec::net;

@@ -723,6 +723,39 @@ TEST_F(DaemonChain, CheckConfigFindsBadTlsFiles) {
   EXPECT_EQ(ok.wait(30s), 0) << ok.log_text();
 }
 
+// A crash right after the uploader moved a corrupt job to outbox/failed/,
+// before the take was told: at the next start the take learns it (the
+// reason kept beside the job), and the acks of its other files do not make
+// it "uploaded".
+TEST_F(DaemonChain, AJobFailedJustBeforeACrashIsNotedAndKeepsTheTakeFromUploaded) {
+  std::uint16_t port = free_port();
+  const auto config = write_config({.port = port});
+  auto d = daemon(config, "daemon1.log", false);
+  ASSERT_TRUE(wait_for_one("processed")) << d->log_text();
+  d->signal(SIGKILL);
+  ASSERT_EQ(d->wait(10s), 128 + SIGKILL);
+  const std::string id = sessions().at(0).at("id");
+  fs::path job;
+  for (const auto& e : fs::directory_iterator(dir / "spool/outbox"))
+    if (e.is_regular_file() && e.path().filename().string().ends_with("+" + id + "+take.gltf"))
+      job = e.path();
+  ASSERT_FALSE(job.empty());
+  write_file(dir / "spool/outbox/failed" / ("reason+" + job.filename().string()),
+             "outbox job is corrupt: test\n");
+  fs::rename(job, dir / "spool/outbox/failed" / job.filename());
+  write_file(dir / "events.csv", "t,button,action\n");
+  auto recv = receiver(port, "receiver.log");
+  auto d2 = daemon(config, "daemon2.log");
+  ASSERT_TRUE(d2->wait(60s).has_value()) << d2->log_text();
+  const auto s = sessions().at(0);
+  EXPECT_EQ(s.value("status", ""), "upload-failed") << s.dump(2);
+  EXPECT_EQ(s.value("upload_rejected", nlohmann::json::object()).value("take.gltf", ""),
+            "outbox job is corrupt: test")
+      << s.dump(2);
+  EXPECT_TRUE(fs::exists(dir / "received/chain-wand" / id / "take.mrs"));
+  EXPECT_FALSE(fs::exists(dir / "received/chain-wand" / id / "take.gltf"));
+}
+
 // ---- the fault campaign ----
 
 // A tmpfs mounted on `dir` for the life of this object (root only).
@@ -999,7 +1032,10 @@ TEST_F(DaemonChain, FaultCampaignLosesDuplicatesAndCorruptsNothing) {
     }
     if (id == corrupt_take) {
       EXPECT_EQ(status, "upload-failed") << s.dump(2);
-      EXPECT_NE(s["upload_rejected"].value(corrupt_name, "").find("corrupt"), std::string::npos)
+      EXPECT_NE(s.value("upload_rejected", nlohmann::json::object())
+                    .value(corrupt_name, "")
+                    .find("corrupt"),
+                std::string::npos)
           << s.dump(2);
       EXPECT_FALSE(fs::exists(dir / "received/chain-wand" / id / corrupt_name))
           << "the corrupted copy was sent";
