@@ -952,8 +952,9 @@ TEST_F(DaemonChain, FaultCampaignLosesDuplicatesAndCorruptsNothing) {
       ASSERT_TRUE(poll(
           [&] {
             const std::string st = status_of(take);
+            // (or already past it: the 2 ms polls may miss a short phase)
             return st == "recorded" || st == "processing" || st == "processed" ||
-                   st == "incomplete";
+                   st == "incomplete" || st == "uploaded";
           },
           30s))
           << d->log_text();
