@@ -20,7 +20,9 @@ const char* to_string(KeyframeReason r) {
   return "unknown";
 }
 
-CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
+namespace {
+
+CurvePoint segment(const Sample& k0, const Sample& k1, const Eigen::Vector3d& v1, double t) {
   const double T = k1.t - k0.t;
   if (!(T > 0.0)) {
     return {k0.p, k0.v, k0.q};
@@ -28,7 +30,7 @@ CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
   const double u = std::clamp((t - k0.t) / T, 0.0, 1.0);
   const Eigen::Vector3d p0 = k0.p;
   const Eigen::Vector3d p1 = k0.p + k0.v * (T / 3.0);
-  const Eigen::Vector3d p2 = k1.p - k1.v * (T / 3.0);
+  const Eigen::Vector3d p2 = k1.p - v1 * (T / 3.0);
   const Eigen::Vector3d p3 = k1.p;
   const double a = 1.0 - u;
   CurvePoint out;
@@ -37,6 +39,16 @@ CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
   out.v = (3.0 * a * a * (p1 - p0) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (p3 - p2)) / T;
   out.q = k0.q.slerp(u, k1.q).normalized();  // Eigen's slerp takes the shorter arc
   return out;
+}
+
+}  // namespace
+
+CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
+  return segment(k0, k1, k1.v, t);
+}
+
+CurvePoint evaluate_segment(const Keyframe& k0, const Keyframe& k1, double t) {
+  return segment(k0.s, k1.s, incoming_velocity(k1), t);
 }
 
 CurvePoint evaluate(std::span<const Keyframe> keyframes, double t) {
@@ -59,7 +71,7 @@ CurvePoint evaluate(std::span<const Keyframe> keyframes, double t) {
                              [](double x, const Keyframe& k) { return x < k.s.t; });
   const Keyframe& k1 = *it;
   const Keyframe& k0 = *(it - 1);
-  return evaluate_segment(k0.s, k1.s, t);
+  return evaluate_segment(k0, k1, t);
 }
 
 }  // namespace wandrec::pipeline

@@ -3,7 +3,9 @@
 // Step 3 of method.md: reproduction of the path from keyframes.
 // Between keyframes K0 and K1 (T = t1 - t0) position is the cubic Bezier with
 // control points P1 = P0 + V0*T/3 and P2 = P3 - V3*T/3 at u = (t - t0)/T
-// (identical to cubic Hermite; velocity is continuous at keyframes).
+// (identical to cubic Hermite), V0 the outgoing velocity of K0 and V3 the
+// incoming one of K1: velocity is continuous at keyframes except at one with
+// split tangents (Keyframe::v_in), where it jumps from V_in to V.
 // Orientation is slerp between the keyframes' quaternions along the shorter
 // arc. Every emitter (mrs, Lua, JS, glTF) reproduces exactly this curve.
 #include <span>
@@ -18,11 +20,16 @@ struct CurvePoint {
   Eigen::Quaterniond q;
 };
 
-// Evaluates one segment at time t (clamped to [k0.t, k1.t]).
+// Evaluates one segment at time t (clamped to [k0.t, k1.t]) with k0.v
+// leaving k0 and k1.v arriving at k1.
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t);
+// The same with k1's incoming velocity (incoming_velocity(k1)).
+CurvePoint evaluate_segment(const Keyframe& k0, const Keyframe& k1, double t);
 
 // Evaluates the keyframe curve at time t. Outside [first.t, last.t] it
-// returns the nearer end keyframe as it is (pose and velocity). Needs >= 1 keyframe.
+// returns the nearer end keyframe as it is (pose and velocity). At a
+// keyframe's own time the segment leaving it is used (outgoing velocity).
+// Needs >= 1 keyframe.
 CurvePoint evaluate(std::span<const Keyframe> keyframes, double t);
 
 }  // namespace wandrec::pipeline

@@ -12,7 +12,7 @@ namespace wandrec::pipeline {
 namespace {
 
 Keyframe make(const Samples& s, std::size_t i, KeyframeReason r) {
-  return {s[i], i, r};
+  return {s[i], i, r, std::nullopt};
 }
 
 // Sign-flip detection over vectors u_i located at sample i (i = 1..n-2),

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <optional>
 #include <vector>
 
 namespace wandrec::pipeline {
@@ -30,11 +31,20 @@ inline constexpr KeyframeReason kKeyframeReasons[] = {
 
 const char* to_string(KeyframeReason r);
 
+// A keyframe's velocity is s.v on both sides, unless it has split tangents
+// (a velocity break: bounce, corner): then the curve arrives with `v_in` and
+// leaves with s.v.
 struct Keyframe {
-  Sample s;               // position, velocity, orientation at the keyframe
+  Sample s;               // position, (outgoing) velocity, orientation at the keyframe
   std::size_t index = 0;  // index into the optimised samples it came from
   KeyframeReason reason = KeyframeReason::First;
+  std::optional<Eigen::Vector3d> v_in;  // incoming velocity when it differs from s.v
 };
+
+// The velocity with which the curve arrives at k.
+inline const Eigen::Vector3d& incoming_velocity(const Keyframe& k) {
+  return k.v_in ? *k.v_in : k.s.v;
+}
 
 using Keyframes = std::vector<Keyframe>;
 
