@@ -4,6 +4,7 @@
 # and never a hardware library, so the method runs on any machine.
 add_library(wandrec_pipeline
   bezier.cpp
+  discontinuities.cpp
   keyframes.cpp
   metrics.cpp
   orientation.cpp

@@ -100,6 +100,18 @@ void validate(const Params& p) {
   if (!(p.angle_tolerance_deg >= 0.0 && p.angle_tolerance_deg < 180.0)) {
     bad("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
   }
+  if (!(p.break_sigma > 0.0) || !std::isfinite(p.break_sigma)) {
+    bad("break_sigma", "must be > 0 standard errors");
+  }
+  if (!(p.break_jump_mm_s >= 0.0) || !std::isfinite(p.break_jump_mm_s)) {
+    bad("break_jump", "must be >= 0 mm/s");
+  }
+  if (!(p.break_stop_mm_s >= 0.0) || !std::isfinite(p.break_stop_mm_s)) {
+    bad("break_stop_speed", "must be >= 0 mm/s (0 = no stop-and-go)");
+  }
+  if (!(p.break_stop_s > 0.0) || !std::isfinite(p.break_stop_s)) {
+    bad("break_stop_time", "must be > 0 seconds");
+  }
 }
 
 }  // namespace wandrec::pipeline

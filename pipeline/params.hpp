@@ -45,6 +45,12 @@ struct Params {
   double tolerance_mm = 0.0;               // error bound; 0 = off (paper's method only)
   double angle_tolerance_deg = 0.0;        // angular error bound, degrees; 0 = off
   bool world = false;                      // keep world coordinates instead of start-relative
+  // Velocity breaks (bounces, corners, stop-and-go; discontinuities.hpp):
+  bool breaks = true;              // detect them, cut smoothing there, split tangents
+  double break_sigma = 8.0;        // a jump must exceed this many standard errors
+  double break_jump_mm_s = 100.0;  // and this size, mm/s
+  double break_stop_mm_s = 20.0;   // slower than this is at rest, mm/s
+  double break_stop_s = 0.1;       // a rest this long (s) is a stop-and-go
 };
 
 // Largest polynomial degree accepted in a section.

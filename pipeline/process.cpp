@@ -76,7 +76,15 @@ Result process(const Samples& in, const Params& params) {
   if (sections.empty() && params.section_length_s > 0.0) {
     sections = auto_sections(r.optimized, params.section_length_s, params.section_degree);
   }
-  r.sections = smooth(r.optimized, sections, {params.joint_continuity, params.smooth_orientation});
+  const SmoothingOptions opts{params.joint_continuity, params.smooth_orientation};
+  if (params.breaks) r.breaks = detect_breaks(r.optimized, params);
+  if (r.breaks.empty()) {
+    r.sections = smooth(r.optimized, sections, opts);
+  } else {
+    r.sections =
+        smooth_between_breaks(r.optimized, r.breaks, params.sections, params.section_length_s,
+                              params.section_degree, opts, r.warnings);
+  }
   for (const SectionFit& f : r.sections) {
     if (f.orientation_unsmoothed == 0) continue;
     r.warnings.push_back(
@@ -93,7 +101,8 @@ Result process(const Samples& in, const Params& params) {
     for (Sample& s : kept_out) s.p -= r.origin;
   }
 
-  r.keyframes = extract_keyframes(r.optimized, params);
+  r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
+                                 : keyframes_between_breaks(r.optimized, r.breaks, params);
 
   r.reproduced.reserve(r.input.size());
   for (const Sample& s : r.input) {

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // The whole method of method.md in one call, and its files:
-//   input -> velocity -> outlier removal -> smoothing -> origin -> keyframes
+//   input -> velocity -> outlier removal -> velocity breaks -> smoothing
+//   (in pieces between breaks) -> origin -> keyframes
 //   (-> error bound) -> reproduction -> metrics.
 //
 // Coordinates and times in a Result:
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/discontinuities.hpp"
 #include "pipeline/metrics.hpp"
 #include "pipeline/params.hpp"
 #include "pipeline/sample.hpp"
@@ -43,6 +45,7 @@ struct Result {
   bool relative = true;
   double start_time_s = 0.0;
   std::vector<SectionFit> sections;  // the smoothing sections as fitted
+  std::vector<Break> breaks;         // velocity breaks, indices into `optimized`
   Metrics metrics;
   std::vector<std::string> warnings;
 };

@@ -33,6 +33,8 @@ struct ProcessOptions {
   std::string config;
   std::optional<double> rd, rk, tolerance, angle_tolerance, section_length, inflection_tolerance;
   std::optional<int> section_degree, joint_continuity;
+  std::optional<std::string> breaks;
+  std::optional<double> break_sigma, break_jump, break_stop_speed, break_stop_time;
   std::optional<std::string> inflection;
   std::vector<std::string> sections;
   bool world = false;
@@ -68,6 +70,16 @@ pipeline::Params make_params(const ProcessOptions& o) {
     if (o.literal_inflection) p.inflection = pipeline::InflectionTest::Literal;
     if (o.world) p.world = true;
     if (o.no_orientation_smoothing) p.smooth_orientation = false;
+    if (o.breaks) {
+      if (*o.breaks != "on" && *o.breaks != "off") {
+        throw std::invalid_argument("--breaks: expected on or off, got '" + *o.breaks + "'");
+      }
+      p.breaks = *o.breaks == "on";
+    }
+    if (o.break_sigma) p.break_sigma = *o.break_sigma;
+    if (o.break_jump) p.break_jump_mm_s = *o.break_jump;
+    if (o.break_stop_speed) p.break_stop_mm_s = *o.break_stop_speed;
+    if (o.break_stop_time) p.break_stop_s = *o.break_stop_time;
     if (!o.sections.empty()) {
       p.sections.clear();
       for (const std::string& s : o.sections) p.sections.push_back(pipeline::parse_section(s));
@@ -229,6 +241,16 @@ const bool registered = register_command("process", [](CLI::App& app) {
   sub->add_option("--angle-tolerance", o->angle_tolerance,
                   "angular error bound in degrees: add keyframes until the curve's orientation "
                   "is this close to every optimised sample (default 0 = off)");
+  sub->add_option("--breaks", o->breaks,
+                  "on or off: find velocity breaks (bounces, corners, stop-and-go), cut the "
+                  "smoothing there and keep split tangents (default on)");
+  sub->add_option("--break-sigma", o->break_sigma,
+                  "a velocity jump counts when over this many standard errors (default 8)");
+  sub->add_option("--break-jump", o->break_jump, "... and over this many mm/s (default 100)");
+  sub->add_option("--break-stop-speed", o->break_stop_speed,
+                  "slower than this many mm/s is at rest (default 20; 0 = no stop-and-go)");
+  sub->add_option("--break-stop-time", o->break_stop_time,
+                  "a rest of at least this many seconds is a stop-and-go (default 0.1)");
   sub->add_flag("--world", o->world, "keep world coordinates (default: relative to the start)");
   sub->add_flag("--no-orientation-smoothing", o->no_orientation_smoothing,
                 "leave orientations unsmoothed");

@@ -80,6 +80,15 @@ Params params_from_toml(wandrec::TomlReader& table) {
     table.fail("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
   }
   p.world = table.get("world", p.world);
+  p.breaks = table.get("breaks", p.breaks);
+  p.break_sigma = positive("break_sigma", table.get("break_sigma", p.break_sigma));
+  p.break_jump_mm_s = table.get("break_jump", p.break_jump_mm_s);
+  if (!(p.break_jump_mm_s >= 0.0)) table.fail("break_jump", "must be >= 0 mm/s");
+  p.break_stop_mm_s = table.get("break_stop_speed", p.break_stop_mm_s);
+  if (!(p.break_stop_mm_s >= 0.0)) {
+    table.fail("break_stop_speed", "must be >= 0 mm/s (0 = no stop-and-go)");
+  }
+  p.break_stop_s = positive("break_stop_time", table.get("break_stop_time", p.break_stop_s));
   table.finish();
   return p;
 }
@@ -102,6 +111,11 @@ nlohmann::json params_to_json(const Params& p) {
   j["tolerance"] = p.tolerance_mm;
   j["angle_tolerance_deg"] = p.angle_tolerance_deg;
   j["world"] = p.world;
+  j["breaks"] = p.breaks;
+  j["break_sigma"] = p.break_sigma;
+  j["break_jump"] = p.break_jump_mm_s;
+  j["break_stop_speed"] = p.break_stop_mm_s;
+  j["break_stop_time"] = p.break_stop_s;
   return j;
 }
 

@@ -46,6 +46,18 @@ nlohmann::json report_json(const Result& r, const Params& params) {
                     {"rms_residual_mm", f.rms_residual_mm}});
   }
   j["sections_fitted"] = secs;
+  auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
+  nlohmann::json breaks = nlohmann::json::array();
+  for (const Break& b : r.breaks) {
+    breaks.push_back({{"index", b.index},
+                      {"t", b.t},
+                      {"kind", to_string(b.kind)},
+                      {"score", b.score},
+                      {"jump_mm_s", vec(b.jump)},
+                      {"v_in_mm_s", vec(b.v_in)},
+                      {"v_out_mm_s", vec(b.v_out)}});
+  }
+  j["breaks"] = breaks;
   j["warnings"] = r.warnings;
   j["parameters"] = params_to_json(params);
   return j;

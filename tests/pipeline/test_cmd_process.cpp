@@ -119,6 +119,12 @@ TEST(CmdProcess, ErrorsNameTheirPlace) {
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --rd -5");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("rd: must be > 0"), std::string::npos) << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --breaks maybe");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("--breaks: expected on or off"), std::string::npos) << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --break-sigma 0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("break_sigma: must be > 0"), std::string::npos) << r.out;
 }
 
 TEST(CmdProcess, SpinPrintsAndReportsTheOrientationErrors) {

@@ -2,6 +2,8 @@
 // Parameters: TOML [pipeline] table, sections syntax, validation, JSON form.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "pipeline/io/params_io.hpp"
 #include "pipeline/params.hpp"
 #include "tests/support/config_errors.hpp"
@@ -83,6 +85,28 @@ TEST(Params, ErrorsNamePositionAndKey) {
             std::string::npos);
 }
 
+TEST(Params, BreakKeys) {
+  const Params p = from_text(
+      "[pipeline]\nbreaks = false\nbreak_sigma = 5\nbreak_jump = 250\n"
+      "break_stop_speed = 0\nbreak_stop_time = 0.3\n");
+  EXPECT_FALSE(p.breaks);
+  EXPECT_EQ(p.break_sigma, 5.0);
+  EXPECT_EQ(p.break_jump_mm_s, 250.0);
+  EXPECT_EQ(p.break_stop_mm_s, 0.0);
+  EXPECT_EQ(p.break_stop_s, 0.3);
+  EXPECT_TRUE(Params{}.breaks);
+  EXPECT_EQ(error_of("[pipeline]\nbreak_sigma = 0\n"),
+            "cfg.toml:2:15: pipeline.break_sigma: must be > 0 (got 0)");
+  EXPECT_NE(error_of("[pipeline]\nbreak_jump = -1\n").find("cfg.toml:2:14: pipeline.break_jump"),
+            std::string::npos);
+  EXPECT_NE(error_of("[pipeline]\nbreak_stop_time = 0\n").find("pipeline.break_stop_time"),
+            std::string::npos);
+  EXPECT_NE(error_of("[pipeline]\nbreaks = 1\n").find("pipeline.breaks"), std::string::npos);
+  Params q;
+  q.break_stop_mm_s = std::nan("");
+  EXPECT_THROW(validate(q), std::invalid_argument);
+}
+
 TEST(Params, SectionSyntax) {
   const Section s = parse_section("0.0:2.9:15");
   EXPECT_EQ(s.start, 0.0);
@@ -111,9 +135,11 @@ TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
   p.sections = {{0.5, 1.5, 4}};
   p.tolerance_mm = 2.0;
   const nlohmann::json j = params_to_json(p);
-  for (const char* k : {"rd", "rk", "sections", "section_length", "section_degree",
-                        "joint_continuity", "smooth_orientation", "inflection",
-                        "inflection_tolerance", "tolerance", "angle_tolerance_deg", "world"}) {
+  for (const char* k :
+       {"rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
+        "smooth_orientation", "inflection", "inflection_tolerance", "tolerance",
+        "angle_tolerance_deg", "world", "breaks", "break_sigma", "break_jump", "break_stop_speed",
+        "break_stop_time"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   // The JSON form is also valid TOML content for the same keys.

@@ -1,0 +1,431 @@
+// SPDX-License-Identifier: MIT
+#include "pipeline/discontinuities.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "common/number_format.hpp"
+#include "pipeline/bezier.hpp"
+#include "pipeline/keyframes.hpp"
+#include "pipeline/orientation.hpp"
+
+namespace wandrec::pipeline {
+namespace {
+
+// Columns of the jump model: 1, x, x^2, x+, x+^2 (the speed model uses the
+// first three).
+constexpr int kJumpCols = 5;
+constexpr int kSpeedCols = 3;
+constexpr std::size_t kMinSide = 3;  // fewest samples on a side for a jump fit
+constexpr std::size_t kMinGap = 4;   // fewest samples from one break to the next
+// Relative step difference below which a window counts as uniformly
+// sampled (camera clock jitter); a dropped frame is over it.
+constexpr double kUniformTol = 0.05;
+
+// Least-squares weights of one window: coef = W * Y, with the variance
+// factor of every coefficient (diagonal of (X^T X)^-1).
+struct WindowFit {
+  Eigen::MatrixXd W;    // cols x (L + R + 1)
+  Eigen::VectorXd var;  // cols
+};
+
+WindowFit fit_weights(const std::vector<double>& x, int cols) {
+  const auto m = static_cast<Eigen::Index>(x.size());
+  WindowFit f;
+  Eigen::MatrixXd X(m, cols);
+  for (Eigen::Index r = 0; r < m; ++r) {
+    const double xi = x[static_cast<std::size_t>(r)];
+    const double xp = std::max(xi, 0.0);
+    const double all[kJumpCols] = {1.0, xi, xi * xi, xp, xp * xp};
+    for (int c = 0; c < cols; ++c) X(r, c) = all[c];
+  }
+  const Eigen::MatrixXd M = X.transpose() * X;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(M);
+  const Eigen::MatrixXd Minv = ldlt.solve(Eigen::MatrixXd::Identity(cols, cols));
+  f.W = Minv * X.transpose();
+  f.var = Minv.diagonal();
+  return f;
+}
+
+// Window offsets x_k = (t_k - t_i) / h for samples i-L .. i+R, h the longer side.
+std::vector<double> offsets(const Samples& s, std::size_t i, std::size_t L, std::size_t R,
+                            double& h) {
+  h = std::max(s[i + R].t - s[i].t, s[i].t - s[i - L].t);
+  std::vector<double> x;
+  x.reserve(L + R + 1);
+  for (std::size_t k = i - L; k <= i + R; ++k) x.push_back((s[k].t - s[i].t) / h);
+  return x;
+}
+
+// Uniform sample windows share their weights: x_k = (k - i) / max(L, R).
+class Windows {
+ public:
+  Windows(const Samples& s, int cols) : s_(s), cols_(cols), bad_(s.size() + 1, 0) {
+    // bad_[m] counts the samples k < m whose two steps differ (k = 1 .. n-2).
+    for (std::size_t k = 1; k + 1 < s.size(); ++k) {
+      const double a = s[k].t - s[k - 1].t, b = s[k + 1].t - s[k].t;
+      bad_[k + 1] = bad_[k] + (std::abs(b - a) > kUniformTol * a ? 1 : 0);
+    }
+  }
+
+  // Weights for the window i-L .. i+R and its scale h (seconds).
+  const WindowFit& at(std::size_t i, std::size_t L, std::size_t R, double& h) {
+    // steps k-1 -> k -> k+1 compared at k = i-L+1 .. i+R-1
+    const bool uniform = L + R < 2 || bad_[i + R] == bad_[i - L + 1];
+    if (uniform) {
+      const std::size_t side = std::max(L, R);
+      h = std::max(s_[i + R].t - s_[i].t, s_[i].t - s_[i - L].t);
+      for (auto& [key, fit] : cache_) {
+        if (key.first == L && key.second == R) return fit;
+      }
+      std::vector<double> x;
+      for (std::size_t k = 0; k <= L + R; ++k) {
+        x.push_back((static_cast<double>(k) - static_cast<double>(L)) / static_cast<double>(side));
+      }
+      cache_.push_back({{L, R}, fit_weights(x, cols_)});
+      return cache_.back().second;
+    }
+    scratch_ = fit_weights(offsets(s_, i, L, R, h), cols_);
+    return scratch_;
+  }
+
+ private:
+  const Samples& s_;
+  int cols_;
+  std::vector<std::size_t> bad_;  // prefix count of non-uniform steps
+  std::vector<std::pair<std::pair<std::size_t, std::size_t>, WindowFit>> cache_;
+  WindowFit scratch_;
+};
+
+// Coefficient `row` of the window fit, W.row(row) * positions.
+Eigen::Vector3d coefficient(const WindowFit& f, Eigen::Index row, const Samples& s, std::size_t i,
+                            std::size_t L, std::size_t R) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (std::size_t k = i - L; k <= i + R; ++k) {
+    c += f.W(row, static_cast<Eigen::Index>(k + L - i)) * s[k].p;
+  }
+  return c;
+}
+
+struct Candidate {
+  std::size_t index;
+  double score;
+  Eigen::Vector3d jump;
+};
+
+std::vector<Break> find_jumps(const Samples& s, const Params& p, double sigma) {
+  std::vector<Break> out;
+  const std::size_t n = s.size();
+  if (n < 2 * kMinSide + 1) return out;
+  Windows win(s, kJumpCols);
+  std::vector<Candidate> run;
+  auto close_run = [&] {
+    if (run.empty()) return;
+    const auto best = std::max_element(
+        run.begin(), run.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
+    Break b;
+    b.index = best->index;
+    b.t = s[best->index].t;
+    b.kind = BreakKind::Jump;
+    b.score = best->score;
+    b.jump = best->jump;
+    out.push_back(b);
+    run.clear();
+  };
+  for (std::size_t i = kMinSide; i + kMinSide < n; ++i) {
+    const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
+    double h = 1.0;
+    const WindowFit& f = win.at(i, L, R, h);
+    const Eigen::Vector3d c = coefficient(f, 3, s, i, L, R);
+    const double se = sigma * std::sqrt(f.var(3));
+    const double score = c.norm() / se;
+    const Eigen::Vector3d jump = c / h;
+    const bool candidate = score > p.break_sigma && jump.norm() > p.break_jump_mm_s;
+    if (!candidate) {
+      if (!run.empty() && i > run.back().index + kBreakWindow) close_run();
+      continue;
+    }
+    if (!run.empty() && i > run.back().index + kBreakWindow) close_run();
+    run.push_back({i, score, jump});
+  }
+  close_run();
+  return out;
+}
+
+std::vector<Break> find_stops(const Samples& s, const Params& p, double sigma) {
+  std::vector<Break> out;
+  const std::size_t n = s.size();
+  if (n < 3 || !(p.break_stop_mm_s > 0.0)) return out;
+  Windows win(s, kSpeedCols);
+  std::vector<bool> slow(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
+    if (L + R < 2) continue;
+    double h = 1.0;
+    const WindowFit& f = win.at(i, L, R, h);
+    const double speed = coefficient(f, 1, s, i, L, R).norm() / h;
+    const double noise = 3.0 * std::sqrt(3.0) * sigma * std::sqrt(f.var(1)) / h;
+    slow[i] = speed < std::max(p.break_stop_mm_s, noise);
+  }
+  std::size_t i = 0;
+  while (i < n) {
+    if (!slow[i]) {
+      ++i;
+      continue;
+    }
+    std::size_t e = i;
+    while (e + 1 < n && slow[e + 1]) ++e;
+    if (s[e].t - s[i].t >= p.break_stop_s) {
+      if (i > 0) out.push_back({i, s[i].t, BreakKind::Stop});
+      if (e + 1 < n) out.push_back({e, s[e].t, BreakKind::Go});
+    }
+    i = e + 1;
+  }
+  return out;
+}
+
+// Whether piece j (between breaks j-1 and j) is a rest: from a Stop (or
+// the take's start) to a Go (or the take's end).
+bool is_rest(const std::vector<Break>& breaks, std::size_t j) {
+  if (breaks.empty()) return false;
+  const bool first =
+      j == 0 ? breaks.front().kind == BreakKind::Go : breaks[j - 1].kind == BreakKind::Stop;
+  const bool last =
+      j == breaks.size() ? breaks.back().kind == BreakKind::Stop : breaks[j].kind == BreakKind::Go;
+  return first && last;
+}
+
+// Piece boundaries: 0, the break indices, n - 1.
+std::vector<std::size_t> bounds(std::size_t n, const std::vector<Break>& breaks) {
+  std::vector<std::size_t> b{0};
+  for (const Break& x : breaks) b.push_back(x.index);
+  b.push_back(n - 1);
+  return b;
+}
+
+std::string section_name(const Section& s) {
+  return format_double(s.start) + ":" + format_double(s.end) + ":" + std::to_string(s.degree);
+}
+
+std::size_t samples_in(const Samples& s, double start, double end) {
+  return static_cast<std::size_t>(std::count_if(
+      s.begin(), s.end(), [&](const Sample& x) { return x.t >= start && x.t <= end; }));
+}
+
+// Position and velocity at time t of the quadratic (line for two samples)
+// fitted by least squares to samples first..last.
+struct SideFit {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+};
+
+SideFit side_fit(const Samples& s, std::size_t first, std::size_t last, double t) {
+  SideFit out;
+  const std::size_t m = last - first + 1;
+  if (m == 1) {
+    out.p = s[first].p;
+    return out;
+  }
+  const int cols = m >= 3 ? 3 : 2;
+  const double h = std::max(std::abs(s[first].t - t), std::abs(s[last].t - t));
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(m), cols), Y(static_cast<Eigen::Index>(m), 3);
+  for (std::size_t k = 0; k < m; ++k) {
+    const double x = (s[first + k].t - t) / h;
+    const auto r = static_cast<Eigen::Index>(k);
+    X(r, 0) = 1.0;
+    X(r, 1) = x;
+    if (cols == 3) X(r, 2) = x * x;
+    Y.row(r) = s[first + k].p.transpose();
+  }
+  const Eigen::MatrixXd c = X.colPivHouseholderQr().solve(Y);
+  out.p = c.row(0).transpose();
+  out.v = c.row(1).transpose() / h;
+  return out;
+}
+
+// Drops ErrorBound keyframes whose neighbours alone keep every sample
+// between them within the bound (one pass, in time order).
+void prune(const Samples& s, Keyframes& k, const ErrorBound& bound) {
+  if (!(bound.position_mm > 0.0 || bound.angle_deg > 0.0) || k.size() < 3) return;
+  const double inv_a = bound.angle_deg > 0.0 ? 180.0 / (std::numbers::pi * bound.angle_deg) : 0.0;
+  const double inv_p = bound.position_mm > 0.0 ? 1.0 / bound.position_mm : 0.0;
+  auto within = [&](const Keyframe& a, const Keyframe& b) {
+    for (std::size_t i = a.index + 1; i < b.index; ++i) {
+      const CurvePoint c = evaluate_segment(a, b, s[i].t);
+      double e = (c.p - s[i].p).norm() * inv_p;
+      if (inv_a > 0.0) e = std::max(e, angle_between(c.q, s[i].q) * inv_a);
+      if (e > 1.0) return false;
+    }
+    return true;
+  };
+  Keyframes out{k.front()};
+  for (std::size_t j = 1; j + 1 < k.size(); ++j) {
+    if (k[j].reason == KeyframeReason::ErrorBound && within(out.back(), k[j + 1])) continue;
+    out.push_back(k[j]);
+  }
+  out.push_back(k.back());
+  k = std::move(out);
+}
+
+}  // namespace
+
+const char* to_string(BreakKind k) {
+  switch (k) {
+    case BreakKind::Jump: return "jump";
+    case BreakKind::Stop: return "stop";
+    case BreakKind::Go: return "go";
+  }
+  return "jump";
+}
+
+double estimate_noise(const Samples& s) {
+  if (s.size() < 4) return 0.0;
+  std::vector<double> d;
+  d.reserve(3 * (s.size() - 3));
+  for (std::size_t k = 0; k + 3 < s.size(); ++k) {
+    const Eigen::Vector3d d3 = s[k + 3].p - 3.0 * s[k + 2].p + 3.0 * s[k + 1].p - s[k].p;
+    for (int c = 0; c < 3; ++c) d.push_back(std::abs(d3[c]));
+  }
+  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  // A third difference of white noise has standard deviation sqrt(20) sigma;
+  // the median absolute value of a normal variable is 0.6745 of its sigma.
+  return *mid / (0.6744897501960817 * std::sqrt(20.0));
+}
+
+std::vector<Break> detect_breaks(const Samples& s, const Params& p) {
+  const std::size_t n = s.size();
+  if (n < 3) return {};
+  const double sigma = std::max(estimate_noise(s), 1e-6);
+  std::vector<Break> all = find_jumps(s, p, sigma);
+  const std::vector<Break> stops = find_stops(s, p, sigma);
+  all.insert(all.end(), stops.begin(), stops.end());
+  std::sort(all.begin(), all.end(),
+            [](const Break& a, const Break& b) { return a.index < b.index; });
+  std::vector<Break> out;
+  for (const Break& b : all) {
+    if (b.index == 0 || b.index + 1 >= n) continue;
+    if (b.kind == BreakKind::Jump && (b.index < 2 || b.index + 2 >= n)) continue;
+    if (!out.empty() && b.index < out.back().index + kMinGap) {
+      if (b.kind == BreakKind::Jump && out.back().kind != BreakKind::Jump) out.back() = b;
+      continue;
+    }
+    out.push_back(b);
+  }
+  return out;
+}
+
+std::vector<SectionFit> smooth_between_breaks(Samples& s, std::vector<Break>& breaks,
+                                              const std::vector<Section>& sections,
+                                              double section_length_s, int section_degree,
+                                              const SmoothingOptions& opt,
+                                              std::vector<std::string>& warnings) {
+  std::vector<SectionFit> fits;
+  if (s.empty()) return fits;
+  const std::vector<std::size_t> b = bounds(s.size(), breaks);
+  const std::size_t nb = breaks.size();
+  auto is_jump = [&](std::size_t k) { return breaks[k].kind == BreakKind::Jump; };
+  Sample left_end;  // the previous piece's fitted last sample
+  for (std::size_t j = 0; j + 1 < b.size(); ++j) {
+    // A jump's sample is on one of the two branches, unknown which: it is
+    // fitted by neither piece (and placed afterwards); a stop's or go's
+    // sample is shared.
+    const std::size_t lo = j > 0 && is_jump(j - 1) ? b[j] + 1 : b[j];
+    const std::size_t hi = j < nb && is_jump(j) ? b[j + 1] - 1 : b[j + 1];
+    Samples piece(s.begin() + static_cast<std::ptrdiff_t>(lo),
+                  s.begin() + static_cast<std::ptrdiff_t>(hi + 1));
+    const double t0 = piece.front().t, t1 = piece.back().t;
+    std::vector<Section> secs;
+    if (is_rest(breaks, j)) {
+      // At rest: the hand may drift, slower than the stop speed; a line.
+      if (!sections.empty() || section_length_s > 0.0) secs.push_back({t0, t1, 1});
+    } else if (!sections.empty()) {
+      for (const Section& sec : sections) {
+        Section c{std::max(sec.start, t0), std::min(sec.end, t1), sec.degree};
+        if (!(c.end > c.start)) continue;
+        const std::size_t count = samples_in(piece, c.start, c.end);
+        if (count < 2) continue;
+        if (static_cast<std::size_t>(c.degree) + 1 > count) {
+          c.degree = static_cast<int>(count) - 1;
+          warnings.push_back("section " + section_name(sec) +
+                             " cut at velocity breaks: " + format_double(c.start) + ":" +
+                             format_double(c.end) + " holds " + std::to_string(count) +
+                             " samples, smoothed with degree " + std::to_string(c.degree));
+        }
+        secs.push_back(c);
+      }
+    } else if (section_length_s > 0.0) {
+      const int deg = std::min(section_degree, static_cast<int>(piece.size()) - 1);
+      secs = auto_sections(piece, section_length_s, deg);
+    }
+    std::vector<SectionFit> f = smooth(piece, secs, opt);
+    for (SectionFit& x : f) x.first += lo;
+    fits.insert(fits.end(), f.begin(), f.end());
+    if (j > 0 && !is_jump(j - 1)) {
+      Break& br = breaks[j - 1];
+      br.v_in = left_end.v;
+      br.v_out = piece.front().v;
+      piece.front().p = 0.5 * (left_end.p + piece.front().p);
+      piece.front().q = left_end.q.slerp(0.5, piece.front().q).normalized();
+    }
+    left_end = piece.back();
+    std::copy(piece.begin(), piece.end(), s.begin() + static_cast<std::ptrdiff_t>(lo));
+  }
+  // Each jump's sample: arriving and leaving velocity from the two sides'
+  // fits carried to its time; its position from the side it lies on.
+  for (std::size_t k = 0; k < nb; ++k) {
+    if (!is_jump(k)) continue;
+    const std::size_t i = breaks[k].index;
+    const std::size_t first = std::max(b[k] + (k > 0 && is_jump(k - 1) ? 1 : 0),
+                                       i >= kBreakWindow ? i - kBreakWindow : 0);
+    const std::size_t last =
+        std::min(b[k + 2] - (k + 1 < nb && is_jump(k + 1) ? 1 : 0), i + kBreakWindow);
+    const SideFit L = side_fit(s, first, i - 1, s[i].t);
+    const SideFit R = side_fit(s, i + 1, last, s[i].t);
+    breaks[k].v_in = L.v;
+    breaks[k].v_out = R.v;
+    const bool left = (s[i].p - L.p).squaredNorm() <= (s[i].p - R.p).squaredNorm();
+    s[i].p = left ? L.p : R.p;
+    s[i].v = R.v;
+    s[i].q = s[i - 1].q.slerp(0.5, s[i + 1].q).normalized();
+  }
+  return fits;
+}
+
+Keyframes keyframes_between_breaks(const Samples& s, const std::vector<Break>& breaks,
+                                   const Params& p) {
+  if (s.empty()) return {};
+  const std::vector<std::size_t> b = bounds(s.size(), breaks);
+  Keyframes out;
+  for (std::size_t j = 0; j + 1 < b.size(); ++j) {
+    const std::size_t a = b[j], e = b[j + 1];
+    Samples piece(s.begin() + static_cast<std::ptrdiff_t>(a),
+                  s.begin() + static_cast<std::ptrdiff_t>(e + 1));
+    if (j < breaks.size()) piece.back().v = breaks[j].v_in;
+    // A rest (from a Stop to a Go) has no turns to keep, only noise: its
+    // ends and what the error bound adds.
+    const bool rest = is_rest(breaks, j);
+    Keyframes k;
+    if (rest) {
+      k.push_back({piece.front(), 0, KeyframeReason::First, std::nullopt});
+      k.push_back({piece.back(), piece.size() - 1, KeyframeReason::Last, std::nullopt});
+      refine_keyframes(piece, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
+    } else {
+      k = extract_keyframes(piece, p);
+    }
+    prune(piece, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
+    for (Keyframe& x : k) x.index += a;
+    if (j > 0) {
+      k.front().reason = KeyframeReason::Break;
+      k.front().v_in = breaks[j - 1].v_in;
+      out.pop_back();  // the previous piece's last keyframe is this break
+    }
+    out.insert(out.end(), k.begin(), k.end());
+  }
+  return out;
+}
+
+}  // namespace wandrec::pipeline
