@@ -177,6 +177,7 @@ void validate_input(const EmitInput& in) {
     check_finite(s.t, where + " time");
     check_finite(s.p, where + " position");
     check_finite(s.v, where + " velocity");
+    if (in.keyframes[i].v_in) check_finite(*in.keyframes[i].v_in, where + " incoming velocity");
     check_finite(Eigen::Vector3d(s.q.x(), s.q.y(), s.q.z()), where + " orientation");
     check_finite(s.q.w(), where + " orientation");
     if (std::abs(s.q.norm() - 1.0) > 1e-6) bad(where + " orientation is not a unit quaternion");

@@ -114,12 +114,14 @@ Json fvec(const float* v, int n) {
 // Segment k -> k+1 of our curve (pipeline/bezier.hpp) as the cubic
 // polynomial it is, evaluated at method time tau without clamping: position
 // and velocity (mm, mm/s).
-void segment_cubic(const pipeline::Sample& k0, const pipeline::Sample& k1, double tau,
+void segment_cubic(const pipeline::Keyframe& key0, const pipeline::Keyframe& key1, double tau,
                    Eigen::Vector3d& p, Eigen::Vector3d& v) {
+  const pipeline::Sample& k0 = key0.s;
+  const pipeline::Sample& k1 = key1.s;
   const double T = k1.t - k0.t;
   const double u = (tau - k0.t) / T;
   const Eigen::Vector3d p1 = k0.p + k0.v * (T / 3.0);
-  const Eigen::Vector3d p2 = k1.p - k1.v * (T / 3.0);
+  const Eigen::Vector3d p2 = k1.p - pipeline::incoming_velocity(key1) * (T / 3.0);
   const double a = 1.0 - u;
   p = a * a * a * k0.p + 3.0 * a * a * u * p1 + 3.0 * a * u * u * p2 + u * u * u * k1.p;
   v = (3.0 * a * a * (p1 - k0.p) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (k1.p - p2)) / T;
@@ -175,10 +177,14 @@ Track cubic_track(const EmitInput& in, const Frames& f) {
     const float tf = static_cast<float>(K[k].s.t - t_first);
     tr.times.push_back(tf);
     const double tau = t_first + static_cast<double>(tf);
-    Eigen::Vector3d pl = K[k].s.p, vl = K[k].s.v, pr = K[k].s.p, vr = K[k].s.v;
-    if (k > 0) segment_cubic(K[k - 1].s, K[k].s, tau, pl, vl);
-    if (k + 1 < n) segment_cubic(K[k].s, K[k + 1].s, tau, pr, vr);
-    const Eigen::Vector3d value = (k + 1 < n ? pr : pl) - f.offset;
+    Eigen::Vector3d pl = K[k].s.p, vl = pipeline::incoming_velocity(K[k]), pr = K[k].s.p,
+                    vr = K[k].s.v;
+    if (k > 0) segment_cubic(K[k - 1], K[k], tau, pl, vl);
+    if (k + 1 < n) segment_cubic(K[k], K[k + 1], tau, pr, vr);
+    // At a velocity break the two segments part by (v - v_in)(tau - t_k):
+    // the value between them halves that float32 time-rounding error.
+    const Eigen::Vector3d value =
+        (k + 1 < n ? (k > 0 && K[k].v_in ? Eigen::Vector3d(0.5 * (pl + pr)) : pr) : pl) - f.offset;
     if (tr.cubic) tr.trans.push_back(f.C * (k > 0 ? vl : vr) * kMetresPerMm);
     tr.trans.push_back(f.C * value * kMetresPerMm);
     if (tr.cubic) tr.trans.push_back(f.C * (k + 1 < n ? vr : vl) * kMetresPerMm);
@@ -446,12 +452,19 @@ BakeError gltf_bake_error(const EmitInput& in) {
   double sum2 = 0.0;
   std::size_t count = 0;
   constexpr int kSteps = 16;
+  std::size_t next_key = 0;  // velocity breaks are sampled at their own time too
   for (std::size_t i = 0; i + 1 < tr.times.size(); ++i) {
     const double t0 = tr.times[i], t1 = tr.times[i + 1];
     const Eigen::Vector3d p0 = widen3(tr.trans[i]), p1 = widen3(tr.trans[i + 1]);
     const Eigen::Quaterniond q0 = widenq(tr.rot[i]), q1 = widenq(tr.rot[i + 1]);
-    for (int j = 0; j < kSteps; ++j) {
-      const double u = static_cast<double>(j) / kSteps;
+    std::vector<double> us;
+    for (int j = 0; j < kSteps; ++j) us.push_back(static_cast<double>(j) / kSteps);
+    for (; next_key < in.keyframes.size(); ++next_key) {
+      const double tk = in.keyframes[next_key].s.t - t_first;
+      if (tk >= t1) break;
+      if (tk > t0 && in.keyframes[next_key].v_in) us.push_back((tk - t0) / (t1 - t0));
+    }
+    for (const double u : us) {
       const auto s = pipeline::evaluate(in.keyframes, t_first + t0 + u * (t1 - t0));
       const Eigen::Vector3d want = fr.C * (s.p - fr.offset) * kMetresPerMm;
       const double d = ((p0 + u * (p1 - p0)) - want).norm() / kMetresPerMm;

@@ -14,9 +14,10 @@ namespace {
 constexpr const char* kJsInterpolation = R"JS(
   // interpolation part -----------------------------------------------------
   // Between keyframes k0 and k1 (T = t1 - t0, u = (t - t0) / T) the position
-  // is the cubic Bezier with P1 = P0 + V0*T/3 and P2 = P3 - V3*T/3; the
-  // orientation is slerp along the shorter arc. Outside the table the end
-  // keyframe is held.
+  // is the cubic Bezier with P1 = P0 + V0*T/3 and P2 = P3 - V3*T/3, V0 the
+  // velocity leaving k0 and V3 the one arriving at k1 (its entries 11..13
+  // when it has split tangents, else 4..6); the orientation is slerp along
+  // the shorter arc. Outside the table the end keyframe is held.
   const EPS_ONE = 1.0 - 2.220446049250313e-16;
 
   function slerp(a, b, u) {
@@ -57,10 +58,11 @@ constexpr const char* kJsInterpolation = R"JS(
     const a = 1.0 - u;
     const b0 = a * a * a, b1 = 3.0 * a * a * u, b2 = 3.0 * a * u * u, b3 = u * u * u;
     const p = [0, 0, 0], v = [0, 0, 0];
+    const vin = k1.length > 11 ? 11 : 4;
     for (let i = 0; i < 3; i++) {
       const p0 = k0[1 + i];
       const p1 = k0[1 + i] + k0[4 + i] * (T / 3.0);
-      const p2 = k1[1 + i] - k1[4 + i] * (T / 3.0);
+      const p2 = k1[1 + i] - k1[vin + i] * (T / 3.0);
       const p3 = k1[1 + i];
       p[i] = b0 * p0 + b1 * p1 + b2 * p2 + b3 * p3;
       v[i] = (3.0 * a * a * (p1 - p0) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (p3 - p2)) / T;
@@ -146,12 +148,14 @@ std::string render_js(const EmitInput& in) {
   o += "  M.call = { start: " + num(in.playback.start) + ", scale: " + num(in.playback.time_scale) +
        ", loop: " + (in.playback.loop ? "true" : "false") + " };\n";
   o += "\n  // keyframe information part -------------------------------------------\n";
-  o += "  // [t, px, py, pz, vx, vy, vz, qw, qx, qy, qz]\n";
+  o += "  // [t, px, py, pz, vx, vy, vz, qw, qx, qy, qz (, in vx, vy, vz)]\n";
   o += "  M.keyframes = [\n";
   for (const auto& k : in.keyframes) {
     const auto& s = k.s;
     o += "    [" + num(s.t) + ", " + detail::join3(s.p) + ", " + detail::join3(s.v) + ", " +
-         num(s.q.w()) + ", " + num(s.q.x()) + ", " + num(s.q.y()) + ", " + num(s.q.z()) + "],\n";
+         num(s.q.w()) + ", " + num(s.q.x()) + ", " + num(s.q.y()) + ", " + num(s.q.z());
+    if (k.v_in) o += ", " + detail::join3(*k.v_in);
+    o += "],\n";
   }
   o += "  ];\n";
   o += kJsInterpolation;

@@ -12,9 +12,10 @@ namespace {
 constexpr const char* kLuaInterpolation = R"LUA(
 -- interpolation part ------------------------------------------------------
 -- Between keyframes k0 and k1 (T = t1 - t0, u = (t - t0) / T) the position
--- is the cubic Bezier with P1 = P0 + V0*T/3 and P2 = P3 - V3*T/3; the
--- orientation is slerp along the shorter arc. Outside the table the end
--- keyframe is held.
+-- is the cubic Bezier with P1 = P0 + V0*T/3 and P2 = P3 - V3*T/3, V0 the
+-- velocity leaving k0 and V3 the one arriving at k1 (its entries 12..14 when
+-- it has split tangents, else 5..7); the orientation is slerp along the
+-- shorter arc. Outside the table the end keyframe is held.
 local EPS_ONE = 1.0 - 2.220446049250313e-16
 
 local function slerp(a, b, u)
@@ -51,10 +52,11 @@ local function segment(k0, k1, t)
   local a = 1.0 - u
   local b0, b1, b2, b3 = a * a * a, 3.0 * a * a * u, 3.0 * a * u * u, u * u * u
   local p, v = {}, {}
+  local vin = k1[12] and 11 or 4
   for i = 1, 3 do
     local p0 = k0[1 + i]
     local p1 = k0[1 + i] + k0[4 + i] * (T / 3.0)
-    local p2 = k1[1 + i] - k1[4 + i] * (T / 3.0)
+    local p2 = k1[1 + i] - k1[vin + i] * (T / 3.0)
     local p3 = k1[1 + i]
     p[i] = b0 * p0 + b1 * p1 + b2 * p2 + b3 * p3
     v[i] = (3.0 * a * a * (p1 - p0) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (p3 - p2)) / T
@@ -131,13 +133,15 @@ std::string render_lua(const EmitInput& in) {
        ", scale = " + lua_num(in.playback.time_scale) +
        ", loop = " + (in.playback.loop ? "true" : "false") + " }\n";
   o += "\n-- keyframe information part ---------------------------------------------\n";
-  o += "-- { t, px, py, pz, vx, vy, vz, qw, qx, qy, qz }\n";
+  o += "-- { t, px, py, pz, vx, vy, vz, qw, qx, qy, qz [, in vx, vy, vz] }\n";
   o += "M.keyframes = {\n";
   for (const auto& k : in.keyframes) {
     const auto& s = k.s;
     o += "  { " + lua_num(s.t) + ", " + detail::join3(s.p, &lua_num) + ", " +
          detail::join3(s.v, &lua_num) + ", " + lua_num(s.q.w()) + ", " + lua_num(s.q.x()) + ", " +
-         lua_num(s.q.y()) + ", " + lua_num(s.q.z()) + " },\n";
+         lua_num(s.q.y()) + ", " + lua_num(s.q.z());
+    if (k.v_in) o += ", " + detail::join3(*k.v_in, &lua_num);
+    o += " },\n";
   }
   o += "}\n";
   o += kLuaInterpolation;

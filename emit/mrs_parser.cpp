@@ -264,7 +264,18 @@ pipeline::Keyframe Parser::keyframe_row(const Line& row, std::size_t index) cons
     fail(row, reason_tok,
          "unknown keyframe reason '" + reason_tok.text + "' (" + reason_names() + ")");
   }
-  expect_end(row, 12);
+  std::optional<Eigen::Vector3d> v_in;
+  if (row.tokens.size() > 12 && !row.tokens[12].is_string && row.tokens[12].text == "in") {
+    static const char* const kIn[3] = {"incoming velocity vx (mm/s)", "incoming velocity vy (mm/s)",
+                                       "incoming velocity vz (mm/s)"};
+    Eigen::Vector3d w;
+    for (std::size_t i = 0; i < 3; ++i)
+      w[static_cast<Eigen::Index>(i)] = number(row, 13 + i, kIn[i]);
+    v_in = w;
+    expect_end(row, 16);
+  } else {
+    expect_end(row, 12);
+  }
   pipeline::Keyframe k;
   k.s.t = v[0];
   k.s.p = Eigen::Vector3d(v[1], v[2], v[3]);
@@ -272,6 +283,7 @@ pipeline::Keyframe Parser::keyframe_row(const Line& row, std::size_t index) cons
   k.s.q = Eigen::Quaterniond(v[7], v[8], v[9], v[10]);
   k.index = index;
   k.reason = *reason;
+  k.v_in = v_in;
   return k;
 }
 

@@ -21,14 +21,19 @@ std::string render_mrs(const EmitInput& in) {
        " repeat " + (in.playback.loop ? "loop" : "once") + "\n";
   o += "  # keyframe information part\n";
   o += "  keyframes " + std::to_string(in.keyframes.size()) + " {\n";
-  o += "    # t px py pz vx vy vz qw qx qy qz reason\n";
+  o += "    # t px py pz vx vy vz qw qx qy qz reason [in vx vy vz]\n";
   for (const auto& k : in.keyframes) {
     const auto& s = k.s;
     o += "    " + num(s.t);
     for (int i = 0; i < 3; ++i) o += " " + num(s.p[i]);
     for (int i = 0; i < 3; ++i) o += " " + num(s.v[i]);
     o += " " + num(s.q.w()) + " " + num(s.q.x()) + " " + num(s.q.y()) + " " + num(s.q.z());
-    o += std::string(" ") + pipeline::to_string(k.reason) + "\n";
+    o += std::string(" ") + pipeline::to_string(k.reason);
+    if (k.v_in) {
+      o += " in";
+      for (int i = 0; i < 3; ++i) o += " " + num((*k.v_in)[i]);
+    }
+    o += "\n";
   }
   o += "  }\n";
   o += "  # interpolation part\n";

@@ -42,9 +42,10 @@ std::string render_json(const EmitInput& in) {
   for (std::size_t i = 0; i < in.keyframes.size(); ++i) {
     const auto& k = in.keyframes[i];
     o += "    {\"t\": " + num(k.s.t) + ", \"p\": [" + vec(k.s.p, ", ") + "], \"v\": [" +
-         vec(k.s.v, ", ") + "], \"q\": [" + quat_wxyz(k.s.q, ", ") +
-         "], \"index\": " + std::to_string(k.index) + ", \"reason\": \"" +
-         pipeline::to_string(k.reason) + "\"}";
+         vec(k.s.v, ", ") + "], ";
+    if (k.v_in) o += "\"v_in\": [" + vec(*k.v_in, ", ") + "], ";
+    o += "\"q\": [" + quat_wxyz(k.s.q, ", ") + "], \"index\": " + std::to_string(k.index) +
+         ", \"reason\": \"" + pipeline::to_string(k.reason) + "\"}";
     o += i + 1 < in.keyframes.size() ? ",\n" : "\n";
   }
   o += "  ],\n";
@@ -62,10 +63,13 @@ std::string render_json(const EmitInput& in) {
 }
 
 std::string render_csv_keyframes(const EmitInput& in) {
-  std::string o = "t_s,px_mm,py_mm,pz_mm,vx_mm_s,vy_mm_s,vz_mm_s,qw,qx,qy,qz,sample_index,reason\n";
+  std::string o =
+      "t_s,px_mm,py_mm,pz_mm,vx_mm_s,vy_mm_s,vz_mm_s,qw,qx,qy,qz,sample_index,reason,"
+      "vin_x_mm_s,vin_y_mm_s,vin_z_mm_s\n";
   for (const auto& k : in.keyframes) {
     o += num(k.s.t) + "," + vec(k.s.p, ",") + "," + vec(k.s.v, ",") + "," + quat_wxyz(k.s.q, ",") +
-         "," + std::to_string(k.index) + "," + pipeline::to_string(k.reason) + "\n";
+         "," + std::to_string(k.index) + "," + pipeline::to_string(k.reason) + "," +
+         vec(pipeline::incoming_velocity(k), ",") + "\n";
   }
   return o;
 }

@@ -130,6 +130,16 @@ pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
       p.angle_tolerance_deg = number(v, key);
     } else if (key == "world") {
       p.world = boolean(v, key);
+    } else if (key == "breaks") {
+      p.breaks = boolean(v, key);
+    } else if (key == "break_sigma") {
+      p.break_sigma = number(v, key);
+    } else if (key == "break_jump") {
+      p.break_jump_mm_s = number(v, key);
+    } else if (key == "break_stop_speed") {
+      p.break_stop_mm_s = number(v, key);
+    } else if (key == "break_stop_time") {
+      p.break_stop_s = number(v, key);
     } else if (key == "sections") {
       if (!v.is_array()) throw std::invalid_argument("parameter sections: expected an array");
       p.sections.clear();
@@ -207,11 +217,15 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
   const std::size_t n = k.size();
   out += ",\"keyframes\":{";
   append_column(out, "t", n, kExact, [&](std::size_t i) { return k[i].s.t; });
-  const char* names[] = {"x", "y", "z", "vx", "vy", "vz"};
-  for (int a = 0; a < 6; ++a) {
+  // v leaves the keyframe, vi arrives at it (they differ at a velocity break).
+  const char* names[] = {"x", "y", "z", "vx", "vy", "vz", "vix", "viy", "viz"};
+  for (int a = 0; a < 9; ++a) {
     out += ',';
-    append_column(out, names[a], n, kExact,
-                  [&](std::size_t i) { return a < 3 ? k[i].s.p[a] : k[i].s.v[a - 3]; });
+    append_column(out, names[a], n, kExact, [&](std::size_t i) {
+      return a < 3   ? k[i].s.p[a]
+             : a < 6 ? k[i].s.v[a - 3]
+                     : pipeline::incoming_velocity(k[i])[a - 6];
+    });
   }
   const char* quat[] = {"qw", "qx", "qy", "qz"};
   for (int a = 0; a < 4; ++a) {

@@ -213,16 +213,18 @@ std::string render_svg(const PlotInput& in, PlotView view, int width, int height
   c.reproduced = reproduced.size();
   dots(optimized, "#ff5fb4", 1.8);
   c.optimized = optimized.size();
-  // Tangent handles: P - V T_in / 3 and P + V T_out / 3.
+  // Tangent handles: P - V_in T_in / 3, P and P + V T_out / 3 (V_in = V
+  // except at a velocity break).
   const auto& k = in.keyframes;
-  o << "<g stroke=\"#a01018\" stroke-width=\"1\">\n";
+  o << "<g fill=\"none\" stroke=\"#a01018\" stroke-width=\"1\">\n";
   for (std::size_t i = 0; i < k.size(); ++i) {
     const double tin = i > 0 ? k[i].s.t - k[i - 1].s.t : 0;
     const double tout = i + 1 < k.size() ? k[i + 1].s.t - k[i].s.t : 0;
-    const Eigen::Vector2d a = project(k[i].s.p - k[i].s.v * tin / 3);
+    const Eigen::Vector2d a = project(k[i].s.p - pipeline::incoming_velocity(k[i]) * tin / 3);
+    const Eigen::Vector2d m = project(k[i].s.p);
     const Eigen::Vector2d b = project(k[i].s.p + k[i].s.v * tout / 3);
-    o << "<line x1=\"" << num(X(a)) << "\" y1=\"" << num(Y(a)) << "\" x2=\"" << num(X(b))
-      << "\" y2=\"" << num(Y(b)) << "\"/>\n";
+    o << "<path d=\"M" << num(X(a)) << ',' << num(Y(a)) << " L" << num(X(m)) << ',' << num(Y(m))
+      << " L" << num(X(b)) << ',' << num(Y(b)) << "\"/>\n";
   }
   o << "</g>\n";
   std::vector<Eigen::Vector2d> kp;

@@ -3,7 +3,9 @@
 // does: between keyframes K0 and K1 (T = t1 - t0) the cubic Bezier with
 // P1 = P0 + V0 T/3 and P2 = P3 - V3 T/3 at u = (t - t0)/T; orientation by
 // slerp along the shorter arc. Outside the keyframes' span: the end pose.
-// `k` is the API's keyframe columns {t, x, y, z, vx, vy, vz, qw, qx, qy, qz}.
+// `k` is the API's keyframe columns {t, x, y, z, vx, vy, vz, vix, viy, viz,
+// qw, qx, qy, qz}: V0 is the velocity leaving K0 (vx..), V3 the one arriving
+// at K1 (vix..; it differs at a velocity break).
 
 function segmentIndex(t, times) {
   // last i with times[i] <= t (times strictly increasing, t inside the span)
@@ -59,27 +61,28 @@ export function evaluate(k, t) {
   const b1 = 3 * a * a * u;
   const b2 = 3 * a * u * u;
   const b3 = u * u * u;
-  const axis = (c, v) => {
+  const axis = (c, v, vi) => {
     const p0 = k[c][i];
     const p3 = k[c][i + 1];
     const p1 = p0 + (k[v][i] * T) / 3;
-    const p2 = p3 - (k[v][i + 1] * T) / 3;
+    const p2 = p3 - (k[vi][i + 1] * T) / 3;
     return b0 * p0 + b1 * p1 + b2 * p2 + b3 * p3;
   };
   return {
-    p: [axis('x', 'vx'), axis('y', 'vy'), axis('z', 'vz')],
+    p: [axis('x', 'vx', 'vix'), axis('y', 'vy', 'viy'), axis('z', 'vz', 'viz')],
     q: slerp([k.qw[i], k.qx[i], k.qy[i], k.qz[i]], [k.qw[i + 1], k.qx[i + 1], k.qy[i + 1], k.qz[i + 1]], u),
   };
 }
 
 // The two tangent handles of keyframe i (the Bezier's inner control
-// points on either side): [P - V T_in/3, P + V T_out/3]; an end keyframe
+// points on either side): [P - V_in T_in/3, P + V T_out/3]; an end keyframe
 // has only one, the other equals P.
 export function handles(k, i) {
   const n = k.t.length;
   const P = [k.x[i], k.y[i], k.z[i]];
   const V = [k.vx[i], k.vy[i], k.vz[i]];
+  const Vin = [k.vix[i], k.viy[i], k.viz[i]];
   const tin = i > 0 ? k.t[i] - k.t[i - 1] : 0;
   const tout = i + 1 < n ? k.t[i + 1] - k.t[i] : 0;
-  return [P.map((c, a) => c - (V[a] * tin) / 3), P.map((c, a) => c + (V[a] * tout) / 3)];
+  return [P.map((c, a) => c - (Vin[a] * tin) / 3), P.map((c, a) => c + (V[a] * tout) / 3)];
 }

@@ -160,9 +160,48 @@ inline EmitInput spin_case() {
   return in;
 }
 
+// A ball bouncing elastically off the floor z = 0 while drifting along x
+// and turning: keyframes at every apex and every bounce, where the velocity
+// jumps from falling to rising (split tangents, reason break). Between them
+// the Hermite with these velocities is the exact parabola.
+inline EmitInput bounce_case() {
+  EmitInput in;
+  in.name = "bounce";
+  in.source = "a ball bouncing off the floor";
+  const double g = 9810, H = 400, T = 2 * std::sqrt(2 * H / g), vb = std::sqrt(2 * g * H);
+  for (int i = 0; i <= 6; ++i) {
+    const double t = 0.05 + i * T / 2;
+    const bool bounce = i % 2 == 1;
+    const Eigen::Vector3d p(150 * t, -20, bounce ? 0.0 : H);
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(1.1 * t, Eigen::Vector3d(0, 1, 0)));
+    auto k = key(t, p, {150, 0, bounce ? vb : 0.0}, q,
+                 bounce ? pipeline::KeyframeReason::Break : pipeline::KeyframeReason::Angle);
+    if (bounce) k.v_in = Eigen::Vector3d(150, 0, -vb);
+    in.keyframes.push_back(k);
+  }
+  mark_ends(in.keyframes);
+  in.origin = Eigen::Vector3d(10, 20, 30);
+  return in;
+}
+
+// random_case with split tangents on every other interior keyframe.
+inline EmitInput random_split_case(unsigned seed) {
+  EmitInput in = random_case(seed);
+  in.name = "random_split_" + std::to_string(seed);
+  std::mt19937 rng(seed + 100);
+  std::uniform_real_distribution<double> vel(-150, 150);
+  for (std::size_t i = 1; i + 1 < in.keyframes.size(); i += 2) {
+    in.keyframes[i].v_in = Eigen::Vector3d(vel(rng), vel(rng), vel(rng));
+    in.keyframes[i].reason = pipeline::KeyframeReason::Break;
+  }
+  return in;
+}
+
 inline std::vector<EmitInput> all_cases() {
-  std::vector<EmitInput> out = {sine_case(), circle_case(), crescent_case(), spin_case()};
+  std::vector<EmitInput> out = {sine_case(), circle_case(), crescent_case(), spin_case(),
+                                bounce_case()};
   for (unsigned s = 1; s <= 12; ++s) out.push_back(random_case(s));
+  for (unsigned s = 13; s <= 16; ++s) out.push_back(random_split_case(s));
   return out;
 }
 

@@ -44,6 +44,24 @@ std::string take_csv() {
   return s;
 }
 
+// A ball bouncing elastically off the floor (z = 0, world frame) from
+// 400 mm, 4 s at 100 Hz starting at t = 12.5 s, drifting 150 mm/s and
+// turning: 7 bounces, each between two samples, where the velocity jumps
+// by 5.6 m/s (break keyframes with split tangents).
+std::string bounce_csv() {
+  const double g = 9810, H = 400, T = 2 * std::sqrt(2 * H / g);
+  std::string s = "t,x,y,z,qw,qx,qy,qz\n";
+  for (int i = 0; i < 400; ++i) {
+    const double t = i / 100.0, phi = std::fmod(t + T / 2, T) - T / 2;
+    const Eigen::Vector3d p(150 * t - 300, 40, H - 0.5 * g * phi * phi);
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7 * t, Eigen::Vector3d(2, 1, 2).normalized()));
+    s += format_double(12.5 + t) + "," + format_double(p.x()) + "," + format_double(p.y()) + "," +
+         format_double(p.z()) + "," + format_double(q.w()) + "," + format_double(q.x()) + "," +
+         format_double(q.y()) + "," + format_double(q.z()) + "\n";
+  }
+  return s;
+}
+
 // One `wandrec process` run and its reproduced curve in glTF's +Y up frame
 // (metres, world positions: origin + p).
 struct TakeRun {
@@ -54,14 +72,16 @@ struct TakeRun {
   json report;
 };
 
-TakeRun process(const std::string& label, const std::string& flags, Frame frame) {
+TakeRun process(const std::string& label, const std::string& flags, Frame frame,
+                const std::string& csv = take_csv()) {
   const auto dir = scratch_dir(label);
-  write_text(dir / "take.csv", take_csv());
+  write_text(dir / "take.csv", csv);
   TakeRun r;
   r.out = dir / "out";
-  const auto res = run_command(wandrec::test::program_command("tools/wandrec") + " process --in " +
-                               shell_quote((dir / "take.csv").string()) + " --out " +
-                               shell_quote(r.out.string()) + " --rd 500 --name wand " + flags);
+  const auto res = run_command(
+      wandrec::test::program_command("tools/wandrec") + " process --in " +
+      shell_quote((dir / "take.csv").string()) + " --out " + shell_quote(r.out.string()) +
+      (flags.find("--rd ") == std::string::npos ? " --rd 500" : "") + " --name wand " + flags);
   EXPECT_EQ(res.status, 0) << res.out;
   r.report = json::parse(slurp(r.out / "report.json"));
   const auto rep = pipeline::read_samples_csv(r.out / "reproduced.csv");
@@ -101,6 +121,31 @@ json three(const std::filesystem::path& file, const std::vector<double>& times) 
   return r.status == 0 ? json::parse(r.out) : json::object();
 }
 
+// Largest difference of three.js's samples from the run's curve.
+Diff three_diff(const json& j, const TakeRun& run) {
+  Diff d;
+  for (std::size_t i = 0; i < run.times.size() && i < j["samples"].size(); ++i) {
+    const auto s = j["samples"][i].get<std::vector<double>>();
+    d.mm = std::max(d.mm, (Eigen::Vector3d(s[0], s[1], s[2]) - run.p[i]).norm() * 1e3);
+    d.deg = std::max(d.deg, degrees_between(quat(s), run.q[i]));
+  }
+  return d;
+}
+
+// Runs tests/emit/blender_sample.py on `jobs` in headless Blender; its results.
+json run_blender(const std::string& blender, const std::filesystem::path& dir, const json& jobs) {
+  write_text(dir / "jobs.json", jobs.dump());
+  const auto r = run_command(
+      shell_quote(blender) + " -b --factory-startup --python " +
+      shell_quote(std::string(WANDREC_SOURCE_DIR) + "/tests/emit/blender_sample.py") + " -- " +
+      shell_quote((dir / "jobs.json").string()) + " " + shell_quote((dir / "out.json").string()));
+  EXPECT_EQ(r.status, 0) << r.out;
+  if (r.status != 0) return json::array();
+  const json res = json::parse(slurp(dir / "out.json"));
+  EXPECT_EQ(res.size(), jobs.size()) << r.out;
+  return res;
+}
+
 TEST(EmitConsumers, ThreeJsPlaysTheReproducedCurve) {
   const TakeRun cubic = process("cubic", "--emit gltf,glb", Frame::Camera);
   for (const char* file : {"wand.gltf", "wand.glb"}) {
@@ -109,27 +154,31 @@ TEST(EmitConsumers, ThreeJsPlaysTheReproducedCurve) {
     EXPECT_EQ(j["scene"], "wand-scene");
     EXPECT_EQ(j["parent"], "wand-origin");
     EXPECT_FALSE(j["is_scene"].get<bool>());
-    Diff d;
-    for (std::size_t i = 0; i < cubic.times.size(); ++i) {
-      const auto s = j["samples"][i].get<std::vector<double>>();
-      d.mm = std::max(d.mm, (Eigen::Vector3d(s[0], s[1], s[2]) - cubic.p[i]).norm() * 1e3);
-      d.deg = std::max(d.deg, degrees_between(quat(s), cubic.q[i]));
-    }
+    const Diff d = three_diff(j, cubic);
     EXPECT_LT(d.mm, 1e-3) << file;
     EXPECT_LT(d.deg, 1e-3) << file;
     std::printf("three.js %s vs reproduced.csv: max %.3g mm, %.3g deg over %zu times\n", file, d.mm,
                 d.deg, cubic.times.size());
   }
+  // A take with velocity breaks: the CUBICSPLINE in- and out-tangents
+  // differ at every bounce.
+  const TakeRun bounce =
+      process("bounce", "--emit glb --frame world --rd 10000", Frame::World, bounce_csv());
+  EXPECT_EQ(bounce.report["keyframe_reasons"]["break"].get<int>(), 7);
+  {
+    const json jb = three(bounce.out / "wand.glb", bounce.times);
+    ASSERT_EQ(jb["samples"].size(), bounce.times.size());
+    const Diff d = three_diff(jb, bounce);
+    EXPECT_LT(d.mm, 1e-3);
+    EXPECT_LT(d.deg, 1e-3);
+    std::printf("three.js bounce .glb vs reproduced.csv: max %.3g mm, %.3g deg over %zu times\n",
+                d.mm, d.deg, bounce.times.size());
+  }
   const TakeRun baked =
       process("baked", "--emit glb --frame world --gltf-sampling linear:60", Frame::World);
   const json j = three(baked.out / "wand.glb", baked.times);
   ASSERT_EQ(j["samples"].size(), baked.times.size());
-  Diff d;
-  for (std::size_t i = 0; i < baked.times.size(); ++i) {
-    const auto s = j["samples"][i].get<std::vector<double>>();
-    d.mm = std::max(d.mm, (Eigen::Vector3d(s[0], s[1], s[2]) - baked.p[i]).norm() * 1e3);
-    d.deg = std::max(d.deg, degrees_between(quat(s), baked.q[i]));
-  }
+  const Diff d = three_diff(j, baked);
   const json& bake = baked.report["gltf_bake"];
   EXPECT_EQ(bake["rate_hz"].get<double>(), 60.0);
   EXPECT_LT(d.mm, bake["position_max_mm"].get<double>() + 1e-4);
@@ -183,14 +232,8 @@ TEST(EmitConsumers, BlenderImportsGlbAndBvh) {
         {"times", times},
         {"shading", "FLAT"}},
        {{"kind", "bvh"}, {"file", (baked.out / "wand.bvh").string()}, {"frames", frames}}});
-  write_text(dir / "jobs.json", jobs.dump());
-  const auto r = run_command(
-      shell_quote(blender) + " -b --factory-startup --python " +
-      shell_quote(std::string(WANDREC_SOURCE_DIR) + "/tests/emit/blender_sample.py") + " -- " +
-      shell_quote((dir / "jobs.json").string()) + " " + shell_quote((dir / "out.json").string()));
-  ASSERT_EQ(r.status, 0) << r.out;
-  const json res = json::parse(slurp(dir / "out.json"));
-  ASSERT_EQ(res.size(), 3u) << r.out;
+  const json res = run_blender(blender, dir, jobs);
+  ASSERT_EQ(res.size(), 3u);
   const Eigen::Matrix3d B = blender_from_yup();
   const Eigen::Quaterniond Bq(B);
   auto compare_gltf = [&](const json& got, const TakeRun& run) {
@@ -232,6 +275,60 @@ TEST(EmitConsumers, BlenderImportsGlbAndBvh) {
   EXPECT_LT(d.mm, 0.05);
   EXPECT_LT(d.deg, 0.05);
   std::printf("blender .bvh vs reproduced.csv: max %.3g mm, %.3g deg (100 frames)\n", d.mm, d.deg);
+}
+
+// The bounce take in Blender: glTF baked at the input rate and BVH at the
+// input rate have a sample on every input time, so at those times both
+// hold the curve with its breaks; between samples the bounce's corner is
+// cut (docs/emitters.md).
+TEST(EmitConsumers, BlenderImportsABounce) {
+  const std::string blender = WANDREC_BLENDER;
+  if (blender.empty()) WANDREC_SKIP_UNLESS_CI("blender not found (scripts/bootstrap installs it)");
+  const auto dir = scratch_dir("blender-bounce");
+  const TakeRun run = process("bounce-baked",
+                              "--emit glb,bvh --frame world --rd 10000 --gltf-sampling linear:100 "
+                              "--bvh-rate 100",
+                              Frame::World, bounce_csv());
+  EXPECT_EQ(run.report["keyframe_reasons"]["break"].get<int>(), 7);
+  std::vector<std::size_t> rows;
+  std::vector<double> times;
+  std::vector<int> frames;
+  for (std::size_t i = 0; i < 100; ++i) {
+    rows.push_back(i * (run.times.size() - 1) / 99);
+    times.push_back(run.times[rows.back()]);
+    frames.push_back(static_cast<int>(std::lround(times.back() * 100.0)) + 1);
+  }
+  const json jobs = json::array(
+      {{{"kind", "gltf"},
+        {"file", (run.out / "wand.glb").string()},
+        {"object", "wand"},
+        {"times", times},
+        {"shading", "FLAT"}},
+       {{"kind", "bvh"}, {"file", (run.out / "wand.bvh").string()}, {"frames", frames}}});
+  const json res = run_blender(blender, dir, jobs);
+  ASSERT_EQ(res.size(), 2u);
+  const Eigen::Matrix3d B = blender_from_yup();
+  const Eigen::Quaterniond Bq(B);
+  Diff glb, bvh;
+  ASSERT_EQ(res[0]["samples"].size(), rows.size());
+  ASSERT_EQ(res[1]["samples"].size(), rows.size());
+  const Eigen::Quaterniond rest =
+      quat(res[1]["samples"][0].get<std::vector<double>>()).conjugate() * (Bq * run.q[rows[0]]);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const std::size_t i = rows[k];
+    const auto g = res[0]["samples"][k].get<std::vector<double>>();
+    glb.mm = std::max(glb.mm, (Eigen::Vector3d(g[0], g[1], g[2]) - B * run.p[i]).norm() * 1e3);
+    glb.deg = std::max(glb.deg, degrees_between(quat(g), Bq * run.q[i] * Bq.conjugate()));
+    const auto b = res[1]["samples"][k].get<std::vector<double>>();
+    bvh.mm = std::max(bvh.mm, (Eigen::Vector3d(b[0], b[1], b[2]) - B * run.p[i]).norm() * 1e3);
+    bvh.deg = std::max(bvh.deg, degrees_between(quat(b) * rest, Bq * run.q[i]));
+  }
+  EXPECT_LT(glb.mm, 0.05);
+  EXPECT_LT(glb.deg, 0.05);
+  EXPECT_LT(bvh.mm, 0.05);
+  EXPECT_LT(bvh.deg, 0.05);
+  std::printf("blender bounce .glb linear:100 max %.3g mm, %.3g deg; .bvh max %.3g mm, %.3g deg\n",
+              glb.mm, glb.deg, bvh.mm, bvh.deg);
 }
 
 }  // namespace

@@ -199,6 +199,11 @@ TEST(EmitTables, JsonHoldsKeyframesAndCurveExactly) {
         EXPECT_EQ(jk["p"][c].get<double>(), s.p[c]);
         EXPECT_EQ(jk["v"][c].get<double>(), s.v[c]);
       }
+      EXPECT_EQ(jk.contains("v_in"), in.keyframes[i].v_in.has_value());
+      if (in.keyframes[i].v_in) {
+        for (int c = 0; c < 3; ++c)
+          EXPECT_EQ(jk["v_in"][c].get<double>(), (*in.keyframes[i].v_in)[c]);
+      }
       EXPECT_EQ(jk["q"][0].get<double>(), s.q.w());
       EXPECT_EQ(jk["q"][3].get<double>(), s.q.z());
       EXPECT_EQ(jk["index"].get<std::size_t>(), in.keyframes[i].index);
@@ -222,16 +227,26 @@ TEST(EmitTables, JsonHoldsKeyframesAndCurveExactly) {
 }
 
 TEST(EmitTables, CsvHoldsKeyframesAndCurveExactly) {
+  for (const auto& split : {bounce_case(), random_split_case(14)}) {
+    const auto kf = csv_rows(render_csv_keyframes(split));
+    ASSERT_EQ(kf.size(), split.keyframes.size() + 1);
+    EXPECT_EQ(kf[0][13], "vin_x_mm_s");
+    for (std::size_t i = 0; i < split.keyframes.size(); ++i) {
+      const Eigen::Vector3d& vin = pipeline::incoming_velocity(split.keyframes[i]);
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(parse_double(kf[i + 1][13 + c]), vin[c]);
+      EXPECT_EQ(parse_double(kf[i + 1][6]), split.keyframes[i].s.v.z());
+    }
+  }
   const auto in = crescent_case();
   const auto kf = csv_rows(render_csv_keyframes(in));
   ASSERT_EQ(kf.size(), in.keyframes.size() + 1);
-  EXPECT_EQ(kf[0].size(), 13u);
+  EXPECT_EQ(kf[0].size(), 16u);
   EXPECT_EQ(kf[0][0], "t_s");
   EXPECT_EQ(kf[0][4], "vx_mm_s");
   for (std::size_t i = 0; i < in.keyframes.size(); ++i) {
     const auto& r = kf[i + 1];
     const auto& s = in.keyframes[i].s;
-    ASSERT_EQ(r.size(), 13u);
+    ASSERT_EQ(r.size(), 16u);
     EXPECT_EQ(parse_double(r[0]), s.t);
     EXPECT_EQ(parse_double(r[2]), s.p.y());
     EXPECT_EQ(parse_double(r[6]), s.v.z());
@@ -239,6 +254,7 @@ TEST(EmitTables, CsvHoldsKeyframesAndCurveExactly) {
     EXPECT_EQ(parse_double(r[10]), s.q.z());
     EXPECT_EQ(r[11], std::to_string(in.keyframes[i].index));
     EXPECT_EQ(r[12], pipeline::to_string(in.keyframes[i].reason));
+    EXPECT_EQ(parse_double(r[13]), s.v.x());  // no split tangents: v_in = v
   }
   const auto cv = csv_rows(render_csv_curve(in));
   const auto times = curve_times(in);

@@ -373,8 +373,9 @@ TEST(EmitGltf, BakedLinearStaysWithinTheReportedBakeError) {
     EXPECT_GT(ep, 0.5 * e.position_max_mm) << in.name;
     EXPECT_LT(eq, 1.1 * e.rotation_max_deg + 1e-4) << in.name;
     // The experiments' paths (hand speeds) stay within 0.05 mm at 60 Hz;
-    // the random curves turn far faster than a hand.
-    if (in.name.rfind("random", 0) != 0) {
+    // the random curves turn far faster than a hand, and a bounce's corner
+    // falls between two bake samples.
+    if (in.name.rfind("exp", 0) == 0) {
       EXPECT_LT(e.position_max_mm, 0.05) << in.name;
     }
     EXPECT_GT(e.position_max_mm, 1e-4) << in.name;  // a bake is not exact

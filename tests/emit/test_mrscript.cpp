@@ -80,9 +80,16 @@ TEST(MrScript, TheDocumentedExampleParses) {
   ASSERT_NE(b, std::string::npos);
   const auto s = parse_mrs(std::string_view(doc).substr(a + 4, b - a - 4), "mrscript.md");
   EXPECT_EQ(s.method, "crescent");
-  ASSERT_EQ(s.keyframes.size(), 3u);
+  ASSERT_EQ(s.keyframes.size(), 4u);
   EXPECT_EQ(s.call.time_scale, 1.5);
   EXPECT_EQ(s.keyframes[2].s.q.y(), 0.6);
+  EXPECT_FALSE(s.keyframes[1].v_in.has_value());
+  ASSERT_TRUE(s.keyframes[2].v_in.has_value());
+  EXPECT_EQ(*s.keyframes[2].v_in, Eigen::Vector3d(0, -40, 0));
+  EXPECT_EQ(s.keyframes[2].s.v, Eigen::Vector3d(0, 40, 0));
+  // Arriving at the break with (0, -40, 0), leaving with (0, 40, 0).
+  EXPECT_NEAR(evaluate_mrs(s, 1.0 - 1e-9).v.y(), -40, 1e-4);
+  EXPECT_NEAR(evaluate_mrs(s, 1.0).v.y(), 40, 1e-12);
 }
 
 TEST(MrScript, OnceHoldsTheEndsAndScalesTime) {
@@ -114,6 +121,7 @@ TEST(MrScript, RenderedScriptsRoundTripExactly) {
       EXPECT_EQ(a.s.t, b.s.t);  // bit-exact: shortest round-trip numbers
       EXPECT_EQ(a.s.p, b.s.p);
       EXPECT_EQ(a.s.v, b.s.v);
+      EXPECT_EQ(a.v_in, b.v_in);
       EXPECT_EQ(a.s.q.coeffs(), b.s.q.coeffs());
       EXPECT_EQ(a.reason, b.reason);
       EXPECT_EQ(a.index, i);
@@ -176,6 +184,10 @@ TEST(MrScript, ParseErrorsNameLineAndColumn) {
       {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0"), 10, 27, "reason"},
       {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0 bounce"), 10, 28, "unknown keyframe reason"},
       {with_line(11, "    0 10 0 0 10 0 0 1 0 0 0 last"), 11, 5, "not after the previous"},
+      {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0 first out"), 10, 34, "unexpected 'out'"},
+      {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0 first in 1 2"), 10, 40, "incoming velocity vz"},
+      {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0 first in 1 x 3"), 10, 39, "incoming velocity vy"},
+      {with_line(10, "    0 0 0 0 10 0 0 1 0 0 0 first in 1 2 3 4"), 10, 43, "unexpected '4'"},
       {with_line(11, "    1 10 0 0 10 0 0 2 0 0 0 last"), 11, 21, "unit quaternion"},
       {with_line(14, "    position linear"), 14, 14, "unsupported position interpolation"},
       {with_line(14, "    speed fast"), 14, 5, "unknown interpolation entry"},
