@@ -107,3 +107,15 @@ TEST(RecorderState, ForegroundOrder) {
   EXPECT_STREQ(to_string(recorder_state(false, 0, 3)), "uploading");
   EXPECT_STREQ(to_string(recorder_state(false, 0, 0)), "idle");
 }
+
+// The take ends at the stop press: a mark pressed while that press is held
+// lies after the end and is ignored.
+TEST(TakeMachine, MarkWhileTheStopPressIsHeldIsIgnored) {
+  TakeMachine m(ButtonMap{"record", "cancel", "mark", 800 * kMs});
+  m.on_event(press("record", 0));
+  EXPECT_TRUE(m.on_event(press("record", 1000)).empty());
+  EXPECT_TRUE(m.on_event(press("mark", 1100)).empty());
+  const auto a = m.on_event(release("record", 1200));
+  ASSERT_EQ(kinds(a), std::vector<K>{K::StopTake});
+  EXPECT_EQ(a[0].ts_ns, 1000 * kMs);
+}

@@ -143,11 +143,13 @@ TEST(Protocol, UnsupportedVersionUnknownTypeAndReservedBits) {
   auto ev = expect_error(v);
   EXPECT_EQ(ev.code, ErrorCode::UnsupportedVersion);
   EXPECT_EQ(ev.offset, 4u);
-  std::string t = good;
-  t[5] = 9;
-  auto et = expect_error(t);
-  EXPECT_EQ(et.code, ErrorCode::UnknownType);
-  EXPECT_EQ(et.offset, 5u);
+  for (char type : {0, 4, 9}) {  // 1..3 are the types
+    std::string t = good;
+    t[5] = type;
+    auto et = expect_error(t);
+    EXPECT_EQ(et.code, ErrorCode::UnknownType) << int(type);
+    EXPECT_EQ(et.offset, 5u) << int(type);
+  }
   std::string r = good;
   r[7] = 1;
   auto er = expect_error(r);
@@ -239,6 +241,13 @@ TEST(Protocol, LengthsThatDisagreeAreMalformed) {
   auto e = expect_error(f);
   EXPECT_EQ(e.code, ErrorCode::Malformed);
   EXPECT_EQ(e.offset, 16u + 1 + 1 + 1 + 5);
+  // Body length one smaller than the fields imply (last payload byte cut).
+  std::string c = encode(make_upload("S", "a.txt", "xy"));
+  c[15] = static_cast<char>(c[15] - 1);
+  c.pop_back();
+  auto ec = expect_error(c);
+  EXPECT_EQ(ec.code, ErrorCode::Malformed);
+  EXPECT_EQ(ec.offset, 16u + 1 + 1 + 1 + 5);
   // A name length pointing beyond the body.
   std::string g = encode(make_upload("S", "a.txt", ""));
   g[18] = 100;
@@ -256,11 +265,13 @@ TEST(Protocol, LengthsThatDisagreeAreMalformed) {
 
 TEST(Protocol, AckWithBadStatusOrTrailingBytesIsMalformed) {
   std::string f = encode(Ack{"S", "a.txt", sha256("x"), AckStatus::Stored});
-  std::string bad = f;
-  bad.back() = 7;
-  auto e = expect_error(bad);
-  EXPECT_EQ(e.code, ErrorCode::Malformed);
-  EXPECT_EQ(e.offset, f.size() - 1);
+  for (char status : {2, 7}) {  // 0 stored, 1 already stored
+    std::string bad = f;
+    bad.back() = status;
+    auto e = expect_error(bad);
+    EXPECT_EQ(e.code, ErrorCode::Malformed) << int(status);
+    EXPECT_EQ(e.offset, f.size() - 1) << int(status);
+  }
   std::string longer = f + "!";
   longer[15] = static_cast<char>(longer[15] + 1);
   auto e2 = expect_error(longer);

@@ -466,5 +466,87 @@ TEST(Uploader, AQueuedJobWithOneFlippedBitIsNotSent) {
   EXPECT_EQ(box.pending_count(), 0u);
 }
 
+// A plaintext server that reads each upload whole and answers it with the
+// ack `lie` makes of it; counts the uploads it read.
+class LyingServer {
+ public:
+  explicit LyingServer(std::function<Ack(const Upload&)> lie)
+      : lie_(std::move(lie)),
+        acceptor_(io_, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0)),
+        thread_([this] { serve(); }) {}
+  ~LyingServer() {
+    stop_ = true;
+    asio::error_code ec;
+    tcp::socket wake(io_);  // unblocks accept()
+    wake.connect(acceptor_.local_endpoint(), ec);
+    thread_.join();
+  }
+  std::uint16_t port() const { return acceptor_.local_endpoint().port(); }
+  int uploads() const { return uploads_; }
+
+ private:
+  void serve() {
+    while (!stop_) {
+      asio::error_code ec;
+      tcp::socket s(io_);
+      acceptor_.accept(s, ec);
+      if (ec || stop_) return;
+      std::string bytes(kHeaderSize, '\0');
+      asio::read(s, asio::buffer(bytes), ec);
+      const HeaderResult h = ec ? HeaderResult{} : decode_header(bytes, Limits{});
+      if (!h.header) continue;
+      std::string body(static_cast<std::size_t>(h.header->body_length), '\0');
+      asio::read(s, asio::buffer(body), ec);
+      if (ec) continue;
+      const DecodeResult d = decode_frame(bytes + body, Limits{});
+      const auto* up = d.frame ? std::get_if<Upload>(&*d.frame) : nullptr;
+      if (!up) continue;
+      ++uploads_;
+      asio::write(s, asio::buffer(encode(Frame{lie_(*up)})), ec);
+    }
+  }
+  std::function<Ack(const Upload&)> lie_;
+  asio::io_context io_;
+  tcp::acceptor acceptor_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> uploads_{0};
+  std::thread thread_;
+};
+
+// An ack for another session, name or content is no ack: the job stays
+// queued, is never counted as acked, and is sent again.
+TEST(Uploader, AnAckForAnotherSessionNameOrHashLeavesTheJobQueued) {
+  const std::vector<std::pair<std::string, std::function<Ack(const Upload&)>>> lies = {
+      {"another session",
+       [](const Upload& u) {
+         return Ack{u.session_id + "x", u.name, u.sha256, AckStatus::Stored};
+       }},
+      {"another name",
+       [](const Upload& u) {
+         return Ack{u.session_id, u.name + "x", u.sha256, AckStatus::Stored};
+       }},
+      {"another hash",
+       [](const Upload& u) {
+         Sha256 h = u.sha256;
+         h[0] ^= 1;
+         return Ack{u.session_id, u.name, h, AckStatus::Stored};
+       }},
+  };
+  for (const auto& [what, lie] : lies) {
+    TempDir tmp("upload");
+    LyingServer server(lie);
+    Outbox box(tmp.path / "outbox");
+    box.enqueue_content("S", "take.mrs", "script");
+    Uploader up(box, plaintext_config(server.port()));
+    up.start();
+    EXPECT_TRUE(wait_until([&] { return server.uploads() >= 3; })) << what;  // retried
+    up.stop();
+    EXPECT_EQ(up.status().acked, 0u) << what;
+    EXPECT_EQ(box.pending_count(), 1u) << what;
+    EXPECT_NE(up.status().last_error.find("instead of S/take.mrs"), std::string::npos)
+        << what << ": " << up.status().last_error;
+  }
+}
+
 }  // namespace
 }  // namespace wandrec::net

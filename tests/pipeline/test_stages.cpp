@@ -62,6 +62,19 @@ TEST(Orientation, EulerRoundTripAndLogExp) {
   EXPECT_NEAR(angle_between(q, mq), 0.0, 1e-15);
 }
 
+// The rotation vector of q and of -q is the same, with its angle in [0, pi]:
+// a turn of 4 rad about an axis is one of 2 pi - 4 about the opposite axis.
+TEST(Orientation, LogTakesTheShorterArc) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(2, -1, 2) / 3.0;
+  for (double angle : {0.5, 3.0, 4.0, 6.0}) {
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(angle, axis));
+    const Eigen::Quaterniond mq(-q.w(), -q.x(), -q.y(), -q.z());
+    const double shorter = angle <= std::numbers::pi ? angle : angle - 2.0 * std::numbers::pi;
+    EXPECT_TRUE(quaternion_log(q).isApprox(shorter * axis, 1e-12)) << angle;
+    EXPECT_TRUE(quaternion_log(mq).isApprox(shorter * axis, 1e-12)) << angle;
+  }
+}
+
 // The dot-product test agrees with angle_between on either side of the
 // limit, for any sign and scale of the quaternions.
 TEST(Orientation, RotationLimitIsTheAngleTest) {
