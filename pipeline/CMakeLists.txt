@@ -7,6 +7,7 @@ add_library(wandrec_pipeline
   discontinuities.cpp
   keyframes.cpp
   metrics.cpp
+  noise.cpp
   orientation.cpp
   orientation_smoothing.cpp
   outliers.cpp

@@ -71,47 +71,65 @@ Section parse_section(std::string_view text) {
   return s;
 }
 
-void validate(const Params& p) {
-  auto bad = [](const std::string& key, const std::string& msg) {
-    throw std::invalid_argument(key + ": " + msg);
-  };
-  if (!(p.rd_mm_s > 0.0)) bad("rd", "must be > 0 (got " + format_double(p.rd_mm_s) + ")");
+std::optional<ParamError> find_problem(const Params& p) {
+  auto bad = [](const char* key, const std::string& msg) { return ParamError(key, msg); };
+  if (!(p.rd_mm_s > 0.0) || !std::isfinite(p.rd_mm_s)) {
+    return bad("rd", "must be a finite number > 0 mm/s (got " + describe_double(p.rd_mm_s) + ")");
+  }
   if (!(p.rk_deg > 0.0 && p.rk_deg <= 180.0)) {
-    bad("rk", "must be in (0, 180] degrees (got " + format_double(p.rk_deg) + ")");
+    return bad("rk", "must be in (0, 180] degrees (got " + describe_double(p.rk_deg) + ")");
   }
   for (std::size_t i = 0; i < p.sections.size(); ++i) {
     if (auto msg = section_problem(p.sections[i]); !msg.empty()) {
-      bad("sections[" + std::to_string(i) + "]", msg);
+      return ParamError("sections[" + std::to_string(i) + "]", msg);
     }
   }
-  if (!(p.section_length_s >= 0.0) || !std::isfinite(p.section_length_s)) {
-    bad("section_length", "must be >= 0 seconds");
+  if (!std::isfinite(p.section_length_s) ||
+      !(p.section_length_s == 0.0 || p.section_length_s >= kMinSectionLength)) {
+    return bad("section_length", "must be 0 (off) or a length of at least " +
+                                     format_double(kMinSectionLength) + " s (got " +
+                                     describe_double(p.section_length_s) + ")");
   }
   if (p.section_degree < 0 || p.section_degree > kMaxDegree) {
-    bad("section_degree", "must be in 0.." + std::to_string(kMaxDegree));
+    return bad("section_degree", "must be in 0.." + std::to_string(kMaxDegree) + " (got " +
+                                     std::to_string(p.section_degree) + ")");
   }
-  if (p.joint_continuity < 0 || p.joint_continuity > 3) bad("joint_continuity", "must be 0..3");
+  if (p.joint_continuity < 0 || p.joint_continuity > 3) {
+    return bad("joint_continuity", "must be 0..3 (got " + std::to_string(p.joint_continuity) + ")");
+  }
   if (!(p.inflection_tolerance_deg >= 0.0 && p.inflection_tolerance_deg < 90.0)) {
-    bad("inflection_tolerance", "must be in [0, 90) degrees");
+    return bad("inflection_tolerance", "must be in [0, 90) degrees (got " +
+                                           describe_double(p.inflection_tolerance_deg) + ")");
   }
   if (!(p.tolerance_mm >= 0.0) || !std::isfinite(p.tolerance_mm)) {
-    bad("tolerance", "must be >= 0 mm (0 = off)");
+    return bad("tolerance", "must be a finite number >= 0 mm, 0 = off (got " +
+                                describe_double(p.tolerance_mm) + ")");
   }
   if (!(p.angle_tolerance_deg >= 0.0 && p.angle_tolerance_deg < 180.0)) {
-    bad("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
+    return bad("angle_tolerance_deg", "must be in [0, 180) degrees, 0 = off (got " +
+                                          describe_double(p.angle_tolerance_deg) + ")");
   }
   if (!(p.break_sigma > 0.0) || !std::isfinite(p.break_sigma)) {
-    bad("break_sigma", "must be > 0 standard errors");
+    return bad("break_sigma", "must be a finite number > 0 standard errors (got " +
+                                  describe_double(p.break_sigma) + ")");
   }
   if (!(p.break_jump_mm_s >= 0.0) || !std::isfinite(p.break_jump_mm_s)) {
-    bad("break_jump", "must be >= 0 mm/s");
+    return bad("break_jump", "must be a finite number >= 0 mm/s (got " +
+                                 describe_double(p.break_jump_mm_s) + ")");
   }
   if (!(p.break_stop_mm_s >= 0.0) || !std::isfinite(p.break_stop_mm_s)) {
-    bad("break_stop_speed", "must be >= 0 mm/s (0 = no stop-and-go)");
+    return bad("break_stop_speed", "must be a finite number >= 0 mm/s, 0 = no stop-and-go (got " +
+                                       describe_double(p.break_stop_mm_s) + ")");
   }
   if (!(p.break_stop_s > 0.0) || !std::isfinite(p.break_stop_s)) {
-    bad("break_stop_time", "must be > 0 seconds");
+    return bad("break_stop_time",
+               "must be a finite number > 0 seconds (got " + describe_double(p.break_stop_s) + ")");
   }
+  return std::nullopt;
+}
+
+void validate(const Params& p) {
+  if (auto e = find_problem(p)) throw *e;
 }
 
 }  // namespace wandrec::pipeline

@@ -5,8 +5,11 @@
 // (daemon config, `wandrec process --config`; pipeline/io/params_io.hpp) and
 // from command-line flags, and is written back in full into report.json
 // ("parameters"), so a result always names what made it. Plain value type.
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace wandrec::pipeline {
@@ -63,7 +66,24 @@ Section parse_section(std::string_view text);
 // "" when nothing is.
 std::string section_problem(const Section& s);
 
-// Throws std::invalid_argument naming the offending key (same names as TOML).
+// A bad parameter: `key` is its TOML name (the CLI turns it into its flag,
+// "section_length" -> "--section-length"); what() is "key: message".
+struct ParamError : std::invalid_argument {
+  ParamError(std::string key_, const std::string& message_)
+      : std::invalid_argument(key_ + ": " + message_), key(std::move(key_)), message(message_) {}
+  std::string key;
+  std::string message;
+};
+
+// The first parameter that is out of bounds, or nullopt. These bounds hold
+// whatever the take; process() adds those that depend on its samples.
+std::optional<ParamError> find_problem(const Params& p);
+
+// Throws find_problem(p)'s error.
 void validate(const Params& p);
+
+// Shortest section length accepted, in seconds (2 sample periods at 1 kHz,
+// beyond any camera); a take also needs 2 of its own sample periods.
+inline constexpr double kMinSectionLength = 0.002;
 
 }  // namespace wandrec::pipeline

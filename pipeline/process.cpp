@@ -1,13 +1,18 @@
 // SPDX-License-Identifier: MIT
 #include "pipeline/process.hpp"
 
+#include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
 #include "pipeline/bezier.hpp"
 #include "pipeline/keyframes.hpp"
+#include "pipeline/noise.hpp"
 #include "pipeline/orientation.hpp"
 #include "pipeline/outliers.hpp"
 #include "pipeline/velocity.hpp"
@@ -42,7 +47,71 @@ void warn_fast_turns(const Samples& kept, std::vector<std::string>& warnings) {
       "a shorter one the other way round; the curve takes the shorter way");
 }
 
+// Times since the first sample. Already so (t0 = 0): kept as they are.
+// Otherwise each time is taken to whole nanoseconds and subtracted in
+// integers, so 1.266667 - 1 is 0.266667, not 0.26666700000000004.
+void make_relative(Samples& s) {
+  const double t0 = s.front().t;
+  if (t0 == 0.0) return;
+  constexpr double kMaxSeconds = 9.2e9;
+  if (!(std::abs(t0) < kMaxSeconds) || !(std::abs(s.back().t) < kMaxSeconds)) {
+    throw std::invalid_argument("process: times must lie within +-9.2e9 s");
+  }
+  const std::int64_t t0_ns = std::llround(t0 * 1e9);
+  for (Sample& x : s) x.t = seconds_between(t0_ns, std::llround(x.t * 1e9));
+}
+
+std::string three_digits(double v) {
+  std::array<char, 32> buf{};
+  const auto res =
+      std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::general, 3);
+  return std::string(buf.data(), res.ptr);
+}
+
+double median_period(const Samples& s) {
+  std::vector<double> dt(s.size() - 1);
+  for (std::size_t i = 1; i < s.size(); ++i) dt[i - 1] = s[i].t - s[i - 1].t;
+  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  return *mid;
+}
+
+// The bounds that depend on the take: automatic sections span at least 2
+// sample periods.
+void check_against_take(const Params& p, const Samples& s) {
+  if (!p.sections.empty() || p.section_length_s == 0.0) return;
+  const double period = median_period(s);
+  if (p.section_length_s < 2.0 * period) {
+    throw ParamError("section_length", "must span at least 2 sample periods of this take (" +
+                                           three_digits(2.0 * period) + " s; got " +
+                                           format_double(p.section_length_s) + " s)");
+  }
+}
+
+// A section whose fit stays far from its samples, compared with their own
+// noise, cannot follow the motion: its degree is too low for its length.
+void warn_about_fits(const std::vector<SectionFit>& fits, double noise_mm,
+                     std::vector<std::string>& warnings) {
+  // A 3-D residual of pure noise has RMS sqrt(3) sigma; allow 3 times that
+  // and never warn below half a millimetre.
+  const double limit = std::max(0.5, 3.0 * std::sqrt(3.0) * noise_mm);
+  for (const SectionFit& f : fits) {
+    if (!(f.rms_residual_mm > limit)) continue;
+    warnings.push_back("section " + format_double(f.section.start) + ":" +
+                       format_double(f.section.end) + ":" + std::to_string(f.section.degree) +
+                       " stays " + three_digits(f.rms_residual_mm) +
+                       " mm RMS from its samples (their noise is about " + three_digits(noise_mm) +
+                       " mm): its degree is too low for its length");
+  }
+}
+
 }  // namespace
+
+Result process(const Recording& in, const Params& params) {
+  Result r = process(in.samples, params);
+  r.start_time_s = static_cast<double>(in.start_ns) / 1e9;
+  return r;
+}
 
 Result process(const Samples& in, const Params& params) {
   validate(params);
@@ -53,12 +122,13 @@ Result process(const Samples& in, const Params& params) {
   Result r;
   r.start_time_s = in.front().t;
   r.input = in;
-  for (std::size_t i = 0; i < r.input.size(); ++i) {
-    r.input[i].t -= r.start_time_s;
-    if (i > 0 && !(r.input[i].t > r.input[i - 1].t)) {
+  make_relative(r.input);
+  for (std::size_t i = 1; i < r.input.size(); ++i) {
+    if (!(r.input[i].t > r.input[i - 1].t)) {
       throw std::invalid_argument("process: time does not increase at sample " + std::to_string(i));
     }
   }
+  check_against_take(params, r.input);
   compute_velocities(r.input);
 
   OutlierResult o = remove_outliers(r.input, params.rd_mm_s);
@@ -85,6 +155,7 @@ Result process(const Samples& in, const Params& params) {
         smooth_between_breaks(r.optimized, r.breaks, params.sections, params.section_length_s,
                               params.section_degree, opts, r.warnings);
   }
+  warn_about_fits(r.sections, estimate_noise_mm(kept), r.warnings);
   for (const SectionFit& f : r.sections) {
     if (f.orientation_unsmoothed == 0) continue;
     r.warnings.push_back(

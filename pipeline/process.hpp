@@ -50,8 +50,12 @@ struct Result {
   std::vector<std::string> warnings;
 };
 
-// Throws std::invalid_argument for bad parameters or input (fewer than 2
-// samples, non-increasing time, unusable sections).
+// Throws ParamError for a parameter out of bounds (for this take), and
+// std::invalid_argument for bad input (fewer than 2 samples, non-increasing
+// time, unusable sections).
 Result process(const Samples& input, const Params& params);
+// The same on a recording whose times already start at 0; start_time_s is
+// its start.
+Result process(const Recording& input, const Params& params);
 
 }  // namespace wandrec::pipeline

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -19,6 +20,19 @@ struct Sample {
 };
 
 using Samples = std::vector<Sample>;
+
+// Samples timed in seconds since the first (t = 0), and the first sample's
+// own time as exact integer nanoseconds (e.g. an epoch stamp).
+struct Recording {
+  Samples samples;
+  std::int64_t start_ns = 0;
+};
+
+// Seconds from `from_ns` to `to_ns`, subtracted in integers: the nearest
+// double to the exact difference (the caller keeps it within int64).
+inline double seconds_between(std::int64_t from_ns, std::int64_t to_ns) {
+  return static_cast<double>(to_ns - from_ns) / 1e9;
+}
 
 // Why a sample became a keyframe.
 enum class KeyframeReason { First, Last, Inflection, Angle, ErrorBound, Break, Rotation };

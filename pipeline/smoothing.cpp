@@ -198,7 +198,9 @@ std::vector<Section> auto_sections(const Samples& s, double length, int degree) 
   std::vector<Section> out;
   if (s.size() < 2 || !(length > 0.0)) return out;
   const double t0 = s.front().t, t1 = s.back().t;
-  const auto n = std::max<long>(1, std::lround((t1 - t0) / length));
+  // At most one section per sample: a tiny length cannot make a huge loop.
+  const auto n = std::clamp<long>(std::lround(std::min((t1 - t0) / length, 1e12)), 1,
+                                  static_cast<long>(s.size()));
   const double step = (t1 - t0) / static_cast<double>(n);
   const auto need = static_cast<std::size_t>(degree + 1);
   double start = t0;

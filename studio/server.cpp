@@ -98,16 +98,16 @@ struct Server::Impl {
   httplib::Server http;
   int bound_port = -1;
   std::mutex cache_mutex;
-  std::map<std::string, std::shared_ptr<const pipeline::Samples>> cache;
+  std::map<std::string, std::shared_ptr<const pipeline::Recording>> cache;
 
   Impl(Takes t, ServerOptions o) : takes(std::move(t)), opt(std::move(o)) {}
 
-  std::shared_ptr<const pipeline::Samples> samples(const Take& t) {
+  std::shared_ptr<const pipeline::Recording> samples(const Take& t) {
     {
       std::lock_guard lock(cache_mutex);
       if (auto it = cache.find(t.id); it != cache.end()) return it->second;
     }
-    auto s = std::make_shared<const pipeline::Samples>(pipeline::read_samples_csv(t.samples));
+    auto s = std::make_shared<const pipeline::Recording>(pipeline::read_recording_csv(t.samples));
     std::lock_guard lock(cache_mutex);
     return cache.emplace(t.id, s).first->second;
   }
@@ -175,7 +175,7 @@ struct Server::Impl {
     if (auto report = take_report(t)) head["report"] = *report;
     std::string out = head.dump();
     out.pop_back();
-    return out + ",\"samples\":" + samples_json(*s) + "}";
+    return out + ",\"samples\":" + samples_json(s->samples) + "}";
   }
 
   std::string post_process(const json& body) {

@@ -50,6 +50,19 @@ struct ProcessOptions {
   double bvh_rate = 60.0;
 };
 
+// The flag that sets a parameter, from its TOML key (pipeline::ParamError).
+std::string flag_of(const std::string& key) {
+  if (key.rfind("sections", 0) == 0) return "--section";
+  if (key == "angle_tolerance_deg") return "--angle-tolerance";
+  std::string flag = "--" + key;
+  for (char& c : flag) c = c == '_' ? '-' : c;
+  return flag;
+}
+
+[[noreturn]] void fail_param(const pipeline::ParamError& e) {
+  throw CommandError("process: " + flag_of(e.key) + ": " + e.message, 2);
+}
+
 pipeline::Params make_params(const ProcessOptions& o) {
   pipeline::Params p;
   if (!o.config.empty()) {
@@ -85,6 +98,8 @@ pipeline::Params make_params(const ProcessOptions& o) {
       for (const std::string& s : o.sections) p.sections.push_back(pipeline::parse_section(s));
     }
     pipeline::validate(p);
+  } catch (const pipeline::ParamError& e) {
+    fail_param(e);
   } catch (const std::invalid_argument& e) {
     throw CommandError(std::string("process: ") + e.what(), 2);
   }
@@ -181,10 +196,12 @@ void run(const ProcessOptions& o) {
   const pipeline::Params params = make_params(o);
   const std::vector<emit::Format> formats = emit_formats(o);
   emit::EmitInput ei = emit_settings(o);
-  const pipeline::Samples samples = pipeline::read_samples_csv(o.in);
+  const pipeline::Recording samples = pipeline::read_recording_csv(o.in);
   pipeline::Result result;
   try {
     result = pipeline::process(samples, params);
+  } catch (const pipeline::ParamError& e) {
+    fail_param(e);
   } catch (const std::invalid_argument& e) {
     throw CommandError(o.in + ": " + e.what(), 1);
   }

@@ -55,7 +55,9 @@ std::string header(const CsvWriteOptions& opt) {
   return h;
 }
 
-Samples samples_from_table(const CsvTable& csv) {
+// The rows as samples (`t` as written), and their times as exact
+// nanoseconds.
+Samples samples_from_table(const CsvTable& csv, std::vector<std::int64_t>& times_ns) {
   std::array<std::optional<std::size_t>, kCols> idx{};
   for (int c = 0; c < kCols; ++c) idx[c] = csv.find(kNames[c]);
   for (int c : {T, X, Y, Z}) {
@@ -71,16 +73,26 @@ Samples samples_from_table(const CsvTable& csv) {
   const bool use_euler = !use_quat && ne == 3;
   Samples out;
   out.reserve(csv.rows().size());
+  times_ns.clear();
+  times_ns.reserve(csv.rows().size());
   for (const CsvRow& row : csv.rows()) {
     auto num = [&](int c) { return csv.number(row, *idx[c]); };
     Sample s;
     s.t = num(T);
+    const std::string& t_text = csv.text(row, *idx[T]);
+    const std::optional<std::int64_t> t_ns = parse_seconds_ns(t_text);
+    if (!t_ns) csv.fail(row, *idx[T], "time " + csv_echo(t_text) + " is beyond +-9.2e9 s");
     s.p = {num(X), num(Y), num(Z)};
-    if (!out.empty() && !(s.t > out.back().t)) {
-      csv.fail_at(row.line, row.fields[*idx[T]].column,
-                  "time " + csv.text(row, *idx[T]) + " does not increase (previous " +
-                      format_double(out.back().t) + ")");
+    std::int64_t since_first = 0;
+    if (!times_ns.empty() && __builtin_sub_overflow(*t_ns, times_ns.front(), &since_first)) {
+      csv.fail(row, *idx[T], "time " + csv_echo(t_text) + " is too far from the first sample's");
     }
+    if (!times_ns.empty() && !(*t_ns > times_ns.back())) {
+      csv.fail_at(row.line, row.fields[*idx[T]].column,
+                  "time " + csv_echo(t_text) + " does not increase (previous " +
+                      csv_echo(csv.text(csv.rows()[times_ns.size() - 1], *idx[T])) + ")");
+    }
+    times_ns.push_back(*t_ns);
     if (use_quat) {
       Eigen::Quaterniond q(num(QW), num(QX), num(QY), num(QZ));
       const double n = q.norm();
@@ -98,14 +110,35 @@ Samples samples_from_table(const CsvTable& csv) {
   return out;
 }
 
+Samples as_read(const CsvTable& csv) {
+  std::vector<std::int64_t> ns;
+  return samples_from_table(csv, ns);
+}
+
+Recording as_recording(const CsvTable& csv) {
+  std::vector<std::int64_t> ns;
+  Recording r{samples_from_table(csv, ns), 0};
+  r.start_ns = ns.front();
+  for (std::size_t i = 0; i < ns.size(); ++i) r.samples[i].t = seconds_between(r.start_ns, ns[i]);
+  return r;
+}
+
 }  // namespace
 
 Samples parse_samples_csv(std::string_view text, const std::string& source) {
-  return samples_from_table(CsvTable::parse(text, source));
+  return as_read(CsvTable::parse(text, source));
 }
 
 Samples read_samples_csv(const std::filesystem::path& path) {
-  return samples_from_table(CsvTable::read(path));
+  return as_read(CsvTable::read(path));
+}
+
+Recording parse_recording_csv(std::string_view text, const std::string& source) {
+  return as_recording(CsvTable::parse(text, source));
+}
+
+Recording read_recording_csv(const std::filesystem::path& path) {
+  return as_recording(CsvTable::read(path));
 }
 
 std::string format_samples_csv(const Samples& samples, const CsvWriteOptions& opt) {

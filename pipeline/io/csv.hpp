@@ -16,9 +16,16 @@
 
 namespace wandrec::pipeline {
 
+// Times as in the file (seconds; the nearest double to each decimal).
 Samples read_samples_csv(const std::filesystem::path& path);
 // Same, from text; `source` names it in messages.
 Samples parse_samples_csv(std::string_view text, const std::string& source);
+
+// The file as a Recording: times read as exact integer nanoseconds and
+// subtracted in integers, so a sample's time since the first prints back
+// with the file's own decimals, even beside epoch stamps.
+Recording read_recording_csv(const std::filesystem::path& path);
+Recording parse_recording_csv(std::string_view text, const std::string& source);
 
 struct CsvWriteOptions {
   bool quaternion = true;  // qw,qx,qy,qz

@@ -3,21 +3,12 @@
 
 #include <stdexcept>
 
-#include "common/number_format.hpp"
-
 namespace wandrec::pipeline {
 
 Params params_from_toml(wandrec::TomlReader& table) {
   Params p;
-  auto positive = [&](std::string_view key, double v) {
-    if (!(v > 0.0)) table.fail(key, "must be > 0 (got " + format_double(v) + ")");
-    return v;
-  };
-  p.rd_mm_s = positive("rd", table.get("rd", p.rd_mm_s));
+  p.rd_mm_s = table.get("rd", p.rd_mm_s);
   p.rk_deg = table.get("rk", p.rk_deg);
-  if (!(p.rk_deg > 0.0 && p.rk_deg <= 180.0)) {
-    table.fail("rk", "must be in (0, 180] degrees (got " + format_double(p.rk_deg) + ")");
-  }
   if (const toml::array* a = table.array("sections")) {
     for (std::size_t i = 0; i < a->size(); ++i) {
       const toml::node& n = *a->get(i);
@@ -53,14 +44,8 @@ Params params_from_toml(wandrec::TomlReader& table) {
     }
   }
   p.section_length_s = table.get("section_length", p.section_length_s);
-  if (!(p.section_length_s >= 0.0)) table.fail("section_length", "must be >= 0 seconds");
   p.section_degree = table.get("section_degree", p.section_degree);
-  if (p.section_degree < 0 || p.section_degree > kMaxDegree) {
-    table.fail("section_degree", "must be in 0.." + std::to_string(kMaxDegree));
-  }
   p.joint_continuity = table.get("joint_continuity", p.joint_continuity);
-  if (p.joint_continuity < 0 || p.joint_continuity > 3)
-    table.fail("joint_continuity", "must be 0..3");
   p.smooth_orientation = table.get("smooth_orientation", p.smooth_orientation);
   if (auto s = table.get_string("inflection")) {
     try {
@@ -70,25 +55,16 @@ Params params_from_toml(wandrec::TomlReader& table) {
     }
   }
   p.inflection_tolerance_deg = table.get("inflection_tolerance", p.inflection_tolerance_deg);
-  if (!(p.inflection_tolerance_deg >= 0.0 && p.inflection_tolerance_deg < 90.0)) {
-    table.fail("inflection_tolerance", "must be in [0, 90) degrees");
-  }
   p.tolerance_mm = table.get("tolerance", p.tolerance_mm);
-  if (!(p.tolerance_mm >= 0.0)) table.fail("tolerance", "must be >= 0 mm (0 = off)");
   p.angle_tolerance_deg = table.get("angle_tolerance_deg", p.angle_tolerance_deg);
-  if (!(p.angle_tolerance_deg >= 0.0 && p.angle_tolerance_deg < 180.0)) {
-    table.fail("angle_tolerance_deg", "must be in [0, 180) degrees (0 = off)");
-  }
   p.world = table.get("world", p.world);
   p.breaks = table.get("breaks", p.breaks);
-  p.break_sigma = positive("break_sigma", table.get("break_sigma", p.break_sigma));
+  p.break_sigma = table.get("break_sigma", p.break_sigma);
   p.break_jump_mm_s = table.get("break_jump", p.break_jump_mm_s);
-  if (!(p.break_jump_mm_s >= 0.0)) table.fail("break_jump", "must be >= 0 mm/s");
   p.break_stop_mm_s = table.get("break_stop_speed", p.break_stop_mm_s);
-  if (!(p.break_stop_mm_s >= 0.0)) {
-    table.fail("break_stop_speed", "must be >= 0 mm/s (0 = no stop-and-go)");
-  }
-  p.break_stop_s = positive("break_stop_time", table.get("break_stop_time", p.break_stop_s));
+  p.break_stop_s = table.get("break_stop_time", p.break_stop_s);
+  // Sections were checked one by one above, at their own lines.
+  if (auto e = find_problem(p)) table.fail(e->key, e->message);
   table.finish();
   return p;
 }

@@ -49,7 +49,7 @@ TEST(EmitCli, ProcessEmitsTheKeyframesOfThePipeline) {
   // The same run in process.
   pipeline::Params params;
   params.rd_mm_s = 500;
-  const auto want = pipeline::process(pipeline::read_samples_csv(dir / "circle.csv"), params);
+  const auto want = pipeline::process(pipeline::read_recording_csv(dir / "circle.csv"), params);
   const auto s = parse_mrs(slurp(out / "circle_cli.mrs"), "circle_cli.mrs");
   EXPECT_EQ(s.method, "circle_cli");
   EXPECT_EQ(s.origin, want.origin);

@@ -118,13 +118,37 @@ TEST(CmdProcess, ErrorsNameTheirPlace) {
   EXPECT_NE(r.out.find("section '0:2'"), std::string::npos) << r.out;
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --rd -5");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("rd: must be > 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("process: --rd: must be a finite number > 0 mm/s (got -5)"),
+            std::string::npos)
+      << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --rd nan");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("process: --rd: must be a finite number > 0 mm/s (got nan)"),
+            std::string::npos)
+      << r.out;
+  // A length far below any sample period is refused before reading, one
+  // below this take's 2 periods after.
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --section-length 1e-9");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("process: --section-length: must be 0 (off) or a length of at least"),
+            std::string::npos)
+      << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --section-length 0.05");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("process: --section-length: must span at least 2 sample periods"),
+            std::string::npos)
+      << r.out;
+  r = run("--in " + in.string() + " --out " + (work / "o").string() + " --angle-tolerance 200");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("process: --angle-tolerance: must be in [0, 180)"), std::string::npos)
+      << r.out;
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --breaks maybe");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("--breaks: expected on or off"), std::string::npos) << r.out;
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --break-sigma 0");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("break_sigma: must be > 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("process: --break-sigma: must be a finite number > 0"), std::string::npos)
+      << r.out;
 }
 
 TEST(CmdProcess, SpinPrintsAndReportsTheOrientationErrors) {

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <numbers>
 
+#include "common/number_format.hpp"
 #include "pipeline/io/csv.hpp"
 #include "pipeline/orientation.hpp"
 
@@ -71,6 +72,37 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
   EXPECT_EQ(error_of(""), "in.csv:1:1: empty file: expected a header line");
   EXPECT_EQ(error_of("t,x,y,z\n"), "in.csv:1:1: no samples after the header");
   EXPECT_EQ(error_of("t,x,t,y,z\n"), "in.csv:1:5: column 't' appears twice");
+  EXPECT_EQ(error_of("t,x,y,z\n1e10,1,2,3\n"),
+            "in.csv:2:1: column 't': time 1e10 is beyond +-9.2e9 s");
+  EXPECT_EQ(error_of("t,x,y,z\n-9e9,1,2,3\n9e9,1,2,3\n"),
+            "in.csv:3:1: column 't': time 9e9 is too far from the first sample's");
+  // Distinct as decimals, the same as doubles: still increasing.
+  EXPECT_EQ(parse_samples_csv("t,x,y,z\n1700000000.0000001,0,0,0\n1700000000.0000002,0,0,0\n", "a")
+                .size(),
+            2u);
+}
+
+TEST(Csv, RecordingTimesKeepTheFilesDecimals) {
+  // Epoch stamps 1/30 s apart to the microsecond: as doubles, t - t0 would
+  // print like 0.23333311080932617.
+  std::string text = "t,x,y,z\n";
+  for (int k = 0; k < 40; ++k) {
+    const long long us = 1700000000000000LL + 33333LL * k + (k % 3 == 2 ? 1 : 0);
+    const std::string frac = std::to_string(us % 1000000);
+    text += std::to_string(us / 1000000) + "." + std::string(6 - frac.size(), '0') + frac + "," +
+            std::to_string(k) + ",0,0\n";
+  }
+  const Recording r = parse_recording_csv(text, "epoch.csv");
+  EXPECT_EQ(r.start_ns, 1700000000000000000);
+  ASSERT_EQ(r.samples.size(), 40u);
+  for (int k = 0; k < 40; ++k) {
+    const long us = 33333L * k + (k % 3 == 2 ? 1 : 0);
+    EXPECT_EQ(r.samples[k].t, static_cast<double>(us) / 1e6) << k;
+  }
+  EXPECT_EQ(wandrec::format_double(r.samples[7].t), "0.233331");
+  EXPECT_EQ(wandrec::format_double(r.samples[8].t), "0.266665");
+  // read_samples_csv keeps the times as written.
+  EXPECT_EQ(parse_samples_csv(text, "epoch.csv")[1].t, 1700000000.033333);
 }
 
 TEST(Csv, MissingFileIsAnError) {

@@ -67,7 +67,8 @@ world = true
 }
 
 TEST(Params, ErrorsNamePositionAndKey) {
-  EXPECT_EQ(error_of("[pipeline]\nrd = -3\n"), "cfg.toml:2:6: pipeline.rd: must be > 0 (got -3)");
+  EXPECT_EQ(error_of("[pipeline]\nrd = -3\n"),
+            "cfg.toml:2:6: pipeline.rd: must be a finite number > 0 mm/s (got -3)");
   EXPECT_EQ(error_of("[pipeline]\nrk = \"x\"\n"),
             "cfg.toml:2:6: pipeline.rk: expected a number, got a string");
   EXPECT_NE(error_of("[pipeline]\nrdd = 3\n").find("pipeline.rdd"), std::string::npos);
@@ -95,8 +96,9 @@ TEST(Params, BreakKeys) {
   EXPECT_EQ(p.break_stop_mm_s, 0.0);
   EXPECT_EQ(p.break_stop_s, 0.3);
   EXPECT_TRUE(Params{}.breaks);
-  EXPECT_EQ(error_of("[pipeline]\nbreak_sigma = 0\n"),
-            "cfg.toml:2:15: pipeline.break_sigma: must be > 0 (got 0)");
+  EXPECT_EQ(
+      error_of("[pipeline]\nbreak_sigma = 0\n"),
+      "cfg.toml:2:15: pipeline.break_sigma: must be a finite number > 0 standard errors (got 0)");
   EXPECT_NE(error_of("[pipeline]\nbreak_jump = -1\n").find("cfg.toml:2:14: pipeline.break_jump"),
             std::string::npos);
   EXPECT_NE(error_of("[pipeline]\nbreak_stop_time = 0\n").find("pipeline.break_stop_time"),
@@ -105,6 +107,30 @@ TEST(Params, BreakKeys) {
   Params q;
   q.break_stop_mm_s = std::nan("");
   EXPECT_THROW(validate(q), std::invalid_argument);
+}
+
+TEST(Params, NonFiniteAndTinyValuesAreRejectedByName) {
+  EXPECT_EQ(error_of("[pipeline]\nrd = nan\n"),
+            "cfg.toml:2:6: pipeline.rd: must be a finite number > 0 mm/s (got nan)");
+  EXPECT_EQ(error_of("[pipeline]\nrd = inf\n"),
+            "cfg.toml:2:6: pipeline.rd: must be a finite number > 0 mm/s (got inf)");
+  EXPECT_EQ(
+      error_of("[pipeline]\ntolerance = inf\n"),
+      "cfg.toml:2:13: pipeline.tolerance: must be a finite number >= 0 mm, 0 = off (got inf)");
+  EXPECT_EQ(error_of("[pipeline]\nsection_length = 1e-9\n"),
+            "cfg.toml:2:18: pipeline.section_length: must be 0 (off) or a length of at least "
+            "0.002 s (got 1e-09)");
+  EXPECT_EQ(from_text("[pipeline]\nsection_length = 0.002\n").section_length_s, 0.002);
+  Params p;
+  p.rk_deg = NAN;
+  const std::optional<ParamError> e = find_problem(p);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->key, "rk");
+  EXPECT_EQ(e->message, "must be in (0, 180] degrees (got nan)");
+  p = Params{};
+  p.section_length_s = -INFINITY;
+  EXPECT_EQ(find_problem(p)->key, "section_length");
+  EXPECT_FALSE(find_problem(Params{}));
 }
 
 TEST(Params, SectionSyntax) {

@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/number_format.hpp"
 #include "pipeline/io/csv.hpp"
 #include "pipeline/io/report.hpp"
+#include "pipeline/noise.hpp"
 #include "pipeline/process.hpp"
 #include "synth.hpp"
 
@@ -106,7 +108,7 @@ TEST(Process, MetricsMatchADirectComputation) {
 
 TEST(Process, BadInputIsAnErrorNotACrash) {
   Params p;
-  EXPECT_THROW(process({}, p), std::invalid_argument);
+  EXPECT_THROW(process(Samples{}, p), std::invalid_argument);
   EXPECT_THROW(process(Samples(1), p), std::invalid_argument);
   Samples dup(3);
   dup[1].t = 1;
@@ -126,4 +128,81 @@ TEST(Process, TooLowSpeedLimitWarns) {
   EXPECT_GT(r.outlier_indices.size(), 100u);
   ASSERT_EQ(r.warnings.size(), 1u);
   EXPECT_NE(r.warnings[0].find("rd"), std::string::npos);
+}
+
+TEST(Process, KeyframeTimesAreTheSamplesOwnDecimals) {
+  // A helix stamped from an epoch clock at 30 Hz to the microsecond.
+  std::string text = "t,x,y,z\n";
+  std::vector<std::string> since_start;  // each sample's time since the first, as text
+  for (int k = 0; k < 200; ++k) {
+    const long long us = 33333LL * k;
+    const std::string frac = std::to_string(us % 1000000);
+    const std::string pad = std::string(6 - frac.size(), '0') + frac;
+    const Eigen::Vector3d p = helix()[static_cast<std::size_t>(k)].p;
+    text += std::to_string(1700000000LL + us / 1000000) + "." + pad + "," +
+            wandrec::format_double(p.x()) + "," + wandrec::format_double(p.y()) + "," +
+            wandrec::format_double(p.z()) + "\n";
+    std::string rel = std::to_string(us / 1000000) + "." + pad;
+    while (rel.back() == '0') rel.pop_back();
+    if (rel.back() == '.') rel.pop_back();
+    since_start.push_back(rel);
+  }
+  Params p;
+  p.rd_mm_s = 1000;
+  p.tolerance_mm = 0.5;
+  const Result r = process(parse_recording_csv(text, "epoch.csv"), p);
+  EXPECT_EQ(r.start_time_s, 1700000000.0);
+  ASSERT_GT(r.keyframes.size(), 4u);
+  for (const Keyframe& k : r.keyframes) {
+    EXPECT_EQ(wandrec::format_double(k.s.t), since_start[k.index]) << k.index;
+  }
+  // Samples with doubles for times: subtracted in whole nanoseconds.
+  Samples in = helix();
+  for (std::size_t i = 0; i < in.size(); ++i) in[i].t = 1.0 + 0.033333 * static_cast<double>(i);
+  const Result d = process(in, p);
+  EXPECT_EQ(wandrec::format_double(d.input[8].t), "0.266664");
+  EXPECT_EQ(d.start_time_s, 1.0);
+}
+
+TEST(Process, SectionLengthUnderTwoSamplePeriodsIsAnError) {
+  Params p;
+  p.rd_mm_s = 1000;
+  p.section_length_s = 0.05;  // the helix is sampled at 30 Hz: 2 periods are 0.0667 s
+  try {
+    process(helix(), p);
+    FAIL() << "no error";
+  } catch (const ParamError& e) {
+    EXPECT_EQ(e.key, "section_length");
+    EXPECT_EQ(e.message, "must span at least 2 sample periods of this take (0.0667 s; got 0.05 s)");
+  }
+  p.section_length_s = 0.07;
+  EXPECT_NO_THROW(process(helix(), p));
+}
+
+TEST(Process, NoiseEstimateFromThirdDifferences) {
+  const auto path = [](double t) {
+    return Eigen::Vector3d(300 * std::cos(t), 200 * std::sin(1.3 * t), 50 * t);
+  };
+  Samples s = test::sample_curve(path, 3000, 1.0 / 60);
+  EXPECT_LT(estimate_noise_mm(s), 0.005);  // the motion alone leaves almost nothing
+  test::add_noise(s, 0.5, 7);
+  EXPECT_NEAR(estimate_noise_mm(s), 0.5, 0.04);
+  for (std::size_t i = 100; i < s.size(); i += 600) s[i].p.x() += 300;  // jumps
+  EXPECT_NEAR(estimate_noise_mm(s), 0.5, 0.05);
+  EXPECT_EQ(estimate_noise_mm(Samples(3)), 0.0);
+}
+
+TEST(Process, ASectionTooStiffForItsMotionWarns) {
+  Samples in = helix();
+  test::add_noise(in, 0.2, 3);
+  Params p;
+  p.rd_mm_s = 1000;
+  p.sections = {{0.0, 6.6, 0}};  // a constant over a 6.6 s helix
+  Result r = process(in, p);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_EQ(r.warnings[0].rfind("section 0:6.6:0 stays ", 0), 0u) << r.warnings[0];
+  EXPECT_NE(r.warnings[0].find("its degree is too low for its length"), std::string::npos);
+  p.sections = {{0.0, 3.3, 9}, {3.3, 6.6, 9}};
+  r = process(in, p);
+  EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
 }

@@ -212,7 +212,7 @@ TEST(StudioApi, TakesAndSamplesOverHttp) {
   const json& c = take["samples"];
   ASSERT_EQ(c["t"].size(), s.samples.size());
   for (std::size_t i = 0; i < s.samples.size(); i += 37) {
-    EXPECT_NEAR(c["t"][i].get<double>(), s.samples[i].t, 1e-6);
+    EXPECT_NEAR(c["t"][i].get<double>(), s.samples[i].t - s.samples[0].t, 1e-6);
     EXPECT_NEAR(c["x"][i].get<double>(), s.samples[i].p.x(), 1e-4);
     EXPECT_NEAR(c["z"][i].get<double>(), s.samples[i].p.z(), 1e-4);
     EXPECT_NEAR(c["qy"][i].get<double>(), s.samples[i].q.y(), 1e-7);

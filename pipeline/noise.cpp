@@ -1,0 +1,23 @@
+// SPDX-License-Identifier: MIT
+#include "pipeline/noise.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace wandrec::pipeline {
+
+double estimate_noise_mm(const Samples& s) {
+  if (s.size() < 4) return 0.0;
+  std::vector<double> d;
+  d.reserve(3 * (s.size() - 3));
+  for (std::size_t i = 0; i + 3 < s.size(); ++i) {
+    const Eigen::Vector3d third = s[i + 3].p - 3.0 * s[i + 2].p + 3.0 * s[i + 1].p - s[i].p;
+    for (int a = 0; a < 3; ++a) d.push_back(std::abs(third[a]));
+  }
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return 1.4826 * *mid / std::sqrt(20.0);
+}
+
+}  // namespace wandrec::pipeline
