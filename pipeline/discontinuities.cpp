@@ -11,6 +11,7 @@
 #include "common/number_format.hpp"
 #include "pipeline/bezier.hpp"
 #include "pipeline/keyframes.hpp"
+#include "pipeline/noise.hpp"
 #include "pipeline/orientation.hpp"
 
 namespace wandrec::pipeline {
@@ -281,25 +282,10 @@ const char* to_string(BreakKind k) {
   return "jump";
 }
 
-double estimate_noise(const Samples& s) {
-  if (s.size() < 4) return 0.0;
-  std::vector<double> d;
-  d.reserve(3 * (s.size() - 3));
-  for (std::size_t k = 0; k + 3 < s.size(); ++k) {
-    const Eigen::Vector3d d3 = s[k + 3].p - 3.0 * s[k + 2].p + 3.0 * s[k + 1].p - s[k].p;
-    for (int c = 0; c < 3; ++c) d.push_back(std::abs(d3[c]));
-  }
-  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
-  // A third difference of white noise has standard deviation sqrt(20) sigma;
-  // the median absolute value of a normal variable is 0.6745 of its sigma.
-  return *mid / (0.6744897501960817 * std::sqrt(20.0));
-}
-
 std::vector<Break> detect_breaks(const Samples& s, const Params& p) {
   const std::size_t n = s.size();
   if (n < 3) return {};
-  const double sigma = std::max(estimate_noise(s), 1e-6);
+  const double sigma = std::max(estimate_noise_mm(s), 1e-6);
   std::vector<Break> all = find_jumps(s, p, sigma);
   const std::vector<Break> stops = find_stops(s, p, sigma);
   all.insert(all.end(), stops.begin(), stops.end());

@@ -9,7 +9,7 @@
 // squares with a continuous piecewise quadratic whose velocity may jump at
 // t_i:  p(x) = a0 + a1 x + a2 x^2 + c x+ + d x+^2,  x = (t - t_i) / h,
 // x+ = max(x, 0). c / h is the velocity jump and its standard error follows
-// from the noise sigma (estimate_noise). A sample is a candidate when the
+// from the noise sigma (estimate_noise_mm, noise.hpp). A sample is a candidate when the
 // jump is both significant (|c| > break_sigma standard errors) and large
 // (|c / h| > break_jump_mm_s); of a run of candidates the one whose model
 // fits best (least residual) is the break. Smooth motion passes: a cubic
@@ -53,10 +53,6 @@ struct Break {
   Eigen::Vector3d v_in = Eigen::Vector3d::Zero();   // arriving velocity after smoothing, mm/s
   Eigen::Vector3d v_out = Eigen::Vector3d::Zero();  // leaving velocity after smoothing, mm/s
 };
-
-// Position noise sigma (mm per axis) from the median absolute third
-// difference (robust to a few breaks and outliers). 0 for < 4 samples.
-double estimate_noise(const Samples& s);
 
 // Breaks in `s` (times strictly increasing), sorted by index, never at the
 // first or last sample (a Jump not within 2 of them), at least 4 samples

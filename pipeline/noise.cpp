@@ -17,7 +17,8 @@ double estimate_noise_mm(const Samples& s) {
   }
   auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
   std::nth_element(d.begin(), mid, d.end());
-  return 1.4826 * *mid / std::sqrt(20.0);
+  // The median absolute value of a normal variable is 0.6745 of its sigma.
+  return *mid / (0.6744897501960817 * std::sqrt(20.0));
 }
 
 }  // namespace wandrec::pipeline

@@ -11,6 +11,7 @@
 #include "break_cases.hpp"
 #include "pipeline/bezier.hpp"
 #include "pipeline/discontinuities.hpp"
+#include "pipeline/noise.hpp"
 #include "pipeline/process.hpp"
 #include "synth.hpp"
 
@@ -61,11 +62,11 @@ TEST(Breaks, NoiseEstimateFromThirdDifferences) {
   for (double sigma : {0.1, 0.5, 2.0}) {
     BreakCase c = test::circle();
     c.sigma_mm = sigma;
-    const double est = estimate_noise(c.samples());
+    const double est = estimate_noise_mm(c.samples());
     EXPECT_NEAR(est, sigma, 0.1 * sigma) << sigma;
   }
   // The bounces (a few huge third differences) do not move the estimate.
-  EXPECT_NEAR(estimate_noise(test::bouncing_ball().samples()), 0.3, 0.03);
+  EXPECT_NEAR(estimate_noise_mm(test::bouncing_ball().samples()), 0.3, 0.03);
 }
 
 TEST(Breaks, BouncingBallEveryBounceWithinASample) {
