@@ -98,7 +98,7 @@ Samples samples_from_table(const CsvTable& csv, std::vector<std::int64_t>& times
       const double n = q.norm();
       if (std::abs(n - 1.0) > 1e-3) {
         csv.fail_at(row.line, row.fields[*idx[QW]].column,
-                    "quaternion is not of unit length (norm " + format_double(n) + ")");
+                    "quaternion is not of unit length (norm " + describe_double(n) + ")");
       }
       s.q = q.normalized();
     } else if (use_euler) {

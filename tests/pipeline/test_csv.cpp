@@ -67,6 +67,8 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
   EXPECT_EQ(error_of("t,x,y,z,qw\n0,1,2,3,1\n"), "in.csv:1:1: quaternion needs all of qw,qx,qy,qz");
   EXPECT_EQ(error_of("t,x,y,z,qw,qx,qy,qz\n0,1,2,3,1,1,0,0\n"),
             "in.csv:2:9: quaternion is not of unit length (norm 1.4142135623730951)");
+  EXPECT_EQ(error_of("t,x,y,z,qw,qx,qy,qz\n0,1,2,3,1e200,0,0,1e200\n"),
+            "in.csv:2:9: quaternion is not of unit length (norm inf)");
   EXPECT_EQ(error_of("t,x,y,z\n0,nan,2,3\n"),
             "in.csv:2:3: column 'x': expected a finite number, got 'nan'");
   EXPECT_EQ(error_of(""), "in.csv:1:1: empty file: expected a header line");
