@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "pipeline/io/params_io.hpp"
+#include "pipeline/io/report.hpp"
 #include "pipeline/orientation.hpp"
 
 namespace wandrec::studio {
@@ -93,14 +94,6 @@ void append_dense(std::string& out, const pipeline::Samples& s) {
   out += '}';
 }
 
-json stats(const pipeline::ErrorStats& e) {
-  return {{"rms", e.rms}, {"max", e.max}};
-}
-
-json error_json(const pipeline::CurveError& e) {
-  return {{"position_mm", stats(e.position_mm)}, {"orientation_deg", stats(e.orientation_deg)}};
-}
-
 }  // namespace
 
 pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
@@ -183,26 +176,9 @@ std::string samples_json(const pipeline::Samples& s) {
 
 std::string result_json(const pipeline::Result& r, const pipeline::Params& params,
                         double pipeline_ms) {
-  const pipeline::Metrics& m = r.metrics;
   json head;
-  head["metrics"] = {{"input_points", m.input_points},
-                     {"outliers_removed", m.outliers_removed},
-                     {"kept_points", m.kept_points},
-                     {"keyframes", m.keyframes},
-                     {"compression_ratio", m.compression_ratio},
-                     {"vs_optimized", error_json(m.vs_optimized)},
-                     {"vs_input", error_json(m.vs_input)}};
-  json secs = json::array();
-  for (const pipeline::SectionFit& f : r.sections) {
-    secs.push_back({{"start", f.section.start},
-                    {"end", f.section.end},
-                    {"degree", f.section.degree},
-                    {"first", f.first},
-                    {"count", f.count},
-                    {"joined_to_next", f.joined_to_next},
-                    {"rms_residual_mm", f.rms_residual_mm}});
-  }
-  head["sections"] = secs;
+  head["metrics"] = pipeline::metrics_json(r.metrics);
+  head["sections"] = pipeline::sections_json(r);
   head["outliers"] = r.outlier_indices;
   head["origin"] = {r.origin.x(), r.origin.y(), r.origin.z()};
   head["relative"] = r.relative;

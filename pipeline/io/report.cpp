@@ -24,6 +24,20 @@ nlohmann::json metrics_json(const Metrics& m) {
           {"orientation_error_vs_input_deg", stats(m.vs_input.orientation_deg)}};
 }
 
+nlohmann::json sections_json(const Result& r) {
+  nlohmann::json secs = nlohmann::json::array();
+  for (const SectionFit& f : r.sections) {
+    secs.push_back({{"start", f.section.start},
+                    {"end", f.section.end},
+                    {"degree", f.section.degree},
+                    {"first", f.first},
+                    {"samples", f.count},
+                    {"joint_continuity_to_next", f.joined_to_next},
+                    {"rms_residual_mm", f.rms_residual_mm}});
+  }
+  return secs;
+}
+
 nlohmann::json report_json(const Result& r, const Params& params) {
   nlohmann::json j = metrics_json(r.metrics);
   j["outlier_indices"] = r.outlier_indices;
@@ -36,16 +50,7 @@ nlohmann::json report_json(const Result& r, const Params& params) {
   j["relative"] = r.relative;
   j["start_time_s"] = r.start_time_s;
   j["duration_s"] = r.input.empty() ? 0.0 : r.input.back().t;
-  nlohmann::json secs = nlohmann::json::array();
-  for (const SectionFit& f : r.sections) {
-    secs.push_back({{"start", f.section.start},
-                    {"end", f.section.end},
-                    {"degree", f.section.degree},
-                    {"samples", f.count},
-                    {"joint_continuity_to_next", f.joined_to_next},
-                    {"rms_residual_mm", f.rms_residual_mm}});
-  }
-  j["sections_fitted"] = secs;
+  j["sections_fitted"] = sections_json(r);
   auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
   nlohmann::json breaks = nlohmann::json::array();
   for (const Break& b : r.breaks) {

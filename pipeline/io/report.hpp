@@ -18,6 +18,11 @@ void write_outputs(const Result& r, const Params& params, const std::filesystem:
 // take record carry the same object.
 nlohmann::json metrics_json(const Metrics& m);
 
+// The smoothing sections as fitted (times, degree, the first sample and the
+// number of samples, the continuity to the next, the residual): report.json's
+// `sections_fitted` and the studio's `sections`.
+nlohmann::json sections_json(const Result& r);
+
 nlohmann::json report_json(const Result& r, const Params& params);
 
 }  // namespace wandrec::pipeline

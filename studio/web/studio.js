@@ -68,10 +68,13 @@ function showFigures() {
   const p = studio.previous?.metrics;
   const pair = (now, before, d) => (before === undefined ? fmt(now, d) : `${fmt(before, d)} → ${fmt(now, d)}`);
   $('#fig-keyframes').textContent = pair(m.keyframes, p?.keyframes, 0);
-  $('#fig-rms').textContent = pair(m.vs_optimized.position_mm.rms, p?.vs_optimized.position_mm.rms);
-  $('#fig-max').textContent = pair(m.vs_optimized.position_mm.max, p?.vs_optimized.position_mm.max);
-  $('#fig-input').textContent = pair(m.vs_input.position_mm.rms, p?.vs_input.position_mm.rms);
-  $('#fig-angle').textContent = pair(m.vs_optimized.orientation_deg.rms, p?.vs_optimized.orientation_deg.rms);
+  $('#fig-rms').textContent = pair(m.error_vs_optimized_mm.rms, p?.error_vs_optimized_mm.rms);
+  $('#fig-max').textContent = pair(m.error_vs_optimized_mm.max, p?.error_vs_optimized_mm.max);
+  $('#fig-input').textContent = pair(m.error_vs_input_mm.rms, p?.error_vs_input_mm.rms);
+  $('#fig-angle').textContent = pair(
+    m.orientation_error_vs_optimized_deg.rms,
+    p?.orientation_error_vs_optimized_deg.rms,
+  );
   $('#fig-points').textContent = `${m.input_points} in, ${m.outliers_removed} outliers, ${m.kept_points} kept`;
   $('#fig-time').textContent = `pipeline ${fmt(studio.result.pipeline_ms, 0)} ms` +
     (studio.lastRedraw ? `, redraw ${fmt(studio.lastRedraw.ms, 0)} ms` : '');

@@ -119,7 +119,7 @@ export class View3D {
     const tangentLines = lineObject(tangents, COLORS.tangent, 1, true);
     const o = result.optimized;
     const startIdx = result.sections.map((s) => s.first);
-    const endIdx = result.sections.map((s) => s.first + s.count - 1);
+    const endIdx = result.sections.map((s) => s.first + s.samples - 1);
     const starts = pointsObject(columns(o, [0, 0, 0], startIdx), COLORS.start, 7);
     const ends = pointsObject(columns(o, [0, 0, 0], endIdx), COLORS.end, 5);
     // The curve, handles and marks stay visible over the dense sample points.

@@ -173,7 +173,7 @@ async function main() {
     check(explicit.length === base.sections_fitted.length, `the automatic sections became ${explicit.length} explicit ones`);
     check(explicit[3].end < sec.end - 0.1, `section 3 end moved from ${sec.end.toFixed(3)} to ${explicit[3].end.toFixed(3)} s`);
     check(Math.abs(used.end - explicit[3].end) < 1e-9, `the pipeline used the new end (${used.end.toFixed(3)} s)`);
-    check(used.joined_to_next === -1, 'section 3 is no longer joined to section 4');
+    check(used.joint_continuity_to_next === -1, 'section 3 is no longer joined to section 4');
     const afterDrag = processWith(path.join(take, 'samples.csv'), path.join(tmp, 'dragged'), dragged.params);
     check(afterDrag.keyframes === dragged.keyframes, `after the drag: page ${dragged.keyframes} keyframes = wandrec process ${afterDrag.keyframes}`);
 

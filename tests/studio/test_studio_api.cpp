@@ -234,10 +234,12 @@ TEST(StudioApi, ProcessGivesTheNumbersOfPipelineProcess) {
   EXPECT_EQ(r["metrics"]["keyframes"], want.metrics.keyframes);
   EXPECT_EQ(r["metrics"]["outliers_removed"], want.metrics.outliers_removed);
   EXPECT_EQ(r["metrics"]["kept_points"], want.metrics.kept_points);
-  EXPECT_EQ(r["metrics"]["vs_optimized"]["position_mm"]["rms"].get<double>(),
+  EXPECT_EQ(r["metrics"]["error_vs_optimized_mm"]["rms"].get<double>(),
             want.metrics.vs_optimized.position_mm.rms);
-  EXPECT_EQ(r["metrics"]["vs_input"]["position_mm"]["max"].get<double>(),
+  EXPECT_EQ(r["metrics"]["error_vs_input_mm"]["max"].get<double>(),
             want.metrics.vs_input.position_mm.max);
+  EXPECT_EQ(r["metrics"]["orientation_error_vs_input_deg"]["rms"].get<double>(),
+            want.metrics.vs_input.orientation_deg.rms);
   EXPECT_EQ(r["outliers"].get<std::vector<std::size_t>>(), want.outlier_indices);
   EXPECT_EQ(r["parameters"], pipeline::params_to_json(p));
 
@@ -268,7 +270,7 @@ TEST(StudioApi, ProcessGivesTheNumbersOfPipelineProcess) {
   // The fitted sections, clipped to the data.
   ASSERT_EQ(r["sections"].size(), 2u);
   EXPECT_EQ(r["sections"][1]["start"].get<double>(), want.sections[1].section.start);
-  EXPECT_EQ(r["sections"][1]["count"].get<std::size_t>(), want.sections[1].count);
+  EXPECT_EQ(r["sections"][1]["samples"].get<std::size_t>(), want.sections[1].count);
   EXPECT_GE(r["pipeline_ms"].get<double>(), 0.0);
 }
 
