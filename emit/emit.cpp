@@ -196,7 +196,7 @@ std::vector<std::string> file_names(std::string_view name, Format f) {
   switch (f) {
     case Format::Mrs: return {n + ".mrs"};
     case Format::Lua: return {n + ".lua"};
-    case Format::Js: return {n + ".js"};
+    case Format::Js: return {n + ".js", n + ".cjs"};
     case Format::Gltf: return {n + ".gltf"};
     case Format::Glb: return {n + ".glb"};
     case Format::Bvh: return {n + ".bvh"};
@@ -251,7 +251,10 @@ std::vector<std::filesystem::path> emit_files(const EmitInput& in,
     switch (f) {
       case Format::Mrs: files.emplace_back(dir / names[0], render_mrs(in)); break;
       case Format::Lua: files.emplace_back(dir / names[0], render_lua(in)); break;
-      case Format::Js: files.emplace_back(dir / names[0], render_js(in)); break;
+      case Format::Js:
+        files.emplace_back(dir / names[0], render_js(in));
+        files.emplace_back(dir / names[1], render_cjs(in));
+        break;
       case Format::Gltf: files.emplace_back(dir / names[0], render_gltf(in)); break;
       case Format::Glb: files.emplace_back(dir / names[0], render_glb(in)); break;
       case Format::Bvh: files.emplace_back(dir / names[0], render_bvh(in)); break;

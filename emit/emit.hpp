@@ -116,7 +116,7 @@ void validate_name(std::string_view name);
 // keyframe and field.
 void validate_input(const EmitInput& in);
 
-// The file names emit_files writes for a format (csv gives two).
+// The file names emit_files writes for a format (js and csv give two).
 std::vector<std::string> file_names(std::string_view name, Format f);
 
 // Renders every format, then writes the files atomically into dir (created
@@ -131,7 +131,8 @@ std::vector<std::filesystem::path> emit_files(const EmitInput& in,
 // validate_input() passed.
 std::string render_mrs(const EmitInput& in);
 std::string render_lua(const EmitInput& in);
-std::string render_js(const EmitInput& in);
+std::string render_js(const EmitInput& in);    // NAME.js, an ES module
+std::string render_cjs(const EmitInput& in);   // NAME.cjs, CommonJS (or a classic script)
 std::string render_gltf(const EmitInput& in);  // .gltf text, buffer as a data URI
 std::string render_glb(const EmitInput& in);   // binary glTF (GLB container)
 std::string render_bvh(const EmitInput& in);

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
-// render_js: the motion method as a self-contained JavaScript module
-// (CommonJS `module.exports`, or a browser/engine global
-// `wandrecMotions[name]` when there is no module system).
+// render_js / render_cjs: the motion method as a self-contained JavaScript
+// module, twice: NAME.js an ES module (default and named exports), NAME.cjs
+// CommonJS (`module.exports`, or a global `wandrecMotions[name]` when loaded
+// as a classic script). Both hold the same body.
 #include "emit/emit.hpp"
 #include "emit/text.hpp"
 
@@ -76,7 +77,11 @@ constexpr const char* kJsInterpolation = R"JS(
 
   // Pose at method time t (s): { p: [x, y, z] mm, v: [x, y, z] mm/s,
   // q: {w, x, y, z} }, positions in the keyframe frame (see M.relative).
+  // A time that is not a finite number throws a RangeError.
   M.evaluate = function (t) {
+    if (typeof t !== "number" || !Number.isFinite(t)) {
+      throw new RangeError("evaluate: time is not a finite number: " + String(t));
+    }
     const K = M.keyframes;
     const n = K.length;
     if (n === 1 || t <= K[0][0]) return hold(K[0]);
@@ -119,25 +124,12 @@ constexpr const char* kJsInterpolation = R"JS(
   };
 
   return M;
-});
 )JS";
 
-}  // namespace
-
-std::string render_js(const EmitInput& in) {
+// The factory's body: data and interpolation part, ending in `return M;`.
+std::string js_body(const EmitInput& in) {
   using detail::num;
   std::string o;
-  o += "// " + in.name + ".js: wandrec motion method (docs/emitters.md).\n";
-  o += "// const m = require(\"./" + in.name + ".js\"); const pose = m.play(now);\n";
-  o += "// Units: mm, mm/s, s; orientation unit quaternions {w, x, y, z}.\n";
-  o += "(function (root, factory) {\n";
-  o += "  if (typeof module === \"object\" && module.exports) {\n";
-  o += "    module.exports = factory();\n";
-  o += "  } else {\n";
-  o += "    root.wandrecMotions = root.wandrecMotions || {};\n";
-  o += "    root.wandrecMotions[" + detail::quoted(in.name) + "] = factory();\n";
-  o += "  }\n";
-  o += "})(typeof globalThis !== \"undefined\" ? globalThis : this, function () {\n";
   o += "  \"use strict\";\n";
   o += "  const M = {};\n";
   o += "  M.name = " + detail::quoted(in.name) + ";\n";
@@ -159,6 +151,43 @@ std::string render_js(const EmitInput& in) {
   }
   o += "  ];\n";
   o += kJsInterpolation;
+  return o;
+}
+
+}  // namespace
+
+std::string render_js(const EmitInput& in) {
+  std::string o;
+  o += "// " + in.name + ".js: wandrec motion method (docs/emitters.md), an ES module.\n";
+  o += "// import m from \"./" + in.name + ".js\"; const pose = m.play(now);\n";
+  o += "// CommonJS: require(\"./" + in.name + ".cjs\"). Units: mm, mm/s, s;\n";
+  o += "// orientation unit quaternions {w, x, y, z}.\n";
+  o += "const M = (function () {\n";
+  o += js_body(in);
+  o += "})();\n";
+  o += "export default M;\n";
+  o += "export const { name, units, source, origin, relative, call, keyframes, evaluate, "
+       "methodTime, play, world } = M;\n";
+  return o;
+}
+
+std::string render_cjs(const EmitInput& in) {
+  std::string o;
+  o += "// " + in.name + ".cjs: wandrec motion method (docs/emitters.md), CommonJS.\n";
+  o += "// const m = require(\"./" + in.name + ".cjs\"); const pose = m.play(now);\n";
+  o += "// As a classic script: globalThis.wandrecMotions[\"" + in.name +
+       "\"]. ES module: " + in.name + ".js.\n";
+  o += "// Units: mm, mm/s, s; orientation unit quaternions {w, x, y, z}.\n";
+  o += "(function (root, factory) {\n";
+  o += "  if (typeof module === \"object\" && module.exports) {\n";
+  o += "    module.exports = factory();\n";
+  o += "  } else {\n";
+  o += "    root.wandrecMotions = root.wandrecMotions || {};\n";
+  o += "    root.wandrecMotions[" + detail::quoted(in.name) + "] = factory();\n";
+  o += "  }\n";
+  o += "})(typeof globalThis !== \"undefined\" ? globalThis : this, function () {\n";
+  o += js_body(in);
+  o += "});\n";
   return o;
 }
 

@@ -70,7 +70,12 @@ local cursor = 1
 
 -- Pose at method time t (s): { p = {x, y, z} mm, v = {x, y, z} mm/s,
 -- q = {w, x, y, z} }, positions in the keyframe frame (see M.relative).
+-- A time that is not a finite number raises an error.
 function M.evaluate(t)
+  if math.type(t) ~= "float" and math.type(t) ~= "integer" or t ~= t or t == math.huge
+      or t == -math.huge then
+    error("evaluate: time is not a finite number: " .. tostring(t), 2)
+  end
   local K = M.keyframes
   local n = #K
   if n == 1 or t <= K[1][1] then return hold(K[1]) end

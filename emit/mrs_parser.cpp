@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/number_format.hpp"
 #include "emit/mrscript.hpp"
 
 namespace wandrec::emit {
@@ -505,7 +506,9 @@ MrsScript parse_mrs(std::string_view text, std::string source_name) {
 }
 
 pipeline::CurvePoint evaluate_mrs(const MrsScript& script, double t) {
-  if (std::isnan(t)) throw std::invalid_argument("evaluate_mrs: time is NaN");
+  if (!std::isfinite(t)) {
+    throw std::invalid_argument("evaluate_mrs: time is not finite: " + describe_double(t));
+  }
   return pipeline::evaluate(script.keyframes, t);
 }
 

@@ -37,7 +37,7 @@ MrsScript parse_mrs(std::string_view text, std::string source_name);
 
 // The curve at method time t (the keyframe time axis): exactly
 // pipeline::evaluate of the script's keyframes. Throws std::invalid_argument
-// for a NaN time or a script without keyframes.
+// for a NaN or infinite time or a script without keyframes.
 pipeline::CurvePoint evaluate_mrs(const MrsScript& script, double t);
 
 // Method time for caller clock time `now` according to script.call.

@@ -131,9 +131,9 @@ TEST(EmitFiles, WritesEveryFormatAtomically) {
   const auto dir = scratch_dir("out") / "sub";  // created by emit_files
   const auto files = emit_files(in, parse_formats("mrs,lua,js,gltf,glb,bvh,json,csv"), dir);
   const std::vector<std::string> want = {
-      "exp2_circle.mrs",  "exp2_circle.lua",           "exp2_circle.js",
-      "exp2_circle.gltf", "exp2_circle.glb",           "exp2_circle.bvh",
-      "exp2_circle.json", "exp2_circle.keyframes.csv", "exp2_circle.curve.csv"};
+      "exp2_circle.mrs",           "exp2_circle.lua",      "exp2_circle.js",  "exp2_circle.cjs",
+      "exp2_circle.gltf",          "exp2_circle.glb",      "exp2_circle.bvh", "exp2_circle.json",
+      "exp2_circle.keyframes.csv", "exp2_circle.curve.csv"};
   ASSERT_EQ(files.size(), want.size());
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_EQ(files[i], dir / want[i]);
   // Exactly these files: no temporary file is left behind.
@@ -146,6 +146,8 @@ TEST(EmitFiles, WritesEveryFormatAtomically) {
   EXPECT_EQ(count, want.size());
   EXPECT_EQ(slurp(dir / "exp2_circle.mrs"), render_mrs(in));
   EXPECT_EQ(slurp(dir / "exp2_circle.gltf"), render_gltf(in));
+  EXPECT_EQ(slurp(dir / "exp2_circle.js"), render_js(in));
+  EXPECT_EQ(slurp(dir / "exp2_circle.cjs"), render_cjs(in));
   EXPECT_EQ(slurp(dir / "exp2_circle.curve.csv"), render_csv_curve(in));
 
   // Writing again replaces the files whole.
