@@ -2,7 +2,9 @@
 #include "daemon/config.hpp"
 
 #include <algorithm>
+#include <cmath>
 
+#include "common/number_format.hpp"
 #include "drivers/registry.hpp"
 
 namespace wandrec::daemon {
@@ -159,6 +161,18 @@ void read_emit(TomlReader& t, DaemonConfig& c) {
     t.fail("name", e.what());
   }
   c.relative = t.get("relative", c.relative);
+  c.playback.start = t.get("call_start", c.playback.start);
+  if (!std::isfinite(c.playback.start)) t.fail("call_start", "must be a finite number of seconds");
+  c.playback.time_scale = t.get("call_scale", c.playback.time_scale);
+  if (!std::isfinite(c.playback.time_scale) || !(c.playback.time_scale > 0.0)) {
+    t.fail("call_scale",
+           "must be finite and > 0 (got " + describe_double(c.playback.time_scale) + ")");
+  }
+  const std::string repeat = t.get("call_repeat", c.playback.loop ? "loop" : "once");
+  if (repeat != "once" && repeat != "loop") {
+    t.fail("call_repeat", "must be \"once\" or \"loop\" (got \"" + repeat + "\")");
+  }
+  c.playback.loop = repeat == "loop";
   t.finish();
 }
 

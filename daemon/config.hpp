@@ -69,6 +69,7 @@ struct DaemonConfig {
   std::vector<emit::Format> formats{emit::Format::Mrs, emit::Format::Gltf};
   std::string script_name = "take";
   bool relative = true;
+  emit::Playback playback;  // call_start, call_scale, call_repeat
 
   // [server]
   ServerSettings server;

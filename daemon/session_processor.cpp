@@ -55,8 +55,9 @@ std::vector<SectionRecord> section_records(const std::vector<pipeline::Section>&
 
 std::vector<fs::path> emit_scripts(const pipeline::Result& r, const DaemonConfig& config,
                                    const std::string& id, const fs::path& dir) {
-  return emit::emit_files(emit::input_from(r, config.script_name, "wandrecd session " + id),
-                          config.formats, dir / "out");
+  emit::EmitInput in = emit::input_from(r, config.script_name, "wandrecd session " + id);
+  in.playback = config.playback;
+  return emit::emit_files(in, config.formats, dir / "out");
 }
 
 // One take through its steps; each step is a member so the outcome and the

@@ -48,6 +48,9 @@ struct ProcessOptions {
   std::string gltf_mesh = "on";
   std::string cube;  // --cube: wand cube TOML for the glTF mesh
   double bvh_rate = 60.0;
+  double call_start = 0.0;           // --call-start
+  double call_scale = 1.0;           // --call-scale
+  std::string call_repeat = "once";  // --call-repeat
 };
 
 // The flag that sets a parameter, from its TOML key (pipeline::ParamError).
@@ -165,6 +168,15 @@ emit::EmitInput emit_settings(const ProcessOptions& o) {
   if (!std::isfinite(o.bvh_rate) || o.bvh_rate < 1.0 || o.bvh_rate > 10000.0)
     throw CommandError("process: --bvh-rate: must be in 1..10000 Hz", 2);
   ei.bvh_rate_hz = o.bvh_rate;
+  if (!std::isfinite(o.call_start))
+    throw CommandError("process: --call-start: must be a finite number of seconds", 2);
+  if (!std::isfinite(o.call_scale) || !(o.call_scale > 0.0))
+    throw CommandError(
+        "process: --call-scale: must be finite and > 0 (got " + describe_double(o.call_scale) + ")",
+        2);
+  if (o.call_repeat != "once" && o.call_repeat != "loop")
+    throw CommandError("process: --call-repeat: '" + o.call_repeat + "' is not once or loop", 2);
+  ei.playback = {o.call_start, o.call_scale, o.call_repeat == "loop"};
   if (!o.cube.empty()) {
     const tracker::CubeModel cube = tracker::load_cube_model(o.cube);
     ei.mesh.edge_mm = cube.edge_mm;
@@ -216,6 +228,7 @@ void run(const ProcessOptions& o) {
     in.gltf_mesh = ei.gltf_mesh;
     in.mesh = ei.mesh;
     in.bvh_rate_hz = ei.bvh_rate_hz;
+    in.playback = ei.playback;
     emitted = emit::emit_files(in, formats, o.out);
     bool gltf = false;
     for (emit::Format f : formats) gltf = gltf || f == emit::Format::Gltf || f == emit::Format::Glb;
@@ -286,6 +299,13 @@ const bool registered = register_command("process", [](CLI::App& app) {
                   "wand cube TOML (edge and tag ids of the glTF mesh; default the 50 mm cube "
                   "with ids 0..5)");
   sub->add_option("--bvh-rate", o->bvh_rate, "BVH frame rate in Hz (default 60)");
+  sub->add_option("--call-start", o->call_start,
+                  "mrs/Lua/JS/JSON call setting: the caller's clock time in s at which the "
+                  "motion starts (default 0)");
+  sub->add_option("--call-scale", o->call_scale,
+                  "call setting: time scale, > 0; 2 plays twice as fast (default 1)");
+  sub->add_option("--call-repeat", o->call_repeat,
+                  "call setting: once (hold the end poses; default) or loop");
   sub->add_option("--name", o->name,
                   "name of the emitted method and its files NAME.<format>: letters, digits, _ "
                   "and - (default motion)");

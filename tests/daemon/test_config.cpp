@@ -70,6 +70,20 @@ TEST(DaemonConfig, DefaultsAndRelativePaths) {
   EXPECT_EQ(c.formats[1], wandrec::emit::Format::Gltf);
   EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 50.0);
   EXPECT_TRUE(c.status_led.name.empty());
+  EXPECT_EQ(c.playback.start, 0.0);
+  EXPECT_EQ(c.playback.time_scale, 1.0);
+  EXPECT_FALSE(c.playback.loop);
+}
+
+TEST(DaemonConfig, EmitCallSettings) {
+  const auto c = parse_config(
+      kMinimal + "[emit]\ncall_start = -2.25\ncall_scale = 3\ncall_repeat = \"loop\"\n", "w.toml",
+      "/base");
+  EXPECT_EQ(c.playback.start, -2.25);
+  EXPECT_EQ(c.playback.time_scale, 3.0);
+  EXPECT_TRUE(c.playback.loop);
+  EXPECT_FALSE(
+      parse_config(kMinimal + "[emit]\ncall_repeat = \"once\"\n", "w.toml", "/base").playback.loop);
 }
 
 TEST(DaemonConfig, ServerTlsFilesResolveAndPlaintextStaysOnLoopback) {
@@ -117,6 +131,17 @@ TEST(DaemonConfig, BadValuesNameFileLineAndKey) {
       std::string::npos);
   EXPECT_NE(error_of(kMinimal + "[emit]\nname = \"../x\"\n").find("w.toml:13:8: emit.name"),
             std::string::npos);
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ncall_scale = 0\n"),
+            "w.toml:13:14: emit.call_scale: must be finite and > 0 (got 0)");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ncall_scale = -inf\n"),
+            "w.toml:13:14: emit.call_scale: must be finite and > 0 (got -inf)");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\nname = \"t\"\ncall_start = nan\n"),
+            "w.toml:14:14: emit.call_start: must be a finite number of seconds");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ncall_repeat = \"twice\"\n"),
+            "w.toml:13:15: emit.call_repeat: must be \"once\" or \"loop\" (got \"twice\")");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ncall_repeat = true\n")
+                .rfind("w.toml:13:15: emit.call_repeat", 0),
+            0u);
   EXPECT_NE(error_of(kMinimal + "[pipeline]\nrd = -1.0\n").find("w.toml:13:6: pipeline.rd"),
             std::string::npos);
   EXPECT_NE(error_of(std::string(kMinimal).insert(kMinimal.find("[buttons.replay]"),

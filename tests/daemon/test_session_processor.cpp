@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: MIT
 // A recorded take through process_session: the [emit] relative switch
-// decides the emitted frame, the take moves to processed with its
-// numbers, a take that lost samples ends incomplete, a take killed before
-// its journal is empty, a take the outbox refuses goes back to recorded,
-// and a take that is not recorded is refused.
+// decides the emitted frame, the [emit] call settings reach the script, the take moves to processed
+// with its numbers, a take that lost samples ends incomplete, a take killed before its journal is
+// empty, a take the outbox refuses goes back to recorded, and a take that is not recorded is
+// refused.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <fstream>
+#include <iterator>
 
 #include "daemon/journal.hpp"
 #include "daemon/net/outbox.hpp"
@@ -97,6 +98,20 @@ TEST(SessionProcessor, EmitRelativeTrueWritesPositionsFromTheStart) {
   EXPECT_EQ(rec.files, std::vector<std::string>{"take.json"});
   EXPECT_TRUE(rec.upload_disabled);
   EXPECT_TRUE(fs::exists(store.dir(id) / "samples.csv"));
+}
+
+TEST(SessionProcessor, EmitCallSettingsReachTheScript) {
+  const fs::path spool = fresh_spool("call");
+  SessionStore store(spool);
+  const std::string id = record_take(store);
+  DaemonConfig c = config_with(true, spool);
+  c.formats = {wandrec::emit::Format::Mrs};
+  c.playback = {12.5, 0.25, true};
+  const ProcessOutcome r = process_session(store, id, c, nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Processed) << r.error;
+  std::ifstream in(store.dir(id) / "out" / "take.mrs");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\n  call start 12.5 scale 0.25 repeat loop\n"), std::string::npos) << text;
 }
 
 TEST(SessionProcessor, ATakeNotRecordedIsRefusedAndLeftAsItWas) {

@@ -68,6 +68,59 @@ TEST(EmitCli, ProcessEmitsTheKeyframesOfThePipeline) {
   EXPECT_EQ(j["keyframes"].size(), want.keyframes.size());
 }
 
+// --call-start/--call-scale/--call-repeat set the call settings of every
+// script and of the JSON; bad values are refused naming the flag.
+TEST(EmitCli, CallFlagsSetTheCallLine) {
+  const auto dir = scratch_dir("call");
+  write_text(dir / "circle.csv", circle_csv());
+  const std::string base = "--in " + shell_quote((dir / "circle.csv").string()) + " --rd 500";
+  const auto out = dir / "out";
+  auto r = wandrec_process(base + " --out " + shell_quote(out.string()) +
+                           " --emit mrs,lua,js,json --name c --call-start -3.5 --call-scale 0.25 "
+                           "--call-repeat loop");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string mrs = slurp(out / "c.mrs");
+  EXPECT_NE(mrs.find("\n  call start -3.5 scale 0.25 repeat loop\n"), std::string::npos) << mrs;
+  const auto s = parse_mrs(mrs, "c.mrs");
+  EXPECT_EQ(s.call.start, -3.5);
+  EXPECT_EQ(s.call.time_scale, 0.25);
+  EXPECT_TRUE(s.call.loop);
+  EXPECT_NE(slurp(out / "c.lua").find("M.call = { start = -3.5, scale = 0.25, loop = true }"),
+            std::string::npos);
+  for (const char* js : {"c.js", "c.cjs"}) {
+    EXPECT_NE(slurp(out / js).find("M.call = { start: -3.5, scale: 0.25, loop: true };"),
+              std::string::npos)
+        << js;
+  }
+  const auto j = nlohmann::json::parse(slurp(out / "c.json"));
+  EXPECT_EQ(j["call"]["start"], -3.5);
+  EXPECT_EQ(j["call"]["scale"], 0.25);
+  EXPECT_EQ(j["call"]["loop"], true);
+  // Without the flags: the defaults.
+  r = wandrec_process(base + " --out " + shell_quote((dir / "plain").string()) +
+                      " --emit mrs --name c");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(slurp(dir / "plain" / "c.mrs").find("\n  call start 0 scale 1 repeat once\n"),
+            std::string::npos);
+  for (const auto& [flag, what] : std::vector<std::pair<std::string, std::string>>{
+           {"--call-scale 0", "--call-scale: must be finite and > 0 (got 0)"},
+           {"--call-scale -2", "--call-scale: must be finite and > 0 (got -2)"},
+           {"--call-scale inf", "--call-scale"},
+           {"--call-start nan", "--call-start"},
+           {"--call-repeat twice", "--call-repeat: 'twice' is not once or loop"}}) {
+    r = wandrec_process(base + " --out " + shell_quote((dir / "bad").string()) + " --emit mrs " +
+                        flag);
+    EXPECT_EQ(r.status, 2) << flag << ": " << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos) << flag << ": " << r.out;
+  }
+  // Not a number at all: refused by the command-line parser, naming the flag.
+  r = wandrec_process(base + " --out " + shell_quote((dir / "bad").string()) +
+                      " --emit mrs --call-start x");
+  EXPECT_NE(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("--call-start"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));  // refused before any work
+}
+
 TEST(EmitCli, BadEmitOrNameIsAUsageError) {
   const auto dir = scratch_dir("bad");
   write_text(dir / "circle.csv", circle_csv());
