@@ -254,6 +254,12 @@ awaitable<void> Uploader::Impl::send_jobs_on(Stream& link, const std::vector<Job
       if (cfg.on_acked) cfg.on_acked(job, *ack);
     } else if (const auto* err = std::get_if<ErrorReply>(&reply)) {
       const std::string what = to_string(err->code) + ": " + err->message;
+      // An error echoing another session or name is no answer to this
+      // upload (names are empty only when the server could not decode them).
+      if ((!err->session_id.empty() && err->session_id != job.session_id) ||
+          (!err->name.empty() && err->name != job.name))
+        throw TransientError("the server sent an error for " + err->session_id + "/" + err->name +
+                             " instead of " + job.session_id + "/" + job.name + " (" + what + ")");
       if (is_retryable(err->code))
         throw TransientError("server refused " + job.session_id + "/" + job.name + " (" + what +
                              ")");

@@ -11,7 +11,8 @@
 // replies keep the job and retry after an exponential backoff with jitter;
 // permanent error replies (bad name, conflict, validation failure, ...) move
 // the job to the outbox's failed/ directory so it is neither lost nor
-// retried forever.
+// retried forever. An error reply that names another session id or file
+// name answers no upload of ours: it is handled like a mismatching ACK.
 //
 // Threading: the Uploader owns an asio::io_context and runs it on its own
 // thread between start() and stop(). The callbacks (progress, on_acked,

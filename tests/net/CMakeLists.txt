@@ -6,7 +6,7 @@ wandrec_add_test(NAME test_net_unit
                  SOURCES test_protocol.cpp test_protocol_fuzz.cpp test_outbox.cpp test_file_store.cpp
                          test_backoff.cpp test_pki.cpp
                  LIBS wandrec_net wandrec_asio LABELS unit TIMEOUT 60)
-wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cpp
+wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cpp test_uploader_lies.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
 wandrec_add_test(NAME test_net_cli SOURCES test_cli_receive.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
