@@ -16,6 +16,11 @@ endif()
 set(HIL_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 set(HIL_RESULTS ${CMAKE_CURRENT_BINARY_DIR}/results)
 
+# On the host, no guest: whether a group without its out-of-tree kernel
+# modules skips (by hand) or fails (CI=true), see ./module-check.
+add_test(NAME hil_module_check COMMAND ${HIL_DIR}/test-module-check)
+set_tests_properties(hil_module_check PROPERTIES LABELS unit TIMEOUT 30)
+
 add_test(NAME hil.prepare COMMAND ${HIL_DIR}/guest/setup)
 set_tests_properties(hil.prepare PROPERTIES LABELS hil FIXTURES_SETUP hil_guest TIMEOUT 540
                                             RESOURCE_LOCK wandrec_hil)
