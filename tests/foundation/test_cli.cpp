@@ -29,7 +29,19 @@ TEST(Cli, HelpListsOptions) {
   EXPECT_NE(d.out.find("--config"), std::string::npos) << d.out;
 }
 
+// CLI11's ExtrasError (CLI::ExitCodes::ExtrasError): not 127 (no such
+// program), not a crash, not the exit code of a command that ran.
 TEST(Cli, UnknownOptionFails) {
-  EXPECT_NE(run_command(wandrec_cli + " --no-such-flag").status, 0);
-  EXPECT_NE(run_command(wandrecd + " --no-such-flag").status, 0);
+  constexpr int kExtrasError = 109;
+  for (const std::string& program : {wandrec_cli, wandrecd}) {
+    const auto r = run_command(program + " --no-such-flag");
+    EXPECT_EQ(r.status, kExtrasError) << program << ": " << r.out;
+    EXPECT_NE(r.out.find("--no-such-flag"), std::string::npos) << r.out;
+  }
+}
+
+TEST(Cli, WandrecdExits2ForAMissingConfiguration) {
+  const auto r = run_command(wandrecd + " --check-config --config /nonexistent/wandrec.toml");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("/nonexistent/wandrec.toml"), std::string::npos) << r.out;
 }

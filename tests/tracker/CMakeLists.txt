@@ -5,3 +5,8 @@ wandrec_add_test(NAME test_tracker
                  LIBS wandrec_tracker wandrec_replay wandrec_pipeline_io LABELS unit
                  # ~8 s per test here; the loaded 2-core CI machine under ASan needs headroom
                  TIMEOUT 300)
+# `wandrec render`, `track` and `calibrate` as processes, against the
+# rendered truth (tests/tracker/test_cli_track.cpp).
+wandrec_add_test(NAME test_tracker_cli SOURCES test_cli_track.cpp
+                 LIBS wandrec_tracker wandrec_pipeline_io LABELS integration TIMEOUT 300)
+add_dependencies(test_tracker_cli wandrec)

@@ -12,9 +12,6 @@
 namespace wandrec::tracker {
 namespace {
 
-using testing::pose;
-using testing::rot;
-
 TEST(Calibration, RecoversKnownIntrinsicsFromRenderedGrid) {
   CameraModel truth;
   truth.fx = 612.0;
@@ -24,16 +21,7 @@ TEST(Calibration, RecoversKnownIntrinsicsFromRenderedGrid) {
   truth.dist = {-0.12, 0.05, 0.0, 0.0, 0.0};
   GridTarget grid;  // 4 x 5 tags of 30 mm, 10 mm apart
   std::vector<cv::Mat> frames;
-  const std::vector<Eigen::Isometry3d> views{
-      pose({0, 0, 520}, rot(0, {0, 1, 0})),
-      pose({60, 30, 480}, rot(25, {0, 1, 0})),
-      pose({-60, -20, 500}, rot(-28, {0, 1, 0})),
-      pose({10, 50, 470}, rot(25, {1, 0, 0})),
-      pose({-20, -50, 540}, rot(-25, {1, 0, 0})),
-      pose({70, -40, 560}, rot(20, {1, 1, 0}) * rot(15, {0, 0, 1})),
-      pose({-70, 45, 450}, rot(-22, {1, -1, 0}) * rot(-20, {0, 0, 1})),
-      pose({0, 0, 400}, rot(15, {1, 0.5, 0})),
-  };
+  const std::vector<Eigen::Isometry3d> views = testing::calibration_views();
   for (std::size_t i = 0; i < views.size(); ++i) {
     RenderOptions o;
     o.noise_sigma = 1.5;

@@ -12,6 +12,7 @@ namespace wandrec::tracker {
 namespace {
 
 using testing::angle_deg;
+using testing::moving;
 using testing::pose;
 using testing::rot;
 using testing::view;
@@ -19,14 +20,6 @@ using testing::visible_faces;
 
 Eigen::Quaterniond quat(const Eigen::Isometry3d& T) {
   return Eigen::Quaterniond(T.linear());
-}
-
-// The moving trajectory of the accuracy test: a loop at 0.46-0.54 m.
-Eigen::Isometry3d moving(int i, int n) {
-  const double s = 2.0 * M_PI * i / n;
-  return pose(
-      {60 * std::sin(s), 40 * std::cos(s), 500 + 40 * std::sin(2 * s)},
-      rot(40 * std::sin(s), {0, 1, 0}) * rot(35 * std::cos(s), {1, 0, 0}) * rot(20 * s, {0, 0, 1}));
 }
 
 TEST(CubeTracker, MovingTrajectoryAccuracyAt640x480WithNoise) {

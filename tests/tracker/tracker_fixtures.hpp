@@ -3,6 +3,7 @@
 // Shared helpers of the tracker tests: poses, error measures, rendering.
 #include <Eigen/Geometry>
 #include <cmath>
+#include <vector>
 
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
@@ -28,6 +29,31 @@ inline double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b
 
 inline GrayImage view(const cv::Mat& m) {
   return GrayImage{m.data, m.cols, m.rows, static_cast<int>(m.step[0])};
+}
+
+// The moving trajectory of the accuracy tests, frame i of n: a loop of the
+// cube 0.46-0.54 m in front of the camera, turning so that one to three
+// faces show.
+inline Eigen::Isometry3d moving(int i, int n) {
+  const double s = 2.0 * M_PI * i / n;
+  return pose(
+      {60 * std::sin(s), 40 * std::cos(s), 500 + 40 * std::sin(2 * s)},
+      rot(40 * std::sin(s), {0, 1, 0}) * rot(35 * std::cos(s), {1, 0, 0}) * rot(20 * s, {0, 0, 1}));
+}
+
+// Eight views of the calibration grid (GridTarget's default 4 x 5 tags) at
+// 0.4-0.56 m, tilted up to 28 degrees about different axes.
+inline std::vector<Eigen::Isometry3d> calibration_views() {
+  return {
+      pose({0, 0, 520}, rot(0, {0, 1, 0})),
+      pose({60, 30, 480}, rot(25, {0, 1, 0})),
+      pose({-60, -20, 500}, rot(-28, {0, 1, 0})),
+      pose({10, 50, 470}, rot(25, {1, 0, 0})),
+      pose({-20, -50, 540}, rot(-25, {1, 0, 0})),
+      pose({70, -40, 560}, rot(20, {1, 1, 0}) * rot(15, {0, 0, 1})),
+      pose({-70, 45, 450}, rot(-22, {1, -1, 0}) * rot(-20, {0, 0, 1})),
+      pose({0, 0, 400}, rot(15, {1, 0.5, 0})),
+  };
 }
 
 // The cube's faces whose outward normal points towards the camera.
