@@ -20,11 +20,7 @@ set(_pkg ${PROJECT_BINARY_DIR}/packaging)
 set(_src ${PROJECT_SOURCE_DIR})
 
 # ---- programs ----------------------------------------------------------------
-foreach(program wandrec wandrecd)
-  if(TARGET ${program})
-    install(TARGETS ${program} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  endif()
-endforeach()
+install(TARGETS wandrec wandrecd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # ---- systemd -----------------------------------------------------------------
 install(FILES ${_src}/systemd/wandrecd.service DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
@@ -110,9 +106,6 @@ else()
     list(GET entry 0 program)
     list(GET entry 1 section)
     list(GET entry 2 summary)
-    if(NOT TARGET ${program})
-      continue()
-    endif()
     set(run $<TARGET_FILE:${program}>)
     if(CMAKE_CROSSCOMPILING)
       if(NOT CMAKE_CROSSCOMPILING_EMULATOR)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// The whole method of method.md in one call, and its files:
+// The whole method of method.md in one call (the files of a result are
+// pipeline/io's):
 //   input -> velocity -> outlier removal -> velocity breaks -> smoothing
 //   (in pieces between breaks) -> origin -> keyframes
 //   (-> error bound) -> reproduction -> metrics.

@@ -3,55 +3,21 @@
 #include "studio/plot_svg.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 
+#include "common/csv_reader.hpp"
 #include "pipeline/io/csv.hpp"
 
 namespace wandrec::studio {
 namespace fs = std::filesystem;
 
 namespace {
-
-// Rows of a CSV file by column name; only numeric cells are kept.
-std::vector<std::map<std::string, double>> read_columns(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot be read");
-  std::vector<std::string> head;
-  std::vector<std::map<std::string, double>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (head.empty()) {
-      head = cells;
-      continue;
-    }
-    std::map<std::string, double> row;
-    for (std::size_t i = 0; i < cells.size() && i < head.size(); ++i) {
-      double v = 0;
-      const char* b = cells[i].data();
-      const auto r = std::from_chars(b, b + cells[i].size(), v);
-      if (r.ec == std::errc() && r.ptr == b + cells[i].size()) row[head[i]] = v;
-    }
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-double cell(const std::map<std::string, double>& row, const char* name, const fs::path& file) {
-  const auto it = row.find(name);
-  if (it == row.end()) throw std::runtime_error(file.string() + ": column " + name + " missing");
-  return it->second;
-}
 
 std::string num(double v) {
   char buf[32];
@@ -92,13 +58,20 @@ PlotInput read_plot_input(const fs::path& outdir, const fs::path& input_csv) {
   in.input = pipeline::read_samples_csv(input_csv);
   in.optimized = pipeline::read_samples_csv(outdir / "optimized.csv");
   in.reproduced = pipeline::read_samples_csv(outdir / "reproduced.csv");
-  const fs::path kf = outdir / "keyframes.csv";
-  for (const auto& row : read_columns(kf)) {
+  const CsvTable kf = CsvTable::read(outdir / "keyframes.csv");
+  std::array<std::size_t, 8> col{};
+  const char* names[] = {"t", "x", "y", "z", "vx", "vy", "vz", "index"};
+  for (std::size_t c = 0; c < col.size(); ++c) col[c] = kf.require(names[c]);
+  for (const CsvRow& row : kf.rows()) {
+    auto num = [&](std::size_t c) { return kf.number(row, col[c]); };
     pipeline::Keyframe k;
-    k.s.t = cell(row, "t", kf);
-    k.s.p = {cell(row, "x", kf), cell(row, "y", kf), cell(row, "z", kf)};
-    k.s.v = {cell(row, "vx", kf), cell(row, "vy", kf), cell(row, "vz", kf)};
-    k.index = static_cast<std::size_t>(cell(row, "index", kf));
+    k.s.t = num(0);
+    k.s.p = {num(1), num(2), num(3)};
+    k.s.v = {num(4), num(5), num(6)};
+    const double index = num(7);
+    if (!(index >= 0 && index < 1e15 && index == std::floor(index)))
+      kf.fail(row, col[7], "expected a sample index, got " + csv_echo(kf.text(row, col[7])));
+    k.index = static_cast<std::size_t>(index);
     in.keyframes.push_back(k);
   }
   in.title = outdir.filename().string();

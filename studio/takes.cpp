@@ -4,7 +4,8 @@
 
 #include <algorithm>
 #include <fstream>
-#include <sstream>
+
+#include "common/csv_reader.hpp"
 
 namespace wandrec::studio {
 namespace fs = std::filesystem;
@@ -85,21 +86,23 @@ void scan(const fs::path& root, const fs::path& dir, int depth, std::vector<Take
 }  // namespace
 
 bool is_pose_csv(const fs::path& file) {
-  std::ifstream in(file);
+  // The header alone, read by the CSV rules (CsvTable) from the first line
+  // that is neither blank nor a comment: the file may be long.
+  std::ifstream in(file, std::ios::binary);
   std::string line;
   while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> names;
-    std::stringstream ss(line);
-    for (std::string name; std::getline(ss, name, ',');) {
-      name.erase(0, name.find_first_not_of(" \t"));
-      name.erase(name.find_last_not_of(" \t\r") + 1);
-      names.push_back(name);
+    if (line.size() > CsvTable::kMaxLineBytes) return false;
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    try {
+      const CsvTable header = CsvTable::parse(line, file.string());
+      for (const char* want : {"t", "x", "y", "z"}) {
+        if (!header.find(want)) return false;
+      }
+      return true;
+    } catch (const InputError&) {
+      return false;
     }
-    for (const char* want : {"t", "x", "y", "z"}) {
-      if (std::find(names.begin(), names.end(), want) == names.end()) return false;
-    }
-    return true;
   }
   return false;
 }

@@ -51,7 +51,8 @@ struct GridTarget {
   double pitch_mm() const { return tag_size_mm + gap_mm; }
   // Centre of tag (row, col) in the target frame.
   Eigen::Vector3d tag_centre(int row, int col) const;
-  // Detection corner k of tag `id` in the target frame (nullopt: not on it).
+  // Detection corner k of tag `id` in the target frame, into `out`; false
+  // when the tag is not on the target.
   bool corner(int id, int k, Eigen::Vector3d& out) const;
 };
 

@@ -7,9 +7,6 @@
 find_program(WANDREC_CHROMIUM_EXECUTABLE NAMES chromium chromium-browser)
 find_program(WANDREC_NODE_EXECUTABLE NAMES node nodejs)
 find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
-if(NOT TARGET wandrec)
-  return()
-endif()
 
 set(WANDREC_PUPPETEER_VERSION 26.1.0)
 set(WANDREC_BROWSER_TOOLS ${PROJECT_BINARY_DIR}/node-tools/browser)

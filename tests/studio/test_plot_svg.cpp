@@ -7,8 +7,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 
+#include "common/input_error.hpp"
 #include "pipeline/io/csv.hpp"
 #include "pipeline/io/report.hpp"
 #include "pipeline/process.hpp"
@@ -70,6 +72,19 @@ TEST(PlotSvg, DrawsEveryLayerOfAProcessedTake) {
   EXPECT_NEAR(std::stod(a[2]), std::stod(b[2]), 3.0);
   EXPECT_THROW(plot_view_from_string("top"), std::invalid_argument);
   EXPECT_THROW(read_plot_input(dir, dir / "samples.csv"), std::runtime_error);  // no report.json
+  // A keyframe CSV with a sample index that is not one: file:line:column.
+  {
+    std::ofstream(dir / "out" / "keyframes.csv")
+        << "t,x,y,z,vx,vy,vz,index\n0,1,2,3,0,0,0,0\n1,1,2,3,0,0,0,1.5\n";
+  }
+  try {
+    read_plot_input(dir / "out", dir / "samples.csv");
+    ADD_FAILURE() << "a fractional keyframe index was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "out" / "keyframes.csv").string() +
+                  ":3:15: column 'index': expected a sample index, got 1.5");
+  }
   fs::remove_all(dir);
 }
 

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/csv_reader.hpp"
 #include "daemon/net/pki.hpp"
 #include "daemon/net/receiver.hpp"
 #include "pipeline/io/csv.hpp"
@@ -174,6 +175,25 @@ TEST(StudioTakes, ListsSessionsAndPoseCsvsButNotOutputsOrLinksOutside) {
   EXPECT_EQ(session.export_dir, s.root / s.session() / "studio");
   EXPECT_EQ(session.session_id, "20261215-101010-abcd");
   EXPECT_EQ(takes.find("loose.csv").export_dir, s.root / "loose.studio");
+}
+
+TEST(StudioTakes, APoseCsvIsKnownByItsHeaderUnderTheCsvRules) {
+  std::string pattern = (fs::temp_directory_path() / "wandrec-pose-XXXXXX").string();
+  ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+  const fs::path dir = pattern;
+  auto is_pose = [&](const std::string& text) {
+    std::ofstream(dir / "f.csv", std::ios::binary) << text;
+    return is_pose_csv(dir / "f.csv");
+  };
+  EXPECT_TRUE(is_pose("t,x,y,z\n0,1,2,3\n"));
+  EXPECT_TRUE(is_pose("# from the bench\n\n  \r\n qw, t ,x,y,z,qx\r\n"));
+  EXPECT_TRUE(is_pose("\xEF\xBB\xBFt,x,y,z\n"));  // a byte-order mark
+  EXPECT_FALSE(is_pose("t,x,y\n0,1,2\n"));
+  EXPECT_FALSE(is_pose("t,x,y,z,x\n"));  // a column named twice
+  EXPECT_FALSE(is_pose(std::string(CsvTable::kMaxLineBytes + 1, 't') + "\n"));
+  EXPECT_FALSE(is_pose(""));
+  EXPECT_FALSE(is_pose_csv(dir / "missing.csv"));
+  fs::remove_all(dir);
 }
 
 TEST(StudioTakes, ASessionDirectoryOrAFileIsOneTake) {
