@@ -81,9 +81,8 @@ TEST(PlotSvg, DrawsEveryLayerOfAProcessedTake) {
     read_plot_input(dir / "out", dir / "samples.csv");
     ADD_FAILURE() << "a fractional keyframe index was accepted";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              (dir / "out" / "keyframes.csv").string() +
-                  ":3:15: column 'index': expected a sample index, got 1.5");
+    EXPECT_EQ(std::string(e.what()), (dir / "out" / "keyframes.csv").string() +
+                                         ":3:15: column 'index': expected a sample index, got 1.5");
   }
   fs::remove_all(dir);
 }
