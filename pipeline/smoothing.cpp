@@ -33,140 +33,146 @@ struct Piece {
   double x_of(double t) const { return (t - mid) / half; }
 };
 
+constexpr int kChannels = 3;  // positions only (see fit_chain)
+
+// The least-squares problem of one section reduced by QR to R c = y.
+void reduce_piece(const Samples& s, Piece& pc) {
+  const int n = pc.sec.degree + 1;
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(pc.count), n);
+  Eigen::MatrixXd B(static_cast<Eigen::Index>(pc.count), kChannels);
+  std::vector<double> basis(static_cast<std::size_t>(n));
+  for (std::size_t r = 0; r < pc.count; ++r) {
+    const Sample& x = s[pc.first + r];
+    legendre_basis(pc.x_of(x.t), pc.sec.degree, 0, basis.data());
+    const auto row = static_cast<Eigen::Index>(r);
+    for (int c = 0; c < n; ++c) A(row, c) = basis[static_cast<std::size_t>(c)];
+    B.block(row, 0, 1, 3) = x.p.transpose();
+  }
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  pc.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+  pc.y = (qr.householderQ().transpose() * B).topRows(n);
+  const double diag_min = pc.R.diagonal().cwiseAbs().minCoeff();
+  const double diag_max = pc.R.diagonal().cwiseAbs().maxCoeff();
+  if (!(diag_min > 1e-10 * diag_max)) {
+    throw std::runtime_error("smoothing: section " + name(pc.sec) +
+                             " is rank deficient (samples too clustered for degree " +
+                             std::to_string(pc.sec.degree) + ")");
+  }
+}
+
+// The coefficients of joined pieces: the reduced problems of every piece
+// with the continuity constraints at each joint, one sparse KKT system.
+void solve_joined(std::vector<Piece>& chain) {
+  // Offsets of each piece's coefficients; constraint count.
+  std::vector<Eigen::Index> off(chain.size());
+  Eigen::Index N = 0, M = 0;
+  for (std::size_t j = 0; j < chain.size(); ++j) {
+    off[j] = N;
+    N += chain[j].sec.degree + 1;
+    if (j + 1 < chain.size()) M += chain[j].k_next + 1;
+  }
+  // Unknowns: [r (N) ; c (N) ; lambda (M)].
+  std::vector<Eigen::Triplet<double>> trip;
+  for (Eigen::Index i = 0; i < N; ++i) trip.emplace_back(i, i, 1.0);
+  for (std::size_t j = 0; j < chain.size(); ++j) {
+    const Piece& pc = chain[j];
+    const Eigen::Index n = pc.sec.degree + 1;
+    for (Eigen::Index a = 0; a < n; ++a) {
+      for (Eigen::Index b = a; b < n; ++b) {
+        const double v = pc.R(a, b);
+        if (v == 0.0) continue;
+        trip.emplace_back(off[j] + a, N + off[j] + b, v);  // R
+        trip.emplace_back(N + off[j] + b, off[j] + a, v);  // R^T
+      }
+    }
+  }
+  Eigen::Index row = 2 * N;
+  std::vector<double> bl, br;
+  for (std::size_t j = 0; j + 1 < chain.size(); ++j) {
+    const Piece& L = chain[j];
+    const Piece& Rp = chain[j + 1];
+    const double tau = L.sec.end;
+    bl.resize(static_cast<std::size_t>(L.sec.degree + 1));
+    br.resize(static_cast<std::size_t>(Rp.sec.degree + 1));
+    for (int o = 0; o <= L.k_next; ++o) {
+      // d^o/dt^o = (1/half)^o d^o/dx^o; rows scaled by L.half^o.
+      legendre_basis(L.x_of(tau), L.sec.degree, o, bl.data());
+      legendre_basis(Rp.x_of(tau), Rp.sec.degree, o, br.data());
+      const double scale_r = std::pow(L.half / Rp.half, o);
+      for (std::size_t a = 0; a < bl.size(); ++a) {
+        const Eigen::Index col = N + off[j] + static_cast<Eigen::Index>(a);
+        trip.emplace_back(row, col, bl[a]);
+        trip.emplace_back(col, row, bl[a]);
+      }
+      for (std::size_t a = 0; a < br.size(); ++a) {
+        const Eigen::Index col = N + off[j + 1] + static_cast<Eigen::Index>(a);
+        trip.emplace_back(row, col, -br[a] * scale_r);
+        trip.emplace_back(col, row, -br[a] * scale_r);
+      }
+      ++row;
+    }
+  }
+  const Eigen::Index dim = 2 * N + M;
+  Eigen::SparseMatrix<double> K(dim, dim);
+  K.setFromTriplets(trip.begin(), trip.end());
+  K.makeCompressed();
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(dim, kChannels);
+  for (std::size_t j = 0; j < chain.size(); ++j) {
+    rhs.middleRows(off[j], chain[j].sec.degree + 1) = chain[j].y;
+  }
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  lu.compute(K);
+  if (lu.info() != Eigen::Success) {
+    throw std::runtime_error("smoothing: joined sections from " + name(chain.front().sec) + " to " +
+                             name(chain.back().sec) + " give a singular system");
+  }
+  const Eigen::MatrixXd sol = lu.solve(rhs);
+  for (std::size_t j = 0; j < chain.size(); ++j) {
+    chain[j].coef = sol.middleRows(N + off[j], chain[j].sec.degree + 1);
+  }
+}
+
+// The fitted positions and velocities written into the samples of `pc`,
+// and what the section reports.
+SectionFit evaluate_piece(Samples& s, const Piece& pc) {
+  const auto n = static_cast<std::size_t>(pc.sec.degree + 1);
+  std::vector<double> b0(n), b1(n);
+  double sq = 0.0;
+  for (std::size_t r = 0; r < pc.count; ++r) {
+    Sample& x = s[pc.first + r];
+    const double xx = pc.x_of(x.t);
+    legendre_basis(xx, pc.sec.degree, 0, b0.data());
+    legendre_basis(xx, pc.sec.degree, 1, b1.data());
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(kChannels), df = Eigen::VectorXd::Zero(kChannels);
+    for (std::size_t a = 0; a < n; ++a) {
+      f += b0[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
+      df += b1[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
+    }
+    const Eigen::Vector3d p = f.head<3>();
+    sq += (p - x.p).squaredNorm();
+    x.p = p;
+    x.v = df.head<3>() / pc.half;
+  }
+  SectionFit fit;
+  fit.section = pc.sec;
+  fit.first = pc.first;
+  fit.count = pc.count;
+  fit.joined_to_next = pc.k_next;
+  fit.rms_residual_mm = pc.count ? std::sqrt(sq / static_cast<double>(pc.count)) : 0.0;
+  return fit;
+}
+
 // Positions only: orientations are fitted in local charts afterwards
 // (orientation_smoothing.hpp), never in one chart for a whole chain.
 void fit_chain(Samples& s, std::vector<Piece>& chain, std::vector<SectionFit>& report) {
-  constexpr int channels = 3;
-
-  // Per-section QR reduction.
-  std::vector<double> basis;
-  for (Piece& pc : chain) {
-    const int n = pc.sec.degree + 1;
-    Eigen::MatrixXd A(static_cast<Eigen::Index>(pc.count), n);
-    Eigen::MatrixXd B(static_cast<Eigen::Index>(pc.count), channels);
-    basis.resize(static_cast<std::size_t>(n));
-    for (std::size_t r = 0; r < pc.count; ++r) {
-      const Sample& x = s[pc.first + r];
-      legendre_basis(pc.x_of(x.t), pc.sec.degree, 0, basis.data());
-      const auto row = static_cast<Eigen::Index>(r);
-      for (int c = 0; c < n; ++c) A(row, c) = basis[static_cast<std::size_t>(c)];
-      B.block(row, 0, 1, 3) = x.p.transpose();
-    }
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-    pc.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
-    pc.y = (qr.householderQ().transpose() * B).topRows(n);
-    const double diag_min = pc.R.diagonal().cwiseAbs().minCoeff();
-    const double diag_max = pc.R.diagonal().cwiseAbs().maxCoeff();
-    if (!(diag_min > 1e-10 * diag_max)) {
-      throw std::runtime_error("smoothing: section " + name(pc.sec) +
-                               " is rank deficient (samples too clustered for degree " +
-                               std::to_string(pc.sec.degree) + ")");
-    }
-  }
-
+  for (Piece& pc : chain) reduce_piece(s, pc);
   if (chain.size() == 1) {
     Piece& pc = chain.front();
     pc.coef = pc.R.triangularView<Eigen::Upper>().solve(pc.y);
   } else {
-    // Offsets of each piece's coefficients; constraint count.
-    std::vector<Eigen::Index> off(chain.size());
-    Eigen::Index N = 0, M = 0;
-    for (std::size_t j = 0; j < chain.size(); ++j) {
-      off[j] = N;
-      N += chain[j].sec.degree + 1;
-      if (j + 1 < chain.size()) M += chain[j].k_next + 1;
-    }
-    // Unknowns: [r (N) ; c (N) ; lambda (M)].
-    std::vector<Eigen::Triplet<double>> trip;
-    for (Eigen::Index i = 0; i < N; ++i) trip.emplace_back(i, i, 1.0);
-    for (std::size_t j = 0; j < chain.size(); ++j) {
-      const Piece& pc = chain[j];
-      const Eigen::Index n = pc.sec.degree + 1;
-      for (Eigen::Index a = 0; a < n; ++a) {
-        for (Eigen::Index b = a; b < n; ++b) {
-          const double v = pc.R(a, b);
-          if (v == 0.0) continue;
-          trip.emplace_back(off[j] + a, N + off[j] + b, v);  // R
-          trip.emplace_back(N + off[j] + b, off[j] + a, v);  // R^T
-        }
-      }
-    }
-    Eigen::Index row = 2 * N;
-    std::vector<double> bl, br;
-    for (std::size_t j = 0; j + 1 < chain.size(); ++j) {
-      const Piece& L = chain[j];
-      const Piece& Rp = chain[j + 1];
-      const double tau = L.sec.end;
-      bl.resize(static_cast<std::size_t>(L.sec.degree + 1));
-      br.resize(static_cast<std::size_t>(Rp.sec.degree + 1));
-      for (int o = 0; o <= L.k_next; ++o) {
-        // d^o/dt^o = (1/half)^o d^o/dx^o; rows scaled by L.half^o.
-        legendre_basis(L.x_of(tau), L.sec.degree, o, bl.data());
-        legendre_basis(Rp.x_of(tau), Rp.sec.degree, o, br.data());
-        const double scale_r = std::pow(L.half / Rp.half, o);
-        for (std::size_t a = 0; a < bl.size(); ++a) {
-          const Eigen::Index col = N + off[j] + static_cast<Eigen::Index>(a);
-          trip.emplace_back(row, col, bl[a]);
-          trip.emplace_back(col, row, bl[a]);
-        }
-        for (std::size_t a = 0; a < br.size(); ++a) {
-          const Eigen::Index col = N + off[j + 1] + static_cast<Eigen::Index>(a);
-          trip.emplace_back(row, col, -br[a] * scale_r);
-          trip.emplace_back(col, row, -br[a] * scale_r);
-        }
-        ++row;
-      }
-    }
-    const Eigen::Index dim = 2 * N + M;
-    Eigen::SparseMatrix<double> K(dim, dim);
-    K.setFromTriplets(trip.begin(), trip.end());
-    K.makeCompressed();
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(dim, channels);
-    for (std::size_t j = 0; j < chain.size(); ++j) {
-      rhs.middleRows(off[j], chain[j].sec.degree + 1) = chain[j].y;
-    }
-    Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
-    lu.compute(K);
-    if (lu.info() != Eigen::Success) {
-      throw std::runtime_error("smoothing: joined sections from " + name(chain.front().sec) +
-                               " to " + name(chain.back().sec) + " give a singular system");
-    }
-    const Eigen::MatrixXd sol = lu.solve(rhs);
-    for (std::size_t j = 0; j < chain.size(); ++j) {
-      chain[j].coef = sol.middleRows(N + off[j], chain[j].sec.degree + 1);
-    }
+    solve_joined(chain);
   }
-
-  // Evaluate fits.
-  std::vector<double> b0, b1;
-  for (Piece& pc : chain) {
-    const auto n = static_cast<std::size_t>(pc.sec.degree + 1);
-    b0.resize(n);
-    b1.resize(n);
-    double sq = 0.0;
-    for (std::size_t r = 0; r < pc.count; ++r) {
-      Sample& x = s[pc.first + r];
-      const double xx = pc.x_of(x.t);
-      legendre_basis(xx, pc.sec.degree, 0, b0.data());
-      legendre_basis(xx, pc.sec.degree, 1, b1.data());
-      Eigen::VectorXd f = Eigen::VectorXd::Zero(channels), df = Eigen::VectorXd::Zero(channels);
-      for (std::size_t a = 0; a < n; ++a) {
-        f += b0[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
-        df += b1[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
-      }
-      const Eigen::Vector3d p = f.head<3>();
-      sq += (p - x.p).squaredNorm();
-      x.p = p;
-      x.v = df.head<3>() / pc.half;
-    }
-    SectionFit fit;
-    fit.section = pc.sec;
-    fit.first = pc.first;
-    fit.count = pc.count;
-    fit.joined_to_next = pc.k_next;
-    fit.rms_residual_mm = pc.count ? std::sqrt(sq / static_cast<double>(pc.count)) : 0.0;
-    report.push_back(fit);
-  }
+  for (const Piece& pc : chain) report.push_back(evaluate_piece(s, pc));
 }
 
 }  // namespace
