@@ -32,6 +32,28 @@ std::string section_problem(const Section& s) {
   return {};
 }
 
+const char* to_string(Method m) {
+  return m == Method::Paper ? "paper" : "auto";
+}
+
+Method method_from_string(std::string_view s) {
+  if (s == "auto") return Method::Auto;
+  if (s == "paper") return Method::Paper;
+  throw std::invalid_argument("method: expected \"auto\" or \"paper\", got \"" + std::string(s) +
+                              "\"");
+}
+
+Params defaults_for(Method m) {
+  Params p;
+  if (m == Method::Paper) {
+    p.method = Method::Paper;
+    p.rd_mm_s = 50.0;
+    p.tolerance_mm = 0.0;
+    p.angle_tolerance_deg = 0.0;
+  }
+  return p;
+}
+
 const char* to_string(InflectionTest t) {
   switch (t) {
     case InflectionTest::Turn: return "turn";

@@ -29,12 +29,26 @@ enum class InflectionTest {
   Literal,         // (V_{i-1} . V_i)(V_i . V_{i+1}) < 0 as printed in the paper
 };
 
+// How the outliers are found and what the defaults are (docs/pipeline.md).
+enum class Method {
+  Auto,   // speed rule of 3 m/s, error bound on (default)
+  Paper,  // the paper's method: eq. 2 speed rule of 50 mm/s, no error bound
+};
+
+const char* to_string(Method m);
+// "auto", "paper"; throws std::invalid_argument.
+Method method_from_string(std::string_view s);
+
 const char* to_string(InflectionTest t);
 // "turn", "velocity_change", "literal" (also "velocity-change"); throws std::invalid_argument.
 InflectionTest inflection_test_from_string(std::string_view s);
 
+// Default-constructed: the defaults of Method::Auto; defaults_for() gives
+// each method's. Only `method` selects the outlier test; the other fields
+// mean the same under both methods.
 struct Params {
-  double rd_mm_s = 50.0;          // outlier speed limit R_D (eq. 2), mm/s
+  Method method = Method::Auto;
+  double rd_mm_s = 3000.0;        // outlier speed limit R_D (eq. 2), mm/s
   double rk_deg = 90.0;           // angle rule R_K (eq. 4), degrees
   std::vector<Section> sections;  // explicit smoothing sections
   // Automatic sections when `sections` is empty and this is > 0: the whole
@@ -45,8 +59,8 @@ struct Params {
   bool smooth_orientation = true;  // smooth the quaternion in the same sections
   InflectionTest inflection = InflectionTest::Turn;
   double inflection_tolerance_deg = 1e-3;  // turns below this are "straight"
-  double tolerance_mm = 0.0;               // error bound; 0 = off (paper's method only)
-  double angle_tolerance_deg = 0.0;        // angular error bound, degrees; 0 = off
+  double tolerance_mm = 0.5;               // error bound, mm; 0 = off
+  double angle_tolerance_deg = 0.5;        // angular error bound, degrees; 0 = off
   bool world = false;                      // keep world coordinates instead of start-relative
   // Velocity breaks (bounces, corners, stop-and-go; discontinuities.hpp):
   bool breaks = true;              // detect them, cut smoothing there, split tangents
@@ -55,6 +69,13 @@ struct Params {
   double break_stop_mm_s = 20.0;   // slower than this is at rest, mm/s
   double break_stop_s = 0.1;       // a rest this long (s) is a stop-and-go
 };
+
+// The defaults of a method: Auto is Params{}; Paper has rd = 50 mm/s and no
+// error bound (tolerance 0, angle tolerance 0).
+Params defaults_for(Method m);
+inline Params paper_params() {
+  return defaults_for(Method::Paper);
+}
 
 // Largest polynomial degree accepted in a section.
 inline constexpr int kMaxDegree = 40;

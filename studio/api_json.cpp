@@ -100,7 +100,10 @@ pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
   if (!j.is_object()) throw std::invalid_argument("parameters: expected a JSON object");
   pipeline::Params p = base;
   for (const auto& [key, v] : j.items()) {
-    if (key == "rd") {
+    if (key == "method") {
+      if (!v.is_string()) throw std::invalid_argument("parameter method: expected a string");
+      p.method = pipeline::method_from_string(v.get<std::string>());
+    } else if (key == "rd") {
       p.rd_mm_s = number(v, key);
     } else if (key == "rk") {
       p.rk_deg = number(v, key);

@@ -31,6 +31,7 @@ struct ProcessOptions {
   std::string in;
   std::string out;
   std::string config;
+  std::optional<std::string> method;
   std::optional<double> rd, rk, tolerance, angle_tolerance, section_length, inflection_tolerance;
   std::optional<int> section_degree, joint_continuity;
   std::optional<std::string> breaks;
@@ -66,12 +67,30 @@ std::string flag_of(const std::string& key) {
   throw CommandError("process: " + flag_of(e.key) + ": " + e.message, 2);
 }
 
+// --method, checked before the config is read (its defaults apply to it).
+std::optional<pipeline::Method> method_flag(const ProcessOptions& o) {
+  if (!o.method) return std::nullopt;
+  try {
+    return pipeline::method_from_string(*o.method);
+  } catch (const std::invalid_argument&) {
+    throw CommandError("process: --method: expected auto or paper, got '" + *o.method + "'", 2);
+  }
+}
+
+bool on_off(const std::string& flag, const std::string& v) {
+  if (v != "on" && v != "off") {
+    throw std::invalid_argument(flag + ": expected on or off, got '" + v + "'");
+  }
+  return v == "on";
+}
+
 pipeline::Params make_params(const ProcessOptions& o) {
-  pipeline::Params p;
+  const std::optional<pipeline::Method> method = method_flag(o);
+  pipeline::Params p = pipeline::defaults_for(method.value_or(pipeline::Method::Auto));
   if (!o.config.empty()) {
     const toml::table root = parse_toml_file(o.config);
     TomlReader top(root, o.config);
-    if (auto t = top.table("pipeline")) p = pipeline::params_from_toml(*t);
+    if (auto t = top.table("pipeline")) p = pipeline::params_from_toml(*t, method);
   }
   try {
     if (o.rd) p.rd_mm_s = *o.rd;
@@ -86,12 +105,7 @@ pipeline::Params make_params(const ProcessOptions& o) {
     if (o.literal_inflection) p.inflection = pipeline::InflectionTest::Literal;
     if (o.world) p.world = true;
     if (o.no_orientation_smoothing) p.smooth_orientation = false;
-    if (o.breaks) {
-      if (*o.breaks != "on" && *o.breaks != "off") {
-        throw std::invalid_argument("--breaks: expected on or off, got '" + *o.breaks + "'");
-      }
-      p.breaks = *o.breaks == "on";
-    }
+    if (o.breaks) p.breaks = on_off("--breaks", *o.breaks);
     if (o.break_sigma) p.break_sigma = *o.break_sigma;
     if (o.break_jump) p.break_jump_mm_s = *o.break_jump;
     if (o.break_stop_speed) p.break_stop_mm_s = *o.break_stop_speed;
@@ -247,7 +261,11 @@ const bool registered = register_command("process", [](CLI::App& app) {
       ->required();
   sub->add_option("--out", o->out, "output directory (created if missing)")->required();
   sub->add_option("--config", o->config, "TOML file whose [pipeline] table sets parameters");
-  sub->add_option("--rd", o->rd, "outlier speed limit R_D in mm/s (default 50)");
+  sub->add_option("--method", o->method,
+                  "auto (default: speed rule of 3000 mm/s, error bound 0.5 mm and 0.5 deg) or "
+                  "paper (the paper's method: R_D speed rule, default 50 mm/s, no error bound); "
+                  "sets the defaults of the other options");
+  sub->add_option("--rd", o->rd, "outlier speed limit R_D in mm/s (default 3000; paper: 50)");
   sub->add_option("--rk", o->rk, "angle rule R_K in degrees (default 90)");
   sub->add_option("--section", o->sections,
                   "smoothing section START:END:DEGREE in seconds since the first sample; "
@@ -267,10 +285,10 @@ const bool registered = register_command("process", [](CLI::App& app) {
                   "turns below this many degrees count as straight (default 0.001)");
   sub->add_option("--tolerance", o->tolerance,
                   "error bound in mm: add keyframes until the curve is this close to every "
-                  "optimised sample (default 0 = off)");
+                  "optimised sample (default 0.5; 0 = off; paper: 0)");
   sub->add_option("--angle-tolerance", o->angle_tolerance,
                   "angular error bound in degrees: add keyframes until the curve's orientation "
-                  "is this close to every optimised sample (default 0 = off)");
+                  "is this close to every optimised sample (default 0.5; 0 = off; paper: 0)");
   sub->add_option("--breaks", o->breaks,
                   "on or off: find velocity breaks (bounces, corners, stop-and-go), cut the "
                   "smoothing there and keep split tangents (default on)");

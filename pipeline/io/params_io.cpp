@@ -5,8 +5,16 @@
 
 namespace wandrec::pipeline {
 
-Params params_from_toml(wandrec::TomlReader& table) {
-  Params p;
+Params params_from_toml(wandrec::TomlReader& table, std::optional<Method> method) {
+  Method m = Method::Auto;
+  if (auto s = table.get_string("method")) {
+    try {
+      m = method_from_string(*s);
+    } catch (const std::invalid_argument& e) {
+      table.fail("method", std::string(e.what()).substr(std::string("method: ").size()));
+    }
+  }
+  Params p = defaults_for(method.value_or(m));
   p.rd_mm_s = table.get("rd", p.rd_mm_s);
   p.rk_deg = table.get("rk", p.rk_deg);
   if (const toml::array* a = table.array("sections")) {
@@ -71,6 +79,7 @@ Params params_from_toml(wandrec::TomlReader& table) {
 
 nlohmann::json params_to_json(const Params& p) {
   nlohmann::json j;
+  j["method"] = to_string(p.method);
   j["rd"] = p.rd_mm_s;
   j["rk"] = p.rk_deg;
   nlohmann::json secs = nlohmann::json::array();

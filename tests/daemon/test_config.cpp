@@ -45,7 +45,10 @@ TEST(DaemonConfig, ShippedFileIsValid) {
   EXPECT_EQ(c.buttons_source.name, "gpio");
   EXPECT_EQ(c.buttons_source.options_as<std::vector<wandrec::drivers::GpioButtonOptions>>().size(),
             3u);
-  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 2000.0);
+  EXPECT_EQ(c.pipeline.method, wandrec::pipeline::Method::Auto);
+  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 3000.0);
+  EXPECT_DOUBLE_EQ(c.pipeline.tolerance_mm, 0.5);
+  EXPECT_DOUBLE_EQ(c.pipeline.angle_tolerance_deg, 0.5);
   EXPECT_EQ(c.server.port, 7450);
   EXPECT_EQ(c.journal_sync.count(), 100);
 }
@@ -68,7 +71,9 @@ TEST(DaemonConfig, DefaultsAndRelativePaths) {
   ASSERT_EQ(c.formats.size(), 2u);
   EXPECT_EQ(c.formats[0], wandrec::emit::Format::Mrs);
   EXPECT_EQ(c.formats[1], wandrec::emit::Format::Gltf);
-  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, 50.0);
+  // The pipeline's own defaults, the same as `wandrec process` without flags.
+  EXPECT_DOUBLE_EQ(c.pipeline.rd_mm_s, wandrec::pipeline::Params{}.rd_mm_s);
+  EXPECT_DOUBLE_EQ(c.pipeline.tolerance_mm, 0.5);
   EXPECT_TRUE(c.status_led.name.empty());
   EXPECT_EQ(c.playback.start, 0.0);
   EXPECT_EQ(c.playback.time_scale, 1.0);

@@ -101,6 +101,44 @@ TEST(CmdProcess, ConfigFileWithFlagsWinning) {
   EXPECT_LE(j["error_vs_optimized_mm"]["max"].get<double>(), 0.5);
 }
 
+TEST(CmdProcess, MethodSetsTheDefaultsFlagsAndFileKeysWin) {
+  const fs::path in = write("circle.csv", circle_csv());
+  const fs::path out = work / "out-method";
+  Outcome r = run("--in " + in.string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  nlohmann::json j = report(out);
+  EXPECT_EQ(j["parameters"]["method"], "auto");
+  EXPECT_EQ(j["parameters"]["rd"], 3000.0);
+  EXPECT_EQ(j["parameters"]["tolerance"], 0.5);
+  EXPECT_LE(j["error_vs_optimized_mm"]["max"].get<double>(), 0.5 + 1e-9);
+  r = run("--in " + in.string() + " --out " + out.string() + " --method paper");
+  ASSERT_EQ(r.status, 0) << r.out;
+  j = report(out);
+  EXPECT_EQ(j["parameters"]["method"], "paper");
+  EXPECT_EQ(j["parameters"]["rd"], 50.0);
+  EXPECT_EQ(j["parameters"]["tolerance"], 0.0);
+  EXPECT_EQ(j["parameters"]["angle_tolerance_deg"], 0.0);
+  // The file's method gives the defaults; --method overrides it, and the
+  // file's own keys still win over either method's defaults.
+  const fs::path cfg = write("paper.toml", "[pipeline]\nmethod = \"paper\"\nrk = 45\n");
+  r = run("--in " + in.string() + " --out " + out.string() + " --config " + cfg.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  j = report(out);
+  EXPECT_EQ(j["parameters"]["method"], "paper");
+  EXPECT_EQ(j["parameters"]["rd"], 50.0);
+  r = run("--in " + in.string() + " --out " + out.string() + " --config " + cfg.string() +
+          " --method auto");
+  ASSERT_EQ(r.status, 0) << r.out;
+  j = report(out);
+  EXPECT_EQ(j["parameters"]["method"], "auto");
+  EXPECT_EQ(j["parameters"]["rd"], 3000.0);
+  EXPECT_EQ(j["parameters"]["rk"], 45.0);
+  r = run("--in " + in.string() + " --out " + out.string() + " --method fast");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("process: --method: expected auto or paper, got 'fast'"), std::string::npos)
+      << r.out;
+}
+
 TEST(CmdProcess, ErrorsNameTheirPlace) {
   const fs::path bad = write("bad.csv", "t,x,y,z\n0,0,0,0\n0.1,1,oops,0\n");
   Outcome r = run("--in " + bad.string() + " --out " + (work / "o").string());

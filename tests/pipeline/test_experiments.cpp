@@ -29,7 +29,7 @@ TEST(Experiment1, SineKeyframesAtEveryInflection) {
   auto truth = [&](double t) { return Eigen::Vector3d(40 * w * t, 100 * std::sin(w * t), 0); };
   auto truth_v = [&](double t) { return Eigen::Vector3d(40 * w, 100 * w * std::cos(w * t), 0); };
   const Samples in = test::sample_curve(truth, n, 1.0 / 30);
-  Params p;
+  Params p = paper_params();
   p.rd_mm_s = 1e6;
   const Result r = process(in, p);
   const Keyframes& k = r.keyframes;
@@ -95,7 +95,7 @@ TEST(Experiment2, CircleOutliersRemovedAndNoiseSmoothed) {
     in[i].p += mag(rng) * d.normalized();
     injected.push_back(i);
   }
-  Params p;
+  Params p = paper_params();
   p.rd_mm_s = 600;
   p.section_length_s = in.back().t / 8;
   p.section_degree = 3;
@@ -165,7 +165,7 @@ TEST(Experiment3, CrescentDegree15And10) {
   Result res[2];
   const int degrees[2] = {15, 10};
   for (int v = 0; v < 2; ++v) {
-    Params p;
+    Params p = paper_params();
     p.rd_mm_s = 1000;
     p.sections = {{0.0, 2.9, degrees[v]}};
     res[v] = process(in, p);

@@ -92,7 +92,7 @@ TEST(Keyframes, AngleRuleOnACircle) {
   }
   compute_velocities(s);
   for (double rk : {90.0, 45.0, 100.0}) {
-    Params p;
+    Params p = paper_params();
     p.rk_deg = rk;
     const Keyframes k = extract_keyframes(s, p);
     // Keyframe j sits at the first sample past j*(rk + 1.5 deg step) or so:
@@ -109,7 +109,7 @@ TEST(Keyframes, AngleRuleOnACircle) {
 
 TEST(Keyframes, ErrorBoundAddsKeyframesUntilWithinTolerance) {
   const Samples s = sine(249);
-  Params p;
+  Params p = paper_params();
   p.rk_deg = 179;  // few keyframes from the rules
   const Keyframes coarse = extract_keyframes(s, p);
   auto max_err = [&](const Keyframes& k) {

@@ -24,14 +24,49 @@ std::string error_of(const std::string& text) {
 }
 }  // namespace
 
-TEST(Params, DefaultsAreThePapersThresholds) {
-  const Params p;
+TEST(Params, PaperMethodHasThePapersThresholds) {
+  const Params p = paper_params();
+  EXPECT_EQ(p.method, Method::Paper);
   EXPECT_EQ(p.rd_mm_s, 50.0);
   EXPECT_EQ(p.rk_deg, 90.0);
   EXPECT_TRUE(p.sections.empty());
   EXPECT_EQ(p.inflection, InflectionTest::Turn);
   EXPECT_EQ(p.tolerance_mm, 0.0);
+  EXPECT_EQ(p.angle_tolerance_deg, 0.0);
   EXPECT_FALSE(p.world);
+}
+
+TEST(Params, DefaultMethodBoundsTheErrorAndAllowsAHandsSpeed) {
+  const Params p;
+  EXPECT_EQ(p.method, Method::Auto);
+  EXPECT_EQ(p.rd_mm_s, 3000.0);
+  EXPECT_EQ(p.tolerance_mm, 0.5);
+  EXPECT_EQ(p.angle_tolerance_deg, 0.5);
+  EXPECT_EQ(p.rk_deg, 90.0);
+  EXPECT_EQ(defaults_for(Method::Auto).tolerance_mm, 0.5);
+}
+
+TEST(Params, MethodKeySetsTheDefaultsOfTheOtherKeys) {
+  const Params paper = from_text("[pipeline]\nmethod = \"paper\"\ntolerance = 1\n");
+  EXPECT_EQ(paper.method, Method::Paper);
+  EXPECT_EQ(paper.rd_mm_s, 50.0);
+  EXPECT_EQ(paper.tolerance_mm, 1.0);  // a key given wins over the method's default
+  EXPECT_EQ(paper.angle_tolerance_deg, 0.0);
+  const Params deflt = from_text("[pipeline]\nrk = 45\n");
+  EXPECT_EQ(deflt.method, Method::Auto);
+  EXPECT_EQ(deflt.tolerance_mm, 0.5);
+  // A --method given on the command line overrides the file's method.
+  const toml::table root = wandrec::parse_toml_text("[pipeline]\nmethod = \"paper\"\n", "cfg.toml");
+  wandrec::TomlReader top(root, "cfg.toml");
+  auto t = top.table("pipeline");
+  ASSERT_TRUE(t);
+  const Params over = params_from_toml(*t, Method::Auto);
+  EXPECT_EQ(over.method, Method::Auto);
+  EXPECT_EQ(over.rd_mm_s, 3000.0);
+  EXPECT_EQ(error_of("[pipeline]\nmethod = \"fast\"\n"),
+            "cfg.toml:2:10: pipeline.method: expected \"auto\" or \"paper\", got \"fast\"");
+  EXPECT_EQ(method_from_string("paper"), Method::Paper);
+  EXPECT_STREQ(to_string(Method::Auto), "auto");
 }
 
 TEST(Params, ReadsEveryKey) {
@@ -157,12 +192,12 @@ TEST(Params, ValidateNamesTheKey) {
 }
 
 TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
-  Params p;
+  Params p = paper_params();
   p.sections = {{0.5, 1.5, 4}};
   p.tolerance_mm = 2.0;
   const nlohmann::json j = params_to_json(p);
   for (const char* k :
-       {"rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
+       {"method", "rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
         "smooth_orientation", "inflection", "inflection_tolerance", "tolerance",
         "angle_tolerance_deg", "world", "breaks", "break_sigma", "break_jump", "break_stop_speed",
         "break_stop_time"}) {
@@ -174,6 +209,9 @@ TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
   for (auto& c : toml)
     if (c == ':') c = '=';
   const Params back = from_text(toml);
+  EXPECT_EQ(back.method, Method::Paper);
+  EXPECT_EQ(back.rd_mm_s, 50.0);
+  EXPECT_EQ(back.angle_tolerance_deg, 0.0);
   EXPECT_EQ(back.tolerance_mm, 2.0);
   ASSERT_EQ(back.sections.size(), 1u);
   EXPECT_EQ(back.sections[0].degree, 4);

@@ -123,7 +123,7 @@ TEST(Process, BadInputIsAnErrorNotACrash) {
 }
 
 TEST(Process, TooLowSpeedLimitWarns) {
-  Params p;  // default R_D 50 mm/s against a 120 mm/s helix
+  Params p = paper_params();  // R_D 50 mm/s against a 120 mm/s helix
   const Result r = process(helix(), p);
   EXPECT_GT(r.outlier_indices.size(), 100u);
   ASSERT_EQ(r.warnings.size(), 1u);

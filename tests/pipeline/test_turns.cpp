@@ -136,7 +136,7 @@ TEST(Turns, AngleBoundAddsKeyframesWherePositionAloneDoesNot) {
   for (Sample& x : s) {
     x.q = Eigen::Quaterniond(Eigen::AngleAxisd(kPi * x.t * x.t, Eigen::Vector3d::UnitY()));
   }
-  Params p;
+  Params p = paper_params();  // no angle bound yet
   p.rd_mm_s = 1e6;
   p.tolerance_mm = 0.5;
   // Without the angle bound only the rotation rule adds keyframes: pi t^2
