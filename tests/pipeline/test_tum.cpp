@@ -154,7 +154,7 @@ TEST(Tum, SettingsTable) {
         Setting{1, 5, 0}, Setting{2, 5, 0}, Setting{2, 7, 0}, Setting{1, 5, 1}, Setting{2, 7, 1}}) {
     SCOPED_TRACE("section " + std::to_string(c.length) + " s, degree " + std::to_string(c.degree) +
                  ", tolerance " + std::to_string(c.tolerance));
-    Params p;
+    Params p = paper_params();
     p.rd_mm_s = 2000;
     p.section_length_s = c.length;
     p.section_degree = c.degree;
@@ -201,7 +201,7 @@ TEST(Tum, ReproductionIsBetterThanTheRawEstimateByTheNoiseItRemoves) {
   const Samples gt = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-groundtruth.txt"), "gt");
   ASSERT_EQ(est.size(), 788u);  // every pose of the file
 
-  Params p;
+  Params p = paper_params();
   p.rd_mm_s = 2000;  // hand-held camera: well above its ~0.5 m/s peaks
   p.section_length_s = 1.0;
   p.section_degree = 5;
