@@ -31,7 +31,7 @@ enum class InflectionTest {
 
 // How the outliers are found and what the defaults are (docs/pipeline.md).
 enum class Method {
-  Auto,   // speed rule of 3 m/s, error bound on (default)
+  Auto,   // extrapolation gate (3 m/s, 10 m/s^2), error bound on (default)
   Paper,  // the paper's method: eq. 2 speed rule of 50 mm/s, no error bound
 };
 

@@ -131,13 +131,18 @@ Result process(const Samples& in, const Params& params) {
   check_against_take(params, r.input);
   compute_velocities(r.input);
 
-  OutlierResult o = remove_outliers(r.input, params.rd_mm_s);
+  const bool paper = params.method == Method::Paper;
+  OutlierResult o = paper ? remove_outliers(r.input, params.rd_mm_s)
+                          : gate_outliers(r.input, GateSettings{params.rd_mm_s, kGateAccel,
+                                                                estimate_noise_mm(r.input)});
   r.outlier_indices = std::move(o.removed);
   Samples kept = std::move(o.kept);
   if (r.outlier_indices.size() * 2 > r.input.size()) {
     r.warnings.push_back("outlier removal dropped " + std::to_string(r.outlier_indices.size()) +
                          " of " + std::to_string(r.input.size()) + " samples: is rd (" +
-                         format_double(params.rd_mm_s) + " mm/s) below the motion's speed?");
+                         format_double(params.rd_mm_s) + " mm/s)" +
+                         (paper ? std::string() : " or an acceleration of 10 m/s^2") +
+                         " below the motion's?");
   }
 
   warn_fast_turns(kept, r.warnings);

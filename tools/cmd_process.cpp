@@ -262,7 +262,8 @@ const bool registered = register_command("process", [](CLI::App& app) {
   sub->add_option("--out", o->out, "output directory (created if missing)")->required();
   sub->add_option("--config", o->config, "TOML file whose [pipeline] table sets parameters");
   sub->add_option("--method", o->method,
-                  "auto (default: speed rule of 3000 mm/s, error bound 0.5 mm and 0.5 deg) or "
+                  "auto (default: outlier gate by speed and acceleration, error bound 0.5 mm and "
+                  "0.5 deg) or "
                   "paper (the paper's method: R_D speed rule, default 50 mm/s, no error bound); "
                   "sets the defaults of the other options");
   sub->add_option("--rd", o->rd, "outlier speed limit R_D in mm/s (default 3000; paper: 50)");
