@@ -8,7 +8,6 @@
 #include <asio/signal_set.hpp>
 #include <asio/steady_timer.hpp>
 #include <atomic>
-#include <fstream>
 #include <set>
 
 #include "daemon/control_commands.hpp"
@@ -232,14 +231,6 @@ struct Daemon::Impl {
     return true;
   }
 
-  // The reason the outbox kept for a job in failed/.
-  std::string failed_reason(const net::Job& job) const {
-    std::ifstream in(outbox->dir() / "failed" / ("reason+" + job.path.filename().string()));
-    std::string line;
-    std::getline(in, line);
-    return line.empty() ? "moved to outbox/failed/ (no reason kept)" : line;
-  }
-
   void on_acked(const net::Job& job, const std::string& hash) {
     try {
       const TakeRecord r = store.acked(job.session_id, job.name, hash,
@@ -286,25 +277,17 @@ struct Daemon::Impl {
       } else if (s.status == TakeStatus::Processed && outbox) {
         // Every job of it left the outbox (acked) but the daemon stopped
         // before noting it: it is uploaded.
-        const auto pending = outbox_view->pending();
-        const auto failed_jobs = outbox_view->failed();
-        if (!pending || !failed_jobs) {
-          unsettled.insert(s.id);
+        const std::optional<bool> done = outbox_done(s.id);
+        if (!done) continue;  // the outbox cannot be listed: settled later
+        if (*done) {
+          store.uploaded(s.id);
           continue;
         }
-        bool left = false;
-        for (const auto& j : *pending) left = left || j.session_id == s.id;
-        for (const auto& j : *failed_jobs) {
-          if (j.session_id != s.id) continue;
-          left = true;
-          // Moved to failed/ just before a crash, the take not yet told.
-          if (!s.upload_rejected.count(j.name)) {
-            const std::string why = failed_reason(j);
-            spdlog::error("upload {}/{} rejected: {} (kept in outbox/failed)", s.id, j.name, why);
-            store.upload_failed(s.id, j.name, why);
-          }
+        // A job moved to failed/ just before a crash, the take not yet told.
+        for (const auto& j : outbox_view->failed().value_or(std::vector<net::Job>{})) {
+          if (j.session_id == s.id && !s.upload_rejected.count(j.name))
+            on_upload_failed(j, outbox->failed_reason(j));
         }
-        if (!left) store.uploaded(s.id);
       } else if (s.status == TakeStatus::Recorded || s.status == TakeStatus::Processing) {
         spdlog::info("session {}: {} at shutdown; processing it now", s.id, to_string(s.status));
         if (s.status == TakeStatus::Processing) store.interrupted(s.id);

@@ -180,7 +180,7 @@ void Outbox::complete(const Job& job) {
 void Outbox::fail(const Job& job, const std::string& reason) {
   std::lock_guard lock(mutex_);
   const auto target = dir_ / "failed" / job.path.filename();
-  write_file_atomic(dir_ / "failed" / ("reason+" + job.path.filename().string()), reason + "\n");
+  write_file_atomic(reason_path(job), reason + "\n");
   std::error_code ec;
   fs::rename(job.path, target, ec);
   if (ec && ec != std::errc::no_such_file_or_directory)
@@ -188,6 +188,17 @@ void Outbox::fail(const Job& job, const std::string& reason) {
                              " to failed/: " + ec.message());
   fsync_directory(dir_ / "failed");
   fsync_directory(dir_);
+}
+
+fs::path Outbox::reason_path(const Job& job) const {
+  return dir_ / "failed" / ("reason+" + job.path.filename().string());
+}
+
+std::string Outbox::failed_reason(const Job& job) const {
+  std::ifstream in(reason_path(job));
+  std::string line;
+  std::getline(in, line);
+  return line.empty() ? "moved to outbox/failed/ (no reason kept)" : line;
 }
 
 std::vector<Job> Outbox::failed() const {

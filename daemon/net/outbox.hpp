@@ -72,6 +72,9 @@ class Outbox {
   void fail(const Job& job, const std::string& reason);
   // Jobs in failed/, oldest first.
   std::vector<Job> failed() const;
+  // The reason kept by fail() for a job in failed/ (a fixed text when none
+  // was kept).
+  std::string failed_reason(const Job& job) const;
 
   // Reads a job's content and checks it against the stored SHA-256. Throws
   // CorruptJob when they differ, std::runtime_error naming the path when
@@ -83,6 +86,8 @@ class Outbox {
  private:
   std::vector<Job> scan(const std::filesystem::path& dir) const;
   void add_header_if_missing(const Job& job);
+  // failed/reason+<job file name>
+  std::filesystem::path reason_path(const Job& job) const;
 
   std::filesystem::path dir_;
   mutable std::mutex mutex_;

@@ -113,6 +113,10 @@ TEST(Outbox, FailMovesTheJobAsideWithItsReason) {
   EXPECT_EQ(Outbox::read(failed[0]), "A");
   EXPECT_EQ(read_file(tmp.path / "failed" / ("reason+" + a.path.filename().string())),
             "conflict: already stored\n");
+  EXPECT_EQ(again.failed_reason(failed[0]), "conflict: already stored");
+  // A job in failed/ whose reason file is gone (a crash between the two).
+  std::filesystem::remove(tmp.path / "failed" / ("reason+" + a.path.filename().string()));
+  EXPECT_EQ(again.failed_reason(failed[0]), "moved to outbox/failed/ (no reason kept)");
 }
 
 TEST(Outbox, OneFlippedBitInAQueuedJobIsFoundOnRead) {
