@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 # wandrec_emit: turns a keyframe result into files an MR server runs or loads
 # (.mrs framework script with its reference parser/evaluator, Lua, JS, glTF,
-# JSON, CSV). Depends on wandrec_pipeline and nlohmann-json; no hardware.
+# JSON, CSV). Depends on wandrec_pipeline, wandrec_pipeline_io (the CSV
+# layouts) and nlohmann-json; no hardware.
 add_library(wandrec_emit
   emit.cpp
   bvh_writer.cpp
@@ -14,4 +15,4 @@ add_library(wandrec_emit
   text.cpp
 )
 target_link_libraries(wandrec_emit PUBLIC wandrec_pipeline wandrec_common
-                                   PRIVATE nlohmann_json::nlohmann_json)
+                                   PRIVATE wandrec_pipeline_io nlohmann_json::nlohmann_json)

@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: MIT
 // render_json / render_csv_*: keyframes and the densely sampled curve for
-// tools and plots. Every number through format_double.
+// tools and plots. Every number through format_double. The CSV tables are
+// the pipeline's own layouts (pipeline/io/csv.hpp): the keyframe table of
+// keyframes.csv, and the curve as a sample file that `wandrec process`
+// reads back.
 #include "emit/emit.hpp"
 #include "emit/text.hpp"
 #include "pipeline/bezier.hpp"
+#include "pipeline/io/csv.hpp"
 
 namespace wandrec::emit {
 
@@ -63,24 +67,21 @@ std::string render_json(const EmitInput& in) {
 }
 
 std::string render_csv_keyframes(const EmitInput& in) {
-  std::string o =
-      "t_s,px_mm,py_mm,pz_mm,vx_mm_s,vy_mm_s,vz_mm_s,qw,qx,qy,qz,sample_index,reason,"
-      "vin_x_mm_s,vin_y_mm_s,vin_z_mm_s\n";
-  for (const auto& k : in.keyframes) {
-    o += num(k.s.t) + "," + vec(k.s.p, ",") + "," + vec(k.s.v, ",") + "," + quat_wxyz(k.s.q, ",") +
-         "," + std::to_string(k.index) + "," + pipeline::to_string(k.reason) + "," +
-         vec(pipeline::incoming_velocity(k), ",") + "\n";
-  }
-  return o;
+  return pipeline::format_keyframes_csv(in.keyframes);
 }
 
 std::string render_csv_curve(const EmitInput& in) {
-  std::string o = "t_s,px_mm,py_mm,pz_mm,vx_mm_s,vy_mm_s,vz_mm_s,qw,qx,qy,qz\n";
+  pipeline::Samples curve;
   for (double t : curve_times(in)) {
     const auto c = pipeline::evaluate(in.keyframes, t);
-    o += num(t) + "," + vec(c.p, ",") + "," + vec(c.v, ",") + "," + quat_wxyz(c.q, ",") + "\n";
+    pipeline::Sample s;
+    s.t = t;
+    s.p = c.p;
+    s.v = c.v;
+    s.q = c.q;
+    curve.push_back(s);
   }
-  return o;
+  return pipeline::format_samples_csv(curve);
 }
 
 }  // namespace wandrec::emit

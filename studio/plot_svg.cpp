@@ -59,8 +59,9 @@ PlotInput read_plot_input(const fs::path& outdir, const fs::path& input_csv) {
   in.optimized = pipeline::read_samples_csv(outdir / "optimized.csv");
   in.reproduced = pipeline::read_samples_csv(outdir / "reproduced.csv");
   const CsvTable kf = CsvTable::read(outdir / "keyframes.csv");
-  std::array<std::size_t, 8> col{};
-  const char* names[] = {"t", "x", "y", "z", "vx", "vy", "vz", "index"};
+  std::array<std::size_t, 11> col{};
+  const char* names[] = {"t",      "x",     "y",     "z",     "vx_out", "vy_out",
+                         "vz_out", "index", "vx_in", "vy_in", "vz_in"};
   for (std::size_t c = 0; c < col.size(); ++c) col[c] = kf.require(names[c]);
   for (const CsvRow& row : kf.rows()) {
     auto num = [&](std::size_t c) { return kf.number(row, col[c]); };
@@ -68,6 +69,8 @@ PlotInput read_plot_input(const fs::path& outdir, const fs::path& input_csv) {
     k.s.t = num(0);
     k.s.p = {num(1), num(2), num(3)};
     k.s.v = {num(4), num(5), num(6)};
+    const Eigen::Vector3d v_in(num(8), num(9), num(10));
+    if (v_in != k.s.v) k.v_in = v_in;
     const double index = num(7);
     if (!(index >= 0 && index < 1e15 && index == std::floor(index)))
       kf.fail(row, col[7], "expected a sample index, got " + csv_echo(kf.text(row, col[7])));

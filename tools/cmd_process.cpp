@@ -236,7 +236,8 @@ void run(const ProcessOptions& o) {
   pipeline::write_outputs(result, params, o.out);
   std::vector<std::filesystem::path> emitted;
   if (!formats.empty()) {
-    emit::EmitInput in = emit::input_from(result, o.name, o.in);
+    emit::EmitInput in =
+        emit::input_from(result, o.name, std::filesystem::path(o.in).filename().string());
     in.frame = ei.frame;
     in.gltf_sampling = ei.gltf_sampling;
     in.gltf_mesh = ei.gltf_mesh;

@@ -153,13 +153,28 @@ void write_samples_csv(const std::filesystem::path& path, const Samples& samples
 }
 
 std::string format_keyframes_csv(const Keyframes& keyframes, const CsvWriteOptions& opt) {
-  std::string out = "index,reason," + header(opt) + "\n";
+  // The sample columns without the single velocity, then both velocities.
+  CsvWriteOptions sample = opt;
+  sample.velocity = false;
+  std::string out = "index,reason," + header(sample);
+  if (opt.velocity) out += ",vx_in,vy_in,vz_in,vx_out,vy_out,vz_out";
+  out += '\n';
   for (const Keyframe& k : keyframes) {
     out += std::to_string(k.index);
     out += ',';
     out += to_string(k.reason);
     out += ',';
-    append_row(out, k.s, opt);
+    append_row(out, k.s, sample);
+    if (opt.velocity) {
+      out.pop_back();  // the row's '\n'
+      for (const Eigen::Vector3d* v : {&incoming_velocity(k), &k.s.v}) {
+        for (int i = 0; i < 3; ++i) {
+          out += ',';
+          out += format_double((*v)[i]);
+        }
+      }
+      out += '\n';
+    }
   }
   return out;
 }

@@ -37,8 +37,10 @@ std::string format_samples_csv(const Samples& samples, const CsvWriteOptions& op
 void write_samples_csv(const std::filesystem::path& path, const Samples& samples,
                        const CsvWriteOptions& opt = {});
 
-// keyframes.csv: index (into the optimised samples), reason, then the
-// sample columns as above.
+// The keyframe table (keyframes.csv, and emit's NAME.keyframes.csv): index
+// (into the optimised samples), reason, the sample columns as above without
+// vx,vy,vz, then (opt.velocity) vx_in,vy_in,vz_in (arriving: v_in at a
+// break, else v) and vx_out,vy_out,vz_out (leaving: v).
 std::string format_keyframes_csv(const Keyframes& keyframes, const CsvWriteOptions& opt = {});
 void write_keyframes_csv(const std::filesystem::path& path, const Keyframes& keyframes,
                          const CsvWriteOptions& opt = {});

@@ -7,7 +7,7 @@ find_program(WANDREC_NODE_EXECUTABLE NAMES node nodejs)
 find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
 
 wandrec_add_test(NAME test_emit_files SOURCES test_emit_files.cpp
-                 LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)
+                 LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
 wandrec_add_test(NAME test_emit_bvh SOURCES test_emit_bvh.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_mrscript SOURCES test_mrscript.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_emit_interpreters SOURCES test_emit_interpreters.cpp

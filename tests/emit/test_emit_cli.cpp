@@ -121,6 +121,51 @@ TEST(EmitCli, CallFlagsSetTheCallLine) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));  // refused before any work
 }
 
+// NAME.curve.csv is a sample file: `wandrec process` reads it back, and the
+// second run's curve follows the first's (the first run's curve is the
+// ground truth here). The source in the outputs is the input's file name.
+TEST(EmitCli, CurveCsvReadsBackIntoProcess) {
+  const auto dir = scratch_dir("roundtrip");
+  write_text(dir / "circle.csv", circle_csv());
+  const auto out = dir / "out";
+  auto r =
+      wandrec_process("--in " + shell_quote((dir / "circle.csv").string()) + " --out " +
+                      shell_quote(out.string()) + " --rd 500 --emit mrs,lua,js,json,csv --name c");
+  ASSERT_EQ(r.status, 0) << r.out;
+  // The source is the file name, not the path given.
+  EXPECT_EQ(parse_mrs(slurp(out / "c.mrs"), "c.mrs").source, "circle.csv");
+  EXPECT_EQ(nlohmann::json::parse(slurp(out / "c.json"))["source"], "circle.csv");
+  EXPECT_NE(slurp(out / "c.lua").find("M.source = \"circle.csv\"\n"), std::string::npos);
+  EXPECT_NE(slurp(out / "c.js").find("M.source = \"circle.csv\";\n"), std::string::npos);
+  EXPECT_EQ(slurp(out / "c.keyframes.csv"), slurp(out / "keyframes.csv"));  // one layout
+
+  const auto back = dir / "back";
+  r = wandrec_process("--in " + shell_quote((out / "c.curve.csv").string()) + " --out " +
+                      shell_quote(back.string()) +
+                      " --rd 500 --tolerance 0.05 --emit mrs --name c");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(parse_mrs(slurp(back / "c.mrs"), "c.mrs").source, "c.curve.csv");
+  const auto first = parse_mrs(slurp(out / "c.mrs"), "c.mrs");
+  const auto second = parse_mrs(slurp(back / "c.mrs"), "c.mrs");
+  const auto curve = pipeline::read_samples_csv(out / "c.curve.csv");
+  ASSERT_EQ(curve.size(),
+            1 + static_cast<std::size_t>(
+                    std::ceil((first.keyframes.back().s.t - first.keyframes.front().s.t) * 100)));
+  // The first run's curve is in its origin's frame; the second run read those
+  // numbers as positions and put its own origin on the first of them.
+  double worst = 0.0;
+  for (const auto& s : curve) {
+    const Eigen::Vector3d want = first.origin + pipeline::evaluate(first.keyframes, s.t).p;
+    const Eigen::Vector3d got =
+        first.origin + second.origin + pipeline::evaluate(second.keyframes, s.t).p;
+    worst = std::max(worst, (got - want).norm());
+  }
+  std::printf("curve.csv read back: %zu samples, %zu -> %zu keyframes, max %.3g mm\n", curve.size(),
+              first.keyframes.size(), second.keyframes.size(), worst);
+  EXPECT_LT(worst, 0.1);
+  EXPECT_GE(second.keyframes.size(), 2u);
+}
+
 TEST(EmitCli, BadEmitOrNameIsAUsageError) {
   const auto dir = scratch_dir("bad");
   write_text(dir / "circle.csv", circle_csv());

@@ -3,6 +3,7 @@
 // files, names) and the exactness of the JSON and CSV outputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <charconv>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "emit/emit.hpp"
 #include "helpers.hpp"
 #include "pipeline/bezier.hpp"
+#include "pipeline/io/csv.hpp"
 
 namespace wandrec::emit::testing {
 namespace {
@@ -228,51 +230,67 @@ TEST(EmitTables, JsonHoldsKeyframesAndCurveExactly) {
   }
 }
 
+// The column of `name` in a header row.
+std::size_t col(const std::vector<std::string>& header, const std::string& name) {
+  const auto it = std::find(header.begin(), header.end(), name);
+  EXPECT_NE(it, header.end()) << "no column " << name;
+  return static_cast<std::size_t>(it - header.begin());
+}
+
 TEST(EmitTables, CsvHoldsKeyframesAndCurveExactly) {
-  for (const auto& split : {bounce_case(), random_split_case(14)}) {
+  // One keyframe layout: the pipeline's keyframes.csv, both velocities.
+  const std::vector<std::string> kf_header = {
+      "index", "reason", "t",  "x",     "y",     "z",     "qw",     "qx",     "qy",    "qz",
+      "rx",    "ry",     "rz", "vx_in", "vy_in", "vz_in", "vx_out", "vy_out", "vz_out"};
+  for (const auto& split : {bounce_case(), random_split_case(14), crescent_case()}) {
     const auto kf = csv_rows(render_csv_keyframes(split));
     ASSERT_EQ(kf.size(), split.keyframes.size() + 1);
-    EXPECT_EQ(kf[0][13], "vin_x_mm_s");
+    EXPECT_EQ(kf[0], kf_header);
+    EXPECT_EQ(render_csv_keyframes(split), pipeline::format_keyframes_csv(split.keyframes));
+    std::size_t splits = 0;
     for (std::size_t i = 0; i < split.keyframes.size(); ++i) {
-      const Eigen::Vector3d& vin = pipeline::incoming_velocity(split.keyframes[i]);
-      for (int c = 0; c < 3; ++c) EXPECT_EQ(parse_double(kf[i + 1][13 + c]), vin[c]);
-      EXPECT_EQ(parse_double(kf[i + 1][6]), split.keyframes[i].s.v.z());
+      const auto& r = kf[i + 1];
+      const auto& k = split.keyframes[i];
+      ASSERT_EQ(r.size(), kf_header.size());
+      EXPECT_EQ(r[col(kf[0], "index")], std::to_string(k.index));
+      EXPECT_EQ(r[col(kf[0], "reason")], pipeline::to_string(k.reason));
+      EXPECT_EQ(parse_double(r[col(kf[0], "t")]), k.s.t);
+      EXPECT_EQ(parse_double(r[col(kf[0], "y")]), k.s.p.y());
+      EXPECT_NEAR(parse_double(r[col(kf[0], "qz")]), k.s.q.z(), 1e-15);  // written normalised
+      const Eigen::Vector3d& vin = pipeline::incoming_velocity(k);
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(parse_double(r[col(kf[0], "vx_in") + c]), vin[c]);
+        EXPECT_EQ(parse_double(r[col(kf[0], "vx_out") + c]), k.s.v[c]);
+      }
+      splits += k.v_in && (*k.v_in - k.s.v).norm() > 1.0;
+    }
+    if (split.name != "exp3-crescent") {
+      EXPECT_GT(splits, 0u) << split.name;
     }
   }
+  // The curve: a sample file (t,x,y,z,qw..qz,rx..rz,vx..vz) that reads back.
   const auto in = crescent_case();
-  const auto kf = csv_rows(render_csv_keyframes(in));
-  ASSERT_EQ(kf.size(), in.keyframes.size() + 1);
-  EXPECT_EQ(kf[0].size(), 16u);
-  EXPECT_EQ(kf[0][0], "t_s");
-  EXPECT_EQ(kf[0][4], "vx_mm_s");
-  for (std::size_t i = 0; i < in.keyframes.size(); ++i) {
-    const auto& r = kf[i + 1];
-    const auto& s = in.keyframes[i].s;
-    ASSERT_EQ(r.size(), 16u);
-    EXPECT_EQ(parse_double(r[0]), s.t);
-    EXPECT_EQ(parse_double(r[2]), s.p.y());
-    EXPECT_EQ(parse_double(r[6]), s.v.z());
-    EXPECT_EQ(parse_double(r[7]), s.q.w());
-    EXPECT_EQ(parse_double(r[10]), s.q.z());
-    EXPECT_EQ(r[11], std::to_string(in.keyframes[i].index));
-    EXPECT_EQ(r[12], pipeline::to_string(in.keyframes[i].reason));
-    EXPECT_EQ(parse_double(r[13]), s.v.x());  // no split tangents: v_in = v
-  }
   const auto cv = csv_rows(render_csv_curve(in));
   const auto times = curve_times(in);
   ASSERT_EQ(cv.size(), times.size() + 1);
   EXPECT_EQ(times.size(), 601u);  // 6 s at 100 Hz, both ends
+  EXPECT_EQ(cv[0], (std::vector<std::string>{"t", "x", "y", "z", "qw", "qx", "qy", "qz", "rx", "ry",
+                                             "rz", "vx", "vy", "vz"}));
   for (std::size_t i = 0; i < times.size(); ++i) {
     const auto& r = cv[i + 1];
-    ASSERT_EQ(r.size(), 11u);
+    ASSERT_EQ(r.size(), 14u);
     const auto c = pipeline::evaluate(in.keyframes, times[i]);
     EXPECT_EQ(parse_double(r[0]), times[i]);
     for (int k = 0; k < 3; ++k) {
       ASSERT_EQ(parse_double(r[1 + k]), c.p[k]);
-      ASSERT_EQ(parse_double(r[4 + k]), c.v[k]);
+      ASSERT_EQ(parse_double(r[11 + k]), c.v[k]);
     }
-    ASSERT_EQ(parse_double(r[8]), c.q.x());
+    ASSERT_NEAR(parse_double(r[5]), c.q.x(), 1e-15);
   }
+  const auto back = pipeline::parse_samples_csv(render_csv_curve(in), "curve.csv");
+  ASSERT_EQ(back.size(), times.size());
+  EXPECT_EQ(back[17].t, times[17]);
+  EXPECT_EQ(back[17].p, pipeline::evaluate(in.keyframes, times[17]).p);
 }
 
 TEST(EmitTables, MethodTimeFollowsTheCallSettings) {

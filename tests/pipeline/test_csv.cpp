@@ -132,6 +132,21 @@ TEST(Csv, WriteThenReadIsExact) {
   std::filesystem::remove(path);
 }
 
+// Both velocities of a keyframe: v_in arriving (v without a break), v leaving.
+TEST(Csv, KeyframesFileHoldsBothVelocities) {
+  Keyframes k(2);
+  k[0].s.v = {1, 2, 3};
+  k[1].index = 4;
+  k[1].reason = KeyframeReason::Break;
+  k[1].s.t = 0.5;
+  k[1].s.v = {-4, 0.5, 6};
+  k[1].v_in = Eigen::Vector3d(7, 8, -9);
+  EXPECT_EQ(format_keyframes_csv(k, {false, false, true}),
+            "index,reason,t,x,y,z,vx_in,vy_in,vz_in,vx_out,vy_out,vz_out\n"
+            "0,first,0,0,0,0,1,2,3,1,2,3\n"
+            "4,break,0.5,0,0,0,7,8,-9,-4,0.5,6\n");
+}
+
 TEST(Csv, KeyframesFileNamesIndexAndReason) {
   Keyframes k(2);
   k[0].index = 0;

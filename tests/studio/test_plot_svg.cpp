@@ -75,7 +75,8 @@ TEST(PlotSvg, DrawsEveryLayerOfAProcessedTake) {
   // A keyframe CSV with a sample index that is not one: file:line:column.
   {
     std::ofstream(dir / "out" / "keyframes.csv")
-        << "t,x,y,z,vx,vy,vz,index\n0,1,2,3,0,0,0,0\n1,1,2,3,0,0,0,1.5\n";
+        << "t,x,y,z,vx_out,vy_out,vz_out,index,vx_in,vy_in,vz_in\n0,1,2,3,0,0,0,0,0,0,0\n"
+           "1,1,2,3,0,0,0,1.5,0,0,0\n";
   }
   try {
     read_plot_input(dir / "out", dir / "samples.csv");
