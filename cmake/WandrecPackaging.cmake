@@ -47,8 +47,10 @@ install(FILES ${_src}/config/cube-50mm.toml ${_src}/config/camera-640x480.toml D
 # ---- documentation -------------------------------------------------------------
 # The unit's Documentation= names daemon.md and config.md here.
 install(FILES ${_src}/README.md ${_src}/docs/daemon.md ${_src}/docs/config.md ${_src}/docs/config-drivers.md
-              ${_src}/docs/systemd.md ${_src}/docs/packaging.md ${_pkg}/copyright
+              ${_src}/docs/systemd.md ${_src}/docs/packaging.md ${_src}/docs/formats.md
+              ${_src}/docs/emitters.md ${_src}/docs/wandrec-motion.schema.json ${_pkg}/copyright
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${_src}/docs/images/axes.svg DESTINATION ${CMAKE_INSTALL_DOCDIR}/images)
 # copyright in Debian's machine-readable format, from LICENSE (MIT, which
 # Debian calls Expat): its "Copyright (c)" line, then the licence text
 # indented, blank lines as " ."

@@ -8,6 +8,16 @@ find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
 
 wandrec_add_test(NAME test_emit_files SOURCES test_emit_files.cpp
                  LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
+# The JSON Schema of NAME.json in python3-jsonschema (Debian's python3
+# first: scripts/packages.txt installs the package there).
+find_program(WANDREC_PYTHON3_EXECUTABLE NAMES python3 HINTS /usr/bin)
+if(NOT WANDREC_PYTHON3_EXECUTABLE)
+  set(WANDREC_PYTHON3_EXECUTABLE "")
+endif()
+wandrec_add_test(NAME test_emit_schema SOURCES test_emit_schema.cpp
+                 LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)
+add_dependencies(test_emit_schema wandrec)
+target_compile_definitions(test_emit_schema PRIVATE WANDREC_PYTHON3="${WANDREC_PYTHON3_EXECUTABLE}")
 wandrec_add_test(NAME test_emit_bvh SOURCES test_emit_bvh.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_mrscript SOURCES test_mrscript.cpp LIBS wandrec_emit LABELS unit)
 wandrec_add_test(NAME test_emit_interpreters SOURCES test_emit_interpreters.cpp
