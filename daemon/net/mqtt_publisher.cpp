@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <condition_variable>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <set>
@@ -26,7 +27,48 @@ void init_library() {
   (void)rc;
 }
 
+bool readable(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return static_cast<bool>(in);
+}
+
+void check_topic(const std::string& topic) {
+  if (mosquitto_pub_topic_check2(topic.data(), topic.size()) != MOSQ_ERR_SUCCESS ||
+      mosquitto_validate_utf8(topic.data(), static_cast<int>(topic.size())) != MOSQ_ERR_SUCCESS) {
+    throw MqttError("MQTT topic \"" + topic +
+                    "\" cannot be published to (empty, too long, wildcards or bad UTF-8)");
+  }
+}
+
 }  // namespace
+
+std::string check_mqtt_options(const MqttOptions& o, const MqttOptionNames& n) {
+  if (o.cert_file.empty() != o.key_file.empty()) {
+    return o.cert_file.empty() ? n.key_file + " is given without " + n.cert_file
+                               : n.cert_file + " is given without " + n.key_file;
+  }
+  if (!o.cert_file.empty() && o.ca_file.empty()) {
+    return n.cert_file + " needs " + n.ca_file + " (a client certificate is sent over TLS only)";
+  }
+  const std::pair<const std::string*, const std::string*> files[] = {
+      {&o.ca_file, &n.ca_file}, {&o.cert_file, &n.cert_file}, {&o.key_file, &n.key_file}};
+  for (const auto& [path, name] : files) {
+    if (!path->empty() && !readable(*path)) {
+      return *name + " '" + *path + "' cannot be read: " + std::strerror(errno);
+    }
+  }
+  return "";
+}
+
+std::string read_password_file(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw MqttError(what + " '" + path + "' cannot be read: " + std::strerror(errno));
+  std::string line;
+  std::getline(in, line);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line.empty()) throw MqttError(what + " '" + path + "': the first line is empty");
+  return line;
+}
 
 struct MqttPublisher::State {
   MqttOptions options;
@@ -41,6 +83,7 @@ struct MqttPublisher::State {
   std::string refused;    // the broker's CONNACK refusal, if any
   std::set<int> pending;  // message ids a publish_retained() waits for
   std::set<int> acked;    // ... of which the broker acknowledged these
+  std::set<int> unsent;   // QoS 0 message ids not yet written to the socket
 
   static State& of(void* self) { return *static_cast<State*>(self); }
   static void on_connect(mosquitto*, void* self, int rc) {
@@ -60,12 +103,14 @@ struct MqttPublisher::State {
     std::lock_guard lock(s.mutex);
     if (s.connected) ++s.generation;
     s.connected = false;
+    s.unsent.clear();  // libmosquitto drops queued QoS 0 messages with the connection
     s.changed.notify_all();
   }
   static void on_publish(mosquitto*, void* self, int mid) {
     State& s = of(self);
     std::lock_guard lock(s.mutex);
     if (s.pending.count(mid)) s.acked.insert(mid);
+    s.unsent.erase(mid);
     s.changed.notify_all();
   }
 };
@@ -84,6 +129,25 @@ MqttPublisher::MqttPublisher(MqttOptions options) : state_(std::make_unique<Stat
   mosquitto_connect_callback_set(s.client, &State::on_connect);
   mosquitto_disconnect_callback_set(s.client, &State::on_disconnect);
   mosquitto_publish_callback_set(s.client, &State::on_publish);
+  const std::string bad = check_mqtt_options(s.options);
+  if (!bad.empty()) {
+    mosquitto_destroy(s.client);
+    throw MqttError("MQTT broker " + s.broker + ": " + bad);
+  }
+  if (!s.options.ca_file.empty()) {
+    const int rc = mosquitto_tls_set(
+        s.client, s.options.ca_file.c_str(), nullptr,
+        s.options.cert_file.empty() ? nullptr : s.options.cert_file.c_str(),
+        s.options.key_file.empty() ? nullptr : s.options.key_file.c_str(), nullptr);
+    if (rc != MOSQ_ERR_SUCCESS) {
+      mosquitto_destroy(s.client);
+      throw MqttError("MQTT broker " + s.broker + ": TLS files refused: " + mosquitto_strerror(rc));
+    }
+  }
+  if (!s.options.username.empty()) {
+    mosquitto_username_pw_set(s.client, s.options.username.c_str(),
+                              s.options.password.empty() ? nullptr : s.options.password.c_str());
+  }
   mosquitto_reconnect_delay_set(s.client, static_cast<unsigned>(s.options.reconnect_min.count()),
                                 static_cast<unsigned>(s.options.reconnect_max.count()), true);
   // A broker that is not up yet is no error: the network thread retries.
@@ -107,11 +171,7 @@ MqttPublisher::~MqttPublisher() {
 
 void MqttPublisher::publish_retained(const std::string& topic, std::string_view payload) {
   State& s = *state_;
-  if (mosquitto_pub_topic_check2(topic.data(), topic.size()) != MOSQ_ERR_SUCCESS ||
-      mosquitto_validate_utf8(topic.data(), static_cast<int>(topic.size())) != MOSQ_ERR_SUCCESS) {
-    throw MqttError("MQTT topic \"" + topic +
-                    "\" cannot be published to (empty, too long, wildcards or bad UTF-8)");
-  }
+  check_topic(topic);
   if (payload.empty()) {
     // an empty retained message is MQTT's way to delete the topic's message
     throw MqttError("MQTT message for \"" + topic +
@@ -170,6 +230,21 @@ void MqttPublisher::publish_retained(const std::string& topic, std::string_view 
                       ")");
     }
   }
+}
+
+bool MqttPublisher::try_publish(const std::string& topic, std::string_view payload,
+                                std::size_t max_unsent) {
+  State& s = *state_;
+  check_topic(topic);
+  if (payload.size() > kMaxPayload) return false;
+  std::lock_guard lock(s.mutex);
+  if (!s.connected || s.unsent.size() >= max_unsent) return false;
+  int mid = 0;
+  const int rc = mosquitto_publish(s.client, &mid, topic.c_str(), static_cast<int>(payload.size()),
+                                   payload.data(), 0, false);
+  if (rc != MOSQ_ERR_SUCCESS) return false;
+  s.unsent.insert(mid);
+  return true;
 }
 
 bool MqttPublisher::connected() const {

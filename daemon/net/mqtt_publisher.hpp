@@ -8,9 +8,19 @@
 // the connection dropped is sent again once it is back, so delivery is at
 // least once (a retained message sent twice replaces itself).
 //
+// try_publish() is the other kind: QoS 0, not retained, never waiting. It
+// hands the message to libmosquitto only while connected and while fewer
+// than a given number of earlier QoS 0 messages still wait to be written to
+// the socket (a slow broker), else it drops the message and says so.
+//
+// TLS (a CA file, and a client certificate and key if the broker asks for
+// them) and a username/password are passed to libmosquitto as given;
+// check_mqtt_options() finds unreadable files before a connection is tried.
+//
 // Threading: libmosquitto's network thread runs between construction and
-// destruction; publish_retained() may be called from any thread and blocks
-// the caller only. The destructor disconnects and joins that thread.
+// destruction; publish_retained() and try_publish() may be called from any
+// thread; publish_retained() blocks the caller only. The destructor
+// disconnects and joins that thread.
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -33,7 +43,31 @@ struct MqttOptions {
   // Longest wait of one publish_retained() for the broker's acknowledgement,
   // reconnects included.
   std::chrono::milliseconds publish_timeout{10000};
+  // TLS to the broker when ca_file is set (server certificate checked
+  // against it, host name included); cert_file + key_file: a client
+  // certificate, for brokers with require_certificate.
+  std::string ca_file;
+  std::string cert_file;
+  std::string key_file;
+  // Username and password (MQTT CONNECT); empty username: none sent.
+  std::string username;
+  std::string password;
 };
+
+// A readable-file and pairing check of the TLS options (cert without key,
+// key without CA, an unreadable file): the problem, naming the field as
+// `names` calls it (e.g. {"--mqtt-ca", "--mqtt-cert", "--mqtt-key"}), or
+// "" when fine.
+struct MqttOptionNames {
+  std::string ca_file = "ca_file";
+  std::string cert_file = "cert_file";
+  std::string key_file = "key_file";
+};
+std::string check_mqtt_options(const MqttOptions& options, const MqttOptionNames& names = {});
+
+// The first line of a password file, without its line end; throws
+// MqttError naming `what` and the path when it cannot be read or is empty.
+std::string read_password_file(const std::string& path, const std::string& what);
 
 // A message the broker did not acknowledge in time, a topic MQTT refuses,
 // or a client libmosquitto could not create. The text names the broker and
@@ -58,6 +92,12 @@ class MqttPublisher {
   // payload over MQTT's 256 MB, or no acknowledgement within
   // options.publish_timeout.
   void publish_retained(const std::string& topic, std::string_view payload);
+
+  // QoS 0, not retained, never blocking: true when handed to libmosquitto;
+  // false (dropped) when not connected, or when `max_unsent` earlier QoS 0
+  // messages have not been written to the socket yet. Topics as for
+  // publish_retained (MqttError).
+  bool try_publish(const std::string& topic, std::string_view payload, std::size_t max_unsent);
 
   bool connected() const;
   // Connections established so far (the first one counts; each reconnect adds one).
