@@ -42,7 +42,7 @@ add_library(wandrec_daemon
 )
 target_link_libraries(wandrec_daemon
   PUBLIC wandrec_daemon_core wandrec_backends wandrec_pipeline_io wandrec_emit wandrec_tracker
-         wandrec_net wandrec_asio nlohmann_json::nlohmann_json
+         wandrec_net wandrec_mqtt wandrec_asio nlohmann_json::nlohmann_json
   PRIVATE spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_executable(wandrecd wandrecd_main.cpp)

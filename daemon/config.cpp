@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/config.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "common/number_format.hpp"
+#include "daemon/net/protocol.hpp"
 #include "drivers/registry.hpp"
 
 namespace wandrec::daemon {
@@ -202,6 +206,48 @@ void read_server(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& c
   t.finish();
 }
 
+void read_mqtt(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
+  LiveStreamSettings m;
+  m.broker.host = t.get("host", std::string());
+  if (m.broker.host.empty()) t.fail("host", "is required: the MQTT broker, name or address");
+  const std::int64_t port = t.get("port", std::int64_t{1883});
+  if (port < 1 || port > 65535) {
+    t.fail("port", "must be in [1, 65535] (got " + std::to_string(port) + ")");
+  }
+  m.broker.port = static_cast<std::uint16_t>(port);
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || net::check_file_name(host)) {
+    std::snprintf(host, sizeof host, "wand");
+  }
+  m.client = t.get("client", std::string(host));
+  if (auto why = net::check_file_name(m.client)) t.fail("client", *why);
+  m.broker.client_id = t.get("client_id", std::string());
+  m.rate_hz = t.get("rate_hz", 60.0);
+  if (!(m.rate_hz >= 1 && m.rate_hz <= 60)) {
+    t.fail("rate_hz", "must be in [1, 60] (got " + std::to_string(m.rate_hz) + ")");
+  }
+  const auto file = [&](std::string_view key) {
+    const auto p = path_key(t, key, ctx, {});
+    return p.empty() ? std::string() : p.string();
+  };
+  m.broker.ca_file = file("ca_file");
+  m.broker.cert_file = file("cert_file");
+  m.broker.key_file = file("key_file");
+  m.broker.username = t.get("username", std::string());
+  m.password_file = path_key(t, "password_file", ctx, {});
+  if (!m.password_file.empty() && m.broker.username.empty())
+    t.fail("password_file", "needs username");
+  if (m.broker.cert_file.empty() != m.broker.key_file.empty())
+    t.fail(m.broker.cert_file.empty() ? "key_file" : "cert_file",
+           "cert_file and key_file go together");
+  if (!m.broker.cert_file.empty() && m.broker.ca_file.empty())
+    t.fail("cert_file", "needs ca_file (a client certificate is sent over TLS only)");
+  m.broker.reconnect_min = std::chrono::seconds(1);
+  m.broker.reconnect_max = std::chrono::seconds(10);
+  c.mqtt = std::move(m);
+  t.finish();
+}
+
 DaemonConfig read_root(const toml::table& root, const std::string& source,
                        const std::filesystem::path& base) {
   DaemonConfig c;
@@ -227,6 +273,7 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
   if (auto t = r.table("server")) read_server(*t, c, ctx);
+  if (auto t = r.table("mqtt")) read_mqtt(*t, c, ctx);
   c.status_led = read_status_led(r, ctx);
   r.finish();
   return c;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/toml_reader.hpp"
+#include "daemon/net/mqtt_publisher.hpp"
 #include "daemon/net/tls.hpp"
 #include "daemon/take_machine.hpp"
 #include "drivers/backend.hpp"
@@ -33,6 +34,14 @@ struct ServerSettings {
   // Mutual TLS: CA, the wand's certificate and key (`wandrec pki enroll`).
   net::TlsSettings tls{"/etc/wandrec/pki/ca.crt", "/etc/wandrec/pki/wand.crt",
                        "/etc/wandrec/pki/wand.key", false};
+};
+
+// [mqtt]: the live pose stream (daemon/net/live_publisher.hpp).
+struct LiveStreamSettings {
+  net::MqttOptions broker;              // host, port, TLS files, username; password read at start
+  std::filesystem::path password_file;  // empty: no password
+  std::string client;                   // <client> of wandrec/live/<client>/pose
+  double rate_hz = 60;
 };
 
 struct DaemonConfig {
@@ -73,6 +82,9 @@ struct DaemonConfig {
 
   // [server]
   ServerSettings server;
+
+  // [mqtt] (absent: no live stream)
+  std::optional<LiveStreamSettings> mqtt;
 };
 
 DaemonConfig load_config(const std::filesystem::path& path);

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "daemon/control_server.hpp"
+#include "daemon/net/mqtt_publisher.hpp"
 #include "daemon/net/tls.hpp"
 #include "daemon/sources.hpp"
 #include "daemon/spool_lock.hpp"
@@ -24,6 +25,14 @@ void check_inputs(const DaemonConfig& c) {
   (void)drivers::make_status_led(c.status_led);
   if (c.server.enabled && !c.server.tls.insecure_plaintext)
     net::check_client_tls_files(c.server.tls, "server.");
+  if (c.mqtt) {
+    const std::string bad = net::check_mqtt_options(
+        c.mqtt->broker, {"mqtt.ca_file", "mqtt.cert_file", "mqtt.key_file"});
+    if (!bad.empty()) throw std::runtime_error(c.file.string() + ": " + bad);
+    if (!c.mqtt->password_file.empty())
+      (void)net::read_password_file(c.mqtt->password_file.string(),
+                                    c.file.string() + ": mqtt.password_file");
+  }
 }
 
 std::string summary(const DaemonConfig& c) {
@@ -48,6 +57,12 @@ std::string summary(const DaemonConfig& c) {
     os << c.server.host << ":" << c.server.port << "\n";
   } else {
     os << "disabled (sessions stay local)\n";
+  }
+  if (c.mqtt) {
+    os << "  live        wandrec/live/" << c.mqtt->client << "/pose on " << c.mqtt->broker.host
+       << ":" << c.mqtt->broker.port << " ("
+       << (c.mqtt->broker.ca_file.empty() ? "plain TCP" : "TLS") << "), up to " << c.mqtt->rate_hz
+       << " Hz\n";
   }
   return os.str();
 }

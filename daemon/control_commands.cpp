@@ -5,6 +5,7 @@
 #include "daemon/graph/luma_converter.hpp"
 #include "daemon/graph/recorder_inbox.hpp"
 #include "daemon/graph/tracker_sink.hpp"
+#include "daemon/net/live_publisher.hpp"
 #include "daemon/net/uploader.hpp"
 #include "daemon/outbox_view.hpp"
 #include "daemon/processing_worker.hpp"
@@ -63,6 +64,13 @@ nlohmann::json ControlCommands::status() const {
   if (d_.outbox) {
     const OutboxHealth h = d_.outbox->health();
     s["outbox"] = {{"errors", h.errors}, {"last_error", h.last_error}};
+  }
+  if (d_.live) {
+    const auto l = d_.live->stats();
+    s["live"] = {{"connected", l.connected},
+                 {"offered", l.offered},
+                 {"sent", l.sent},
+                 {"dropped", l.dropped}};
   }
   s["camera"] = camera_json();
   s["buttons"] = {{"source", d_.buttons}, {"ended", d_.inbox.events_ended()}};

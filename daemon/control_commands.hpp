@@ -15,6 +15,7 @@
 
 namespace wandrec::net {
 class Uploader;
+class LivePublisher;
 }  // namespace wandrec::net
 
 namespace wandrec::daemon {
@@ -42,6 +43,7 @@ struct DaemonParts {
   const RecorderInbox& inbox;
   std::string camera;  // the sources' describe()
   std::string buttons;
+  const net::LivePublisher* live = nullptr;  // null without [mqtt]
 };
 
 // What the recorder is doing, from one look at the worker queue and the

@@ -18,6 +18,7 @@
 #include "daemon/graph/recorder_inbox.hpp"
 #include "daemon/graph/tracker_sink.hpp"
 #include "daemon/led_state.hpp"
+#include "daemon/net/live_publisher.hpp"
 #include "daemon/net/outbox.hpp"
 #include "daemon/net/uploader.hpp"
 #include "daemon/outbox_view.hpp"
@@ -51,6 +52,27 @@ net::UploaderConfig uploader_config(const ServerSettings& s) {
   u.poll_interval = std::chrono::milliseconds(1000);
   return u;
 }
+std::unique_ptr<net::LivePublisher> make_live_publisher(const LiveStreamSettings& m) {
+  net::LiveOptions o;
+  o.mqtt = m.broker;
+  if (!m.password_file.empty())
+    o.mqtt.password = net::read_password_file(m.password_file.string(), "mqtt.password_file");
+  o.topic = "wandrec/live/" + m.client + "/pose";
+  o.max_rate_hz = m.rate_hz;
+  spdlog::info("live pose stream: {} on MQTT broker {}:{} ({}), up to {} Hz", o.topic, o.mqtt.host,
+               o.mqtt.port, o.mqtt.ca_file.empty() ? "plain TCP" : "TLS", o.max_rate_hz);
+  return std::make_unique<net::LivePublisher>(std::move(o));
+}
+
+net::LivePose live_pose(std::int64_t ts_ns, const pipeline::Sample& s, const std::string& session) {
+  net::LivePose p;
+  p.t_ns = ts_ns;
+  p.position_mm = {s.p.x(), s.p.y(), s.p.z()};
+  p.quaternion = {s.q.w(), s.q.x(), s.q.y(), s.q.z()};
+  p.recording = !session.empty();
+  p.session = session;
+  return p;
+}
 }  // namespace
 
 struct Daemon::Impl {
@@ -65,6 +87,7 @@ struct Daemon::Impl {
   std::unique_ptr<OutboxView> outbox_view;  // the recorder thread's listings
   WorkProgress progress;
   std::unique_ptr<Recorder> recorder;
+  std::unique_ptr<net::LivePublisher> live;  // [mqtt]: outlives the graph's poses
   // The stages, stopped in one order by graph.stop() (graph.hpp); after the
   // parts above so those outlive every node.
   Graph graph;
@@ -108,10 +131,17 @@ struct Daemon::Impl {
     }
     recorder = std::make_unique<Recorder>(io, store, config.buttons, config.journal_sync,
                                           [this](const std::string& id) { worker->enqueue(id); });
+    if (config.mqtt) live = make_live_publisher(*config.mqtt);
     build_graph();
+    if (live) {
+      inbox->set_pose_observer(
+          [p = live.get()](std::int64_t ts, const pipeline::Sample& s, const std::string& session) {
+            p->offer(live_pose(ts, s, session));
+          });
+    }
     commands = std::make_unique<ControlCommands>(
         DaemonParts{*recorder, store, *worker, outbox_view.get(), uploader, progress, *converter,
-                    *slot, *tracker, *inbox, camera->describe(), buttons->describe()});
+                    *slot, *tracker, *inbox, camera->describe(), buttons->describe(), live.get()});
     control = std::make_unique<ControlServer>(
         io, config.control_socket, config.control_group,
         [this](const nlohmann::json& req) { return commands->handle(req); });

@@ -40,6 +40,11 @@ void print_status(const nlohmann::json& r) {
     if (!str(u, "last_error").empty()) std::cout << ", last error: " << str(u, "last_error");
     std::cout << "\n";
   }
+  if (r.contains("live")) {
+    const auto& l = r["live"];
+    std::cout << "live stream: " << (l.value("connected", false) ? "connected" : "not connected")
+              << ", " << l.value("sent", 0) << " sent, " << l.value("dropped", 0) << " dropped\n";
+  }
   if (r.contains("camera")) {
     const auto& c = r["camera"];
     std::cout << "camera: " << str(c, "source") << ", " << c.value("frames", 0) << " frames, "

@@ -15,7 +15,13 @@ RecorderInbox::RecorderInbox(asio::io_context& io, Recorder& recorder)
 
 void RecorderInbox::Poses::push_pose(std::int64_t ts_ns, const tracker::TrackedPose& pose) {
   const pipeline::Sample s = pose.sample;
-  asio::post(in.io_, [&r = in.recorder_, ts_ns, s] { r.on_pose(ts_ns, s); });
+  asio::post(in.io_, [&in = in, ts_ns, s] {
+    in.recorder_.on_pose(ts_ns, s);
+    if (in.observer_) {
+      static const std::string none;
+      in.observer_(ts_ns, s, in.recorder_.take_open() ? in.recorder_.session() : none);
+    }
+  });
 }
 
 void RecorderInbox::Poses::end_of_poses(const std::string& reason) {

@@ -10,14 +10,21 @@
 // button events are ignored too, while poses already posted still reach
 // the recorder (the shutdown closes the take behind them).
 //
+// A pose observer (set_pose_observer, before the sources start) sees each
+// pose on the io thread right after the recorder, with the take's state
+// then: the daemon's live stream. It must return at once.
+//
 // Threads: poses()/buttons() are pushed from any thread; frames_ended(),
 // events_ended() on the io thread.
 #include <asio/io_context.hpp>
 #include <atomic>
+#include <cstdint>
+#include <functional>
 #include <string>
 
 #include "daemon/graph/node.hpp"
 #include "drivers/event_source.hpp"
+#include "pipeline/sample.hpp"
 
 namespace wandrec::daemon {
 
@@ -33,6 +40,10 @@ class RecorderInbox final : public Node {
   drivers::EventSink& buttons() { return buttons_; }
   bool frames_ended() const { return frames_ended_; }
   bool events_ended() const { return events_ended_; }
+  // (ts_ns, pose, session id of the open take or "")
+  using PoseObserver =
+      std::function<void(std::int64_t, const pipeline::Sample&, const std::string&)>;
+  void set_pose_observer(PoseObserver fn) { observer_ = std::move(fn); }
 
  private:
   struct Poses final : PoseSink {
@@ -52,6 +63,7 @@ class RecorderInbox final : public Node {
   Recorder& recorder_;
   Poses poses_{*this};
   Buttons buttons_{*this};
+  PoseObserver observer_;
   std::atomic<bool> closed_{false};
   bool frames_ended_ = false;  // io thread
   bool events_ended_ = false;  // io thread

@@ -18,6 +18,6 @@ endif()
 # with reconnects and QoS 0 without waiting; the receiver's fan-out of
 # stored takes (take_publisher) and the daemon's live pose stream
 # (live_publisher). A library of its own, so only its users link libmosquitto.
-add_library(wandrec_mqtt mqtt_publisher.cpp take_publisher.cpp)
+add_library(wandrec_mqtt mqtt_publisher.cpp take_publisher.cpp live_publisher.cpp)
 target_link_libraries(wandrec_mqtt PUBLIC wandrec_net PRIVATE PkgConfig::MOSQUITTO
                                    nlohmann_json::nlohmann_json spdlog::spdlog)

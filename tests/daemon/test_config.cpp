@@ -111,6 +111,43 @@ TEST(DaemonConfig, ServerTlsFilesResolveAndPlaintextStaysOnLoopback) {
             "\"192.0.2.7\"");
 }
 
+TEST(DaemonConfig, MqttTableTurnsTheLiveStreamOnAndBadValuesNameTheKey) {
+  EXPECT_FALSE(parse_config(kMinimal, "w.toml", "/base").mqtt.has_value());
+  const auto c =
+      parse_config(kMinimal +
+                       "[mqtt]\nhost = \"broker.lan\"\nport = 8883\nclient = \"wand-07\"\n"
+                       "rate_hz = 30\nca_file = \"pki/mqtt-ca.crt\"\n"
+                       "username = \"wand-07\"\npassword_file = \"/etc/p\"\n",
+                   "w.toml", "/base");
+  ASSERT_TRUE(c.mqtt.has_value());
+  EXPECT_EQ(c.mqtt->broker.host, "broker.lan");
+  EXPECT_EQ(c.mqtt->broker.port, 8883);
+  EXPECT_EQ(c.mqtt->client, "wand-07");
+  EXPECT_EQ(c.mqtt->rate_hz, 30);
+  EXPECT_EQ(c.mqtt->broker.ca_file, "/base/pki/mqtt-ca.crt");
+  EXPECT_EQ(c.mqtt->broker.username, "wand-07");
+  EXPECT_EQ(c.mqtt->password_file, "/etc/p");
+  const auto d = parse_config(kMinimal + "[mqtt]\nhost = \"127.0.0.1\"\n", "w.toml", "/base");
+  EXPECT_EQ(d.mqtt->broker.port, 1883);
+  EXPECT_EQ(d.mqtt->rate_hz, 60);
+  EXPECT_TRUE(d.mqtt->broker.ca_file.empty());
+  EXPECT_FALSE(d.mqtt->client.empty());  // the host name
+  EXPECT_NE(error_of(kMinimal + "[mqtt]\nport = 1883\n").find("mqtt.host: is required"),
+            std::string::npos);
+  EXPECT_EQ(error_of(kMinimal + "[mqtt]\nhost = \"b\"\nrate_hz = 61\n"),
+            "w.toml:14:11: mqtt.rate_hz: must be in [1, 60] (got 61.000000)");
+  EXPECT_NE(error_of(kMinimal + "[mqtt]\nhost = \"b\"\nclient = \"a/b\"\n")
+                .find("w.toml:14:10: mqtt.client"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[mqtt]\nhost = \"b\"\ncert_file = \"c\"\n").find("mqtt.cert_file"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[mqtt]\nhost = \"b\"\npassword_file = \"p\"\n")
+                .find("mqtt.password_file: needs username"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal + "[mqtt]\nhost = \"b\"\nqos = 1\n").find("mqtt.qos: unknown key"),
+            std::string::npos);
+}
+
 TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[extra]\n"), "w.toml:12:2: extra: unknown key");
   const std::string typo = std::string(kMinimal).insert(kMinimal.find("[tracker]"), "paec = 1\n");

@@ -4,6 +4,7 @@
 wandrec_add_test(NAME test_integration_daemon
                  SOURCES test_daemon_chain.cpp process_runner.cpp
                  LIBS wandrec_daemon_core wandrec_pipeline_io nlohmann_json::nlohmann_json
+                      wandrec_asio PkgConfig::MOSQUITTO
                  LABELS integration TIMEOUT 180)
 add_dependencies(test_integration_daemon wandrecd wandrec)
 # The receiver's MQTT fan-out: `wandrec receive --mqtt`, an uploader, a real

@@ -32,6 +32,8 @@
 #include "daemon/journal.hpp"
 #include "pipeline/io/csv.hpp"
 #include "tests/integration/process_runner.hpp"
+#include "tests/net/mosquitto_broker.hpp"
+#include "tests/net/mqtt_subscriber.hpp"
 #include "tests/support/programs.hpp"
 #include "tests/support/skip.hpp"
 
@@ -287,6 +289,55 @@ class DaemonChain : public ::testing::Test {
 
 // Frames recorded between the two record presses (0.2 s and 2.2 s).
 constexpr std::size_t kTakeFrames = 60;  // i = 6 .. 65
+
+// With [mqtt], every tracked pose goes out on wandrec/live/<client>/pose
+// (30 frames/s here, under the 60 Hz limit): the take's frames as
+// "recording" with its session id, the others "idle", at the rendered
+// positions.
+TEST_F(DaemonChain, LivePoseStreamWhileRecording) {
+  fs::create_directories(dir / "broker");
+  wandrec::net::test::MosquittoBroker broker(dir / "broker");
+  wandrec::net::test::MqttSubscriber sub(broker.port(), "wandrec/live/#", "", false, 0);
+  ASSERT_TRUE(wait_until([&] { return sub.subscribed(); }, 5s));
+  const std::string mqtt = "[mqtt]\nhost = \"127.0.0.1\"\nport = " + std::to_string(broker.port()) +
+                           "\nclient = \"wand-live\"\n";
+  const fs::path config = write_config({.pace = "realtime"});
+  write_file(config, read_file(config) + mqtt);
+  auto d = daemon(config, "daemon.log");
+  ASSERT_EQ(d->wait(90s), 0) << d->log_text();
+  std::this_thread::sleep_for(200ms);
+  const auto s = sessions();
+  ASSERT_EQ(s.size(), 1u);
+  const std::string id = s[0].at("id");
+  const auto msgs = sub.messages();
+  std::size_t recording = 0, idle = 0;
+  double t0 = 0, last_t = 0, sq = 0;
+  for (const auto& m : msgs) {
+    EXPECT_EQ(m.topic, "wandrec/live/wand-live/pose");
+    const auto j = nlohmann::json::parse(m.payload);
+    const double t = j.at("t");
+    if (&m == &msgs.front()) t0 = t;
+    EXPECT_GT(t, last_t);
+    last_t = t;
+    const Eigen::Vector3d p(j["position_mm"][0], j["position_mm"][1], j["position_mm"][2]);
+    // frame i was captured at start + i/30 s; the first message is frame 0
+    const double frame_t = std::round((t - t0) * kFps) / kFps;
+    sq += (p - truth(frame_t)).squaredNorm();
+    if (j["state"] == "recording") {
+      ++recording;
+      EXPECT_EQ(j["session"], id);
+    } else {
+      ++idle;
+      EXPECT_EQ(j["state"], "idle");
+      EXPECT_EQ(j["session"], "");
+    }
+  }
+  EXPECT_GE(msgs.size(), std::size_t{kFrames} - 5) << d->log_text();
+  EXPECT_LE(msgs.size(), std::size_t{kFrames});
+  EXPECT_NEAR(static_cast<double>(recording), static_cast<double>(kTakeFrames), 3.0);
+  EXPECT_GT(idle, 5u);
+  EXPECT_LT(std::sqrt(sq / static_cast<double>(msgs.size())), 3.0) << "RMS vs truth, mm";
+}
 
 TEST_F(DaemonChain, FullReplayChainArrivesByteIdentical) {
   std::uint16_t port = 0;

@@ -48,7 +48,8 @@ std::string script(int i) {
          std::to_string(i) +
          " 0 0 0 0 0 1 0 0 0 first\n"
          "    1.5 50 -86.6 5 0 0 0 0.8 0 0.6 0 last\n  }\n"
-         "  interpolation {\n    position bezier3\n    orientation slerp\n    outside hold\n  }\n}\n";
+         "  interpolation {\n    position bezier3\n    orientation slerp\n    outside hold\n  "
+         "}\n}\n";
 }
 
 struct Take {
@@ -71,16 +72,11 @@ class Receiver {
  public:
   Receiver(const fs::path& dir, std::uint16_t broker, const fs::path& log,
            std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {"receive",
-                                     "--listen",
-                                     "127.0.0.1:0",
-                                     "--dir",
-                                     dir.string(),
-                                     "--insecure-plaintext",
-                                     "--mqtt",
-                                     "127.0.0.1:" + std::to_string(broker),
-                                     "--mqtt-settle",
-                                     "0.3"};
+    std::vector<std::string> args = {"receive",       "--listen",
+                                     "127.0.0.1:0",   "--dir",
+                                     dir.string(),    "--insecure-plaintext",
+                                     "--mqtt",        "127.0.0.1:" + std::to_string(broker),
+                                     "--mqtt-settle", "0.3"};
     args.insert(args.end(), extra.begin(), extra.end());
     child_ = std::make_unique<Child>(wandrec::test::program_argv("tools/wandrec", args), log);
     const std::regex re("listening on 127\\.0\\.0\\.1:([0-9]+)");
@@ -121,7 +117,7 @@ UploaderConfig uploader_to(std::uint16_t port) {
 // What one subscriber holds: takes assembled from summaries and files.
 struct Holding {
   std::size_t deliveries = 0;
-  std::size_t duplicates = 0;  // deliveries of a topic it already had
+  std::size_t duplicates = 0;      // deliveries of a topic it already had
   std::set<std::string> complete;  // sessions whose files all match the summary
   std::vector<std::string> problems;
 };
@@ -179,8 +175,8 @@ TEST(MqttFanout, TwentyTakesReachFiftySubscribersExactlyOnceAcrossTwoBrokerResta
   constexpr int kSubscribers = 50, kTakes = 20;
   std::vector<std::unique_ptr<MqttSubscriber>> subs;
   for (int i = 0; i < kSubscribers; ++i) {
-    subs.push_back(std::make_unique<MqttSubscriber>(
-        broker.port(), "wandrec/takes/#", "mr-client-" + std::to_string(i), true));
+    subs.push_back(std::make_unique<MqttSubscriber>(broker.port(), "wandrec/takes/#",
+                                                    "mr-client-" + std::to_string(i), true));
   }
   ASSERT_TRUE(wandrec::testing::wait_until(
       [&] {
@@ -268,8 +264,8 @@ TEST(MqttFanout, TakesPendingAtAReceiverStopArePublishedAfterItsRestartAndNotAga
   ASSERT_TRUE(wandrec::testing::wait_until([&] { return sub.subscribed(); }, 5s));
   {
     Receiver rx(tmp.path / "received", broker.port(), tmp.path / "receive-2.log");
-    ASSERT_TRUE(wandrec::testing::wait_until(
-        [&] { return holding(sub, sent).complete.size() == 3; }, 20s))
+    ASSERT_TRUE(
+        wandrec::testing::wait_until([&] { return holding(sub, sent).complete.size() == 3; }, 20s))
         << rx.child().log_text();
     std::this_thread::sleep_for(300ms);
     EXPECT_EQ(rx.stop(), 0);
@@ -314,8 +310,12 @@ TEST(MqttFanout, BadMqttOptionsAreRefusedNamingTheFlag) {
       {{"--mqtt", "127.0.0.1:1883", "--mqtt-settle", "-1"}, "--mqtt-settle"},
   };
   for (const auto& [extra, message] : cases) {
-    std::vector<std::string> args = {"receive", "--listen", "127.0.0.1:0", "--dir",
-                                     (tmp.path / "d").string(), "--insecure-plaintext"};
+    std::vector<std::string> args = {"receive",
+                                     "--listen",
+                                     "127.0.0.1:0",
+                                     "--dir",
+                                     (tmp.path / "d").string(),
+                                     "--insecure-plaintext"};
     args.insert(args.end(), extra.begin(), extra.end());
     Child c(wandrec::test::program_argv("tools/wandrec", args), tmp.path / "flags.log");
     EXPECT_EQ(c.wait(10s), 2) << message;

@@ -11,8 +11,8 @@ wandrec_add_test(NAME test_net_socket SOURCES test_receiver.cpp test_uploader.cp
 wandrec_add_test(NAME test_net_cli SOURCES test_cli_receive.cpp
                  LIBS wandrec_net wandrec_asio LABELS integration TIMEOUT 60)
 add_dependencies(test_net_cli wandrec)
-# MqttPublisher and TakePublisher against a real mosquitto started on a
+# MqttPublisher, TakePublisher and LivePublisher against a real mosquitto started on a
 # loopback port.
-wandrec_add_test(NAME test_net_mqtt SOURCES test_mqtt_publisher.cpp test_mqtt_takes.cpp
+wandrec_add_test(NAME test_net_mqtt SOURCES test_mqtt_publisher.cpp test_mqtt_takes.cpp test_mqtt_live.cpp
                  LIBS wandrec_mqtt wandrec_asio PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
                  LABELS integration TIMEOUT 90)
