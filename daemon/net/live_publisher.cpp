@@ -13,12 +13,12 @@ std::string live_json(const LivePose& p, std::uint64_t seq) {
   char buf[512];
   const auto& x = p.position_mm;
   const auto& q = p.quaternion;
-  const int n = std::snprintf(
-      buf, sizeof buf,
-      "{\"t\":%.6f,\"seq\":%llu,\"position_mm\":[%.3f,%.3f,%.3f],"
-      "\"quaternion\":[%.6f,%.6f,%.6f,%.6f],\"state\":\"%s\",\"session\":\"",
-      static_cast<double>(p.t_ns) * 1e-9, static_cast<unsigned long long>(seq), x[0], x[1], x[2],
-      q[0], q[1], q[2], q[3], p.recording ? "recording" : "idle");
+  const int n =
+      std::snprintf(buf, sizeof buf,
+                    "{\"t\":%.6f,\"seq\":%llu,\"position_mm\":[%.3f,%.3f,%.3f],"
+                    "\"quaternion\":[%.6f,%.6f,%.6f,%.6f],\"state\":\"%s\",\"session\":\"",
+                    static_cast<double>(p.t_ns) * 1e-9, static_cast<unsigned long long>(seq), x[0],
+                    x[1], x[2], q[0], q[1], q[2], q[3], p.recording ? "recording" : "idle");
   std::string out(buf, n > 0 ? static_cast<std::size_t>(n) : 0);
   out += p.session;  // a session id: [A-Za-z0-9._-] only, nothing to escape
   out += "\"}";
@@ -81,8 +81,8 @@ void LivePublisher::run() {
     const auto now = Clock::now();
     // keep to the slot grid while keeping up, so the rate stays at the limit
     slot = now < slot + period ? slot + period : now + period;
-    const bool sent = pub_->try_publish(options_.topic, live_json(pose, ++seq),
-                                        options_.max_unsent);
+    const bool sent =
+        pub_->try_publish(options_.topic, live_json(pose, ++seq), options_.max_unsent);
     lock.lock();
     ++(sent ? stats_.sent : stats_.dropped);
   }

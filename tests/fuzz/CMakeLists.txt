@@ -38,6 +38,7 @@ wandrec_fuzz_target(csv SOURCES csv.cpp LIBS wandrec_pipeline_io)
 # the tracker's OpenCV code would only lengthen the build.
 wandrec_fuzz_target(config SOURCES config.cpp ${PROJECT_SOURCE_DIR}/daemon/config.cpp
                                    ${PROJECT_SOURCE_DIR}/daemon/net/tls.cpp
+                                   ${PROJECT_SOURCE_DIR}/daemon/net/protocol.cpp
                                    ${PROJECT_SOURCE_DIR}/tracker/detector_settings.cpp
                     LIBS wandrec_backends wandrec_pipeline_io wandrec_emit wandrec_asio
                          OpenSSL::SSL OpenSSL::Crypto)

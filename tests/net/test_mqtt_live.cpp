@@ -8,13 +8,13 @@
 #include <time.h>
 
 #include <algorithm>
-#include <cmath>
-#include <mutex>
-#include <vector>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <vector>
 
 #include "daemon/net/live_publisher.hpp"
 #include "tests/net/mosquitto_broker.hpp"

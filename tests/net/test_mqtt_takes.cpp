@@ -87,7 +87,8 @@ TEST(TakePublisher, TakesStoredWhileTheBrokerIsDownArePublishedOnceItIsUpAndNeve
   ASSERT_TRUE(wait_until([&] { return sub.subscribed(); }, 5s));
   {
     TakePublisher up(config_for(store, broker.port()));
-    ASSERT_TRUE(wait_until([&] { return up.stats().takes == 2 && sub.count() >= 5; }, 15s))
+    ASSERT_TRUE(wait_until(
+        [&] { return up.stats().takes == 2 && up.stats().pending == 0 && sub.count() >= 5; }, 15s))
         << up.stats().takes << " takes, " << sub.count() << " messages";
     EXPECT_EQ(up.stats().published, 5u);
     EXPECT_EQ(up.stats().pending, 0u);
