@@ -19,9 +19,10 @@ namespace {
 const std::string kSchema = std::string(WANDREC_SOURCE_DIR) + "/docs/wandrec-motion.schema.json";
 
 CommandResult validate(const std::vector<std::filesystem::path>& files) {
-  std::string cmd = shell_quote(WANDREC_PYTHON3) + " " +
-                    shell_quote(std::string(WANDREC_SOURCE_DIR) + "/tests/emit/validate_schema.py") +
-                    " " + shell_quote(kSchema);
+  std::string cmd =
+      shell_quote(WANDREC_PYTHON3) + " " +
+      shell_quote(std::string(WANDREC_SOURCE_DIR) + "/tests/emit/validate_schema.py") + " " +
+      shell_quote(kSchema);
   for (const auto& f : files) cmd += " " + shell_quote(f.string());
   return run_command(cmd);
 }
