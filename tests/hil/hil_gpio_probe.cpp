@@ -312,10 +312,15 @@ TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
         timeout);
     return id;
   };
+  // A short press of the record line; returns how long the line was held
+  // at most (the guest may be descheduled during the sleep).
   auto click = [&] {
+    const auto t0 = std::chrono::steady_clock::now();
     press(0);
     std::this_thread::sleep_for(150ms);
     release(0);
+    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() -
+                                                                 t0);
   };
   auto steady_on = [&](std::chrono::milliseconds span) {
     const auto end = std::chrono::steady_clock::now() + span;
@@ -360,7 +365,7 @@ TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
       release(2);
       std::this_thread::sleep_for(300ms);
     }
-    click();
+    const std::chrono::milliseconds held = click();
     EXPECT_TRUE(wandrec::hil::wait_until(
         [&] {
           const auto st = status_of(first);
@@ -368,8 +373,13 @@ TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
         },
         45s))
         << "the second press did not end the take (status " << status_of(first) << ")";
-    std::cout << "take ended " << (now_ns() - t_press) / 1'000'000 << " ms after the first press\n";
-    EXPECT_NE(status_of(first), "cancelled");
+    std::cout << "take ended " << (now_ns() - t_press) / 1'000'000
+              << " ms after the first press (the press held at most " << held.count() << " ms)\n";
+    // Held for less than long_press_ms (800 ms) for sure: a plain stop.
+    // A guest descheduled past it during the sleep made it a long press.
+    if (held < 800ms) {
+      EXPECT_NE(status_of(first), "cancelled");
+    }
     EXPECT_EQ(sessions()[first].value("marks", -1), 2) << sessions()[first].dump();
     EXPECT_FALSE(steady_on(2500ms)) << "the LED stays steady on after the take";
     // a take ended by a long press (held past long_press_ms, 800 ms) is discarded
