@@ -283,9 +283,13 @@ const char* to_string(BreakKind k) {
 }
 
 std::vector<Break> detect_breaks(const Samples& s, const Params& p) {
+  return detect_breaks(s, p, estimate_noise_mm(s));
+}
+
+std::vector<Break> detect_breaks(const Samples& s, const Params& p, double noise_mm) {
   const std::size_t n = s.size();
   if (n < 3) return {};
-  const double sigma = std::max(estimate_noise_mm(s), 1e-6);
+  const double sigma = std::max(noise_mm, 1e-6);
   std::vector<Break> all = find_jumps(s, p, sigma);
   const std::vector<Break> stops = find_stops(s, p, sigma);
   all.insert(all.end(), stops.begin(), stops.end());

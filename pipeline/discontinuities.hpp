@@ -57,8 +57,10 @@ struct Break {
 // Breaks in `s` (times strictly increasing), sorted by index, never at the
 // first or last sample (a Jump not within 2 of them), at least 4 samples
 // apart. Uses p.break_sigma,
-// break_jump_mm_s, break_stop_mm_s and break_stop_s (not p.breaks).
+// break_jump_mm_s, break_stop_mm_s and break_stop_s (not p.breaks), and the
+// noise of `s` as estimate_noise_mm(s) gives it (the first form estimates it).
 std::vector<Break> detect_breaks(const Samples& s, const Params& p);
+std::vector<Break> detect_breaks(const Samples& s, const Params& p, double noise_mm);
 
 // smooth() on each piece between breaks with `sections` (or, when empty and
 // section_length_s > 0, automatic sections of each piece) clipped to it; a

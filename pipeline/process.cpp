@@ -152,7 +152,8 @@ Result process(const Samples& in, const Params& params) {
     sections = auto_sections(r.optimized, params.section_length_s, params.section_degree);
   }
   const SmoothingOptions opts{params.joint_continuity, params.smooth_orientation};
-  if (params.breaks) r.breaks = detect_breaks(r.optimized, params);
+  const double noise_mm = estimate_noise_mm(kept);  // of the samples before smoothing
+  if (params.breaks) r.breaks = detect_breaks(r.optimized, params, noise_mm);
   if (r.breaks.empty()) {
     r.sections = smooth(r.optimized, sections, opts);
   } else {
@@ -160,7 +161,7 @@ Result process(const Samples& in, const Params& params) {
         smooth_between_breaks(r.optimized, r.breaks, params.sections, params.section_length_s,
                               params.section_degree, opts, r.warnings);
   }
-  warn_about_fits(r.sections, estimate_noise_mm(kept), r.warnings);
+  warn_about_fits(r.sections, noise_mm, r.warnings);
   for (const SectionFit& f : r.sections) {
     if (f.orientation_unsmoothed == 0) continue;
     r.warnings.push_back(
