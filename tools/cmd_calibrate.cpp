@@ -12,6 +12,7 @@
 
 #include "common/atomic_file.hpp"
 #include "drivers/replay/frame_list.hpp"
+#include "tools/calibrate_world.hpp"
 #include "tools/command.hpp"
 #include "tracker/calibration.hpp"
 #include "tracker/frame_set.hpp"
@@ -28,6 +29,9 @@ struct CalibrateCmd {
 };
 
 void run(const CalibrateCmd& o) {
+  // --frames and --out are required unless the `world` subcommand runs.
+  if (o.frames.empty()) throw CLI::RequiredError("--frames");
+  if (o.out.empty()) throw CLI::RequiredError("--out");
   std::vector<std::filesystem::path> files;
   const std::filesystem::path dir(o.frames);
   if (std::filesystem::exists(dir / "frames.csv")) {
@@ -70,13 +74,15 @@ void run(const CalibrateCmd& o) {
 
 const bool registered = register_command("calibrate", [](CLI::App& app) {
   auto* sub = app.add_subcommand(
-      "calibrate", "Camera intrinsics from frames of an AprilTag grid -> camera TOML");
+      "calibrate",
+      "Camera intrinsics from frames of an AprilTag grid -> camera TOML (`calibrate world`: the "
+      "world frame)");
   auto o = std::make_shared<CalibrateCmd>();
   sub->add_option("--frames", o->frames,
-                  "Directory with frames.csv, or else its .png/.jpg/.pgm images (sorted by name)")
-      ->required()
+                  "Directory with frames.csv, or else its .png/.jpg/.pgm images (sorted by name; "
+                  "required)")
       ->check(CLI::ExistingDirectory);
-  sub->add_option("--out", o->out, "Camera TOML to write")->required();
+  sub->add_option("--out", o->out, "Camera TOML to write (required)");
   sub->add_option("--family", o->target.family, "Grid tag family (default tag36h11)");
   sub->add_option("--rows", o->target.rows, "Grid rows (default 4)")->check(CLI::Range(1, 50));
   sub->add_option("--cols", o->target.cols, "Grid columns (default 5)")->check(CLI::Range(1, 50));
@@ -93,7 +99,11 @@ const bool registered = register_command("calibrate", [](CLI::App& app) {
   sub->add_flag("--zero-tangential", o->opt.zero_tangential, "Fix p1 = p2 = 0");
   sub->add_option("--decimate", o->decimate, "Detector quad decimation (default 1)")
       ->check(CLI::Range(1.0, 8.0));
-  sub->callback([o] { run(*o); });
+  sub->require_subcommand(0, 1);
+  add_calibrate_world(*sub);
+  sub->callback([o, sub] {
+    if (sub->get_subcommands().empty()) run(*o);
+  });
 });
 
 }  // namespace

@@ -31,6 +31,7 @@ using wandrec::test::shell_quote;
 // CLI11's exit codes (CLI::ExitCodes) for a bad command line.
 constexpr int kValidationError = 105;  // an option's check failed
 constexpr int kRequiredError = 106;    // a required option is missing
+constexpr int kExcludesError = 108;    // two options that exclude each other
 
 const std::string kCube = std::string(WANDREC_SOURCE_DIR) + "/config/cube-50mm.toml";
 const std::string kCamera = std::string(WANDREC_SOURCE_DIR) + "/config/camera-640x480.toml";
@@ -293,6 +294,192 @@ TEST(CalibrateCli, ErrorsExitWithTheirCodeAndNameTheCause) {
   EXPECT_EQ(r.status, kValidationError) << r.out;
   EXPECT_NE(r.out.find("--rows"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(tmp.path / "camera.toml"));
+}
+
+// The pose of a camera at `eye` (world, mm) looking at `target`, image rows
+// pointing down toward the floor (world +Z is up): world_from_camera.
+Eigen::Isometry3d camera_looking_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = (-Eigen::Vector3d::UnitZ()).cross(z).normalized();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = eye;
+  return T;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The camera file with `world_from_camera` as its [world_from_camera].
+std::string camera_toml_placed(const Eigen::Isometry3d& world_from_camera) {
+  CameraModel c = load_camera_model(kCamera);
+  c.world_from_camera = world_from_camera;
+  return camera_model_to_toml(c);
+}
+
+// What `calibrate world` wrote against the truth: the rotation and the
+// translation of world_from_camera, and the height over the computed floor
+// of points on the true floor up to 300 mm from the origin.
+struct WorldError {
+  double rotation_deg = 0.0, translation_mm = 0.0, floor_mm = 0.0;
+};
+
+WorldError world_error(const Eigen::Isometry3d& got, const Eigen::Isometry3d& want,
+                       const Eigen::Isometry3d& true_world_from_camera) {
+  WorldError e;
+  e.rotation_deg = angle_deg(Eigen::Quaterniond(got.linear()), Eigen::Quaterniond(want.linear()));
+  e.translation_mm = (got.translation() - want.translation()).norm();
+  for (double x : {-300.0, 0.0, 300.0})
+    for (double y : {-300.0, 0.0, 300.0}) {
+      const Eigen::Vector3d p = got * true_world_from_camera.inverse() * Eigen::Vector3d(x, y, 0);
+      e.floor_mm = std::max(e.floor_mm, std::abs(p.z()));
+    }
+  return e;
+}
+
+// An 80 mm tag (id 7) lies on the floor 40 mm and -30 mm off the true
+// origin, turned 25 degrees; a camera 0.55 m above the floor looks down at
+// it from 0.78 m away. `calibrate world` must give the tag's frame:
+// world_from_camera = tag_pose^-1 * truth. Bounds: the single-tag pose at
+// this size and range (60 px across, 2 grey levels of noise) is good to
+// about 0.3 degrees of tilt, which moves the camera centre by 4 mm at 0.78 m
+// and a floor point 300 mm out by 1.6 mm; the bounds are twice that.
+TEST(CalibrateWorldCli, AFloorTagGivesItsFrameAsTheWorld) {
+  TempDir tmp("calibrate-world");
+  const Eigen::Isometry3d truth = camera_looking_at({-250, -500, 550}, {20, 0, 0});
+  write_text(tmp.path / "truth.toml", camera_toml_placed(truth));
+  const Eigen::Isometry3d tag_pose = pose({40, -30, 0}, rot(25, {0, 0, 1}));
+  // The grid target's printed side faces its -z: face up on the floor.
+  write_text(tmp.path / "tag.csv",
+             trajectory_csv({0.0}, {tag_pose * pose({0, 0, 0}, rot(180, {1, 0, 0}))}));
+  auto r = wandrec_cli(
+      "render --grid --grid-rows 1 --grid-cols 1 --grid-tag-size 80 "
+      "--grid-first-id 7 --trajectory " +
+      q(tmp.path / "tag.csv") + " --camera " + q(tmp.path / "truth.toml") + " --out " +
+      q(tmp.path / "frames") + " --noise 2 --blur 0.6 --supersample 2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  // The camera file to update: comments, the intrinsics and a stale
+  // [world_from_camera] that must be replaced, everything else kept.
+  const std::string intrinsics = read_text(kCamera);
+  const std::string stale =
+      "\n[world_from_camera]\nposition_mm = [1, 2, 3]\nquaternion = [1, 0, 0, 0]\n";
+  write_text(tmp.path / "camera.toml", intrinsics + stale);
+  r = wandrec_cli("calibrate world --camera " + q(tmp.path / "camera.toml") + " --frames " +
+                  q(tmp.path / "frames") + " --tag-size 80");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::cout << r.out;
+  EXPECT_NE(r.out.find("calibrate world: tag 7 (tag36h11, 80 mm)"), std::string::npos) << r.out;
+  const std::string written = read_text(tmp.path / "camera.toml");
+  EXPECT_EQ(written.substr(0, intrinsics.size()), intrinsics);  // the rest of the file as it was
+  EXPECT_EQ(written.find("[1, 2, 3]"), std::string::npos) << written;
+  const CameraModel c = load_camera_model(tmp.path / "camera.toml");
+  ASSERT_TRUE(c.world_from_camera.has_value());
+  const WorldError e = world_error(*c.world_from_camera, tag_pose.inverse() * truth, truth);
+  std::cout << "[calibrate world, tag] rotation " << e.rotation_deg << " deg, translation "
+            << e.translation_mm << " mm, floor points within " << e.floor_mm << " mm of z=0\n";
+  EXPECT_LT(e.rotation_deg, 0.6);
+  EXPECT_LT(e.translation_mm, 8.0);
+  EXPECT_LT(e.floor_mm, 3.2);
+  // The tag's centre is the origin.
+  const Eigen::Vector3d centre = *c.world_from_camera * truth.inverse() * tag_pose.translation();
+  EXPECT_LT(centre.norm(), 2.0) << centre.transpose();
+
+  // Run again on the updated file (a second calibration): one table, same result.
+  r = wandrec_cli("calibrate world --camera " + q(tmp.path / "camera.toml") + " --image " +
+                  q(tmp.path / "frames" / "frame_00000.png") + " --tag-size 80 --id 7");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string again = read_text(tmp.path / "camera.toml");
+  EXPECT_EQ(again.find("[world_from_camera]"), again.rfind("[world_from_camera]")) << again;
+  EXPECT_TRUE(load_camera_model(tmp.path / "camera.toml")
+                  .world_from_camera->isApprox(*c.world_from_camera, 1e-12));
+}
+
+// The default 50 mm cube rests on the table (its -z face down, turned 40
+// degrees) at (60, 80, 0); a camera 0.5 m above looks down at it. The world
+// is then the table under the cube's centre, X and Y along the top tag
+// (id 4 on +z: X = cube x, Y = cube y). Bounds: the multi-tag pose is better
+// than a lone tag's; the same bounds hold with margin.
+TEST(CalibrateWorldCli, TheCubeOnATableGivesTheTableUnderIt) {
+  TempDir tmp("calibrate-world");
+  const Eigen::Isometry3d truth = camera_looking_at({350, -300, 500}, {60, 80, 0});
+  write_text(tmp.path / "truth.toml", camera_toml_placed(truth));
+  const Eigen::Isometry3d base = pose({60, 80, 0}, rot(40, {0, 0, 1}));
+  write_text(tmp.path / "cube.csv",
+             trajectory_csv({0.0}, {base * pose({0, 0, 25}, rot(0, {0, 0, 1}))}));
+  auto r = wandrec_cli("render --cube " + q(kCube) + " --trajectory " + q(tmp.path / "cube.csv") +
+                       " --camera " + q(tmp.path / "truth.toml") + " --out " +
+                       q(tmp.path / "frames") + " --noise 2 --blur 0.6 --supersample 2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  write_text(tmp.path / "camera.toml", read_text(kCamera));
+  r = wandrec_cli("calibrate world --camera " + q(tmp.path / "camera.toml") + " --frames " +
+                  q(tmp.path / "frames") + " --cube " + q(kCube));
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::cout << r.out;
+  EXPECT_NE(r.out.find("top face +z (tag 4)"), std::string::npos) << r.out;
+  const CameraModel c = load_camera_model(tmp.path / "camera.toml");
+  ASSERT_TRUE(c.world_from_camera.has_value());
+  const WorldError e = world_error(*c.world_from_camera, base.inverse() * truth, truth);
+  std::cout << "[calibrate world, cube] rotation " << e.rotation_deg << " deg, translation "
+            << e.translation_mm << " mm, floor points within " << e.floor_mm << " mm of z=0\n";
+  EXPECT_LT(e.rotation_deg, 0.6);
+  EXPECT_LT(e.translation_mm, 8.0);
+  EXPECT_LT(e.floor_mm, 3.2);
+}
+
+TEST(CalibrateWorldCli, ErrorsExitWithTheirCodeAndLeaveTheFile) {
+  TempDir tmp("calibrate-world");
+  const std::string intrinsics = read_text(kCamera);
+  write_text(tmp.path / "camera.toml", intrinsics);
+  const std::string cam = " --camera " + q(tmp.path / "camera.toml");
+  write_png(tmp.path / "blank.png", cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)));
+  // No tag in the frame: exit 3, naming the frame.
+  auto r = wandrec_cli("calibrate world" + cam + " --image " + q(tmp.path / "blank.png") +
+                       " --tag-size 80");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("no tag36h11 tag in " + (tmp.path / "blank.png").string()),
+            std::string::npos)
+      << r.out;
+  r = wandrec_cli("calibrate world" + cam + " --image " + q(tmp.path / "blank.png") + " --cube " +
+                  q(kCube));
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("no tag of the cube is seen"), std::string::npos) << r.out;
+  // A tag other than the one asked for: exit 3, saying which ids it shows.
+  write_text(tmp.path / "tag.csv", trajectory_csv({0.0}, {pose({0, 0, 500}, rot(20, {1, 0, 0}))}));
+  r = wandrec_cli(
+      "render --grid --grid-rows 1 --grid-cols 1 --grid-tag-size 80 --grid-first-id 3 "
+      "--trajectory " +
+      q(tmp.path / "tag.csv") + " --camera " + q(kCamera) + " --out " + q(tmp.path / "frames") +
+      " --supersample 1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = wandrec_cli("calibrate world" + cam + " --frames " + q(tmp.path / "frames") +
+                  " --tag-size 80 --id 5");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("no tag36h11 tag with id 5 in "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(it shows id 3)"), std::string::npos) << r.out;
+  // The command line: the frame twice, no tag size nor cube, both.
+  r = wandrec_cli("calibrate world" + cam + " --frames " + q(tmp.path / "frames") + " --image " +
+                  q(tmp.path / "blank.png") + " --tag-size 80");
+  EXPECT_EQ(r.status, kExcludesError) << r.out;
+  r = wandrec_cli("calibrate world" + cam + " --frames " + q(tmp.path / "frames"));
+  EXPECT_EQ(r.status, kValidationError) << r.out;
+  EXPECT_NE(r.out.find("give one of --tag-size MM or --cube FILE"), std::string::npos) << r.out;
+  r = wandrec_cli("calibrate world" + cam + " --frames " + q(tmp.path / "frames") +
+                  " --tag-size 80 --cube " + q(kCube));
+  EXPECT_EQ(r.status, kExcludesError) << r.out;
+  EXPECT_EQ(read_text(tmp.path / "camera.toml"), intrinsics);
+  // The frame must have the camera's size.
+  write_png(tmp.path / "small.png", cv::Mat(240, 320, CV_8UC1, cv::Scalar(128)));
+  r = wandrec_cli("calibrate world" + cam + " --image " + q(tmp.path / "small.png") +
+                  " --tag-size 80");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("small.png is 320x240, the camera model"), std::string::npos) << r.out;
+  EXPECT_EQ(read_text(tmp.path / "camera.toml"), intrinsics);
 }
 
 }  // namespace
