@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 # wandrec_emit: turns a keyframe result into files an MR server runs or loads
 # (.mrs framework script with its reference parser/evaluator, Lua, JS, glTF,
-# JSON, CSV). Depends on wandrec_pipeline, wandrec_pipeline_io (the CSV
+# JSON, CSV), and the readers of the emitted files (reader.hpp, for
+# `wandrec inspect`). Depends on wandrec_pipeline, wandrec_pipeline_io (the CSV
 # layouts) and nlohmann-json; no hardware.
 add_library(wandrec_emit
   emit.cpp
@@ -11,6 +12,10 @@ add_library(wandrec_emit
   lua_writer.cpp
   mrs_parser.cpp
   mrs_writer.cpp
+  reader.cpp
+  reader_bvh.cpp
+  reader_gltf.cpp
+  reader_json.cpp
   table_writer.cpp
   text.cpp
 )

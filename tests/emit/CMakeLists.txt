@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # Tests of emit/: the .mrs parser, file output, and execution of the emitted
 # Lua (lua5.4), JavaScript (node) and glTF (Khronos validator + the spec's
-# CUBICSPLINE formula).
+# CUBICSPLINE formula); the readers of the emitted files and `wandrec inspect`.
 find_program(WANDREC_LUA_EXECUTABLE NAMES lua5.4)
 find_program(WANDREC_NODE_EXECUTABLE NAMES node nodejs)
 find_program(WANDREC_NPM_EXECUTABLE NAMES npm)
@@ -71,4 +71,9 @@ if(TARGET wandrec)
   wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
                    LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
   add_dependencies(test_emit_cli wandrec)
+  wandrec_add_test(NAME test_emit_inspect SOURCES test_emit_inspect.cpp
+                   LIBS wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
+  add_dependencies(test_emit_inspect wandrec)
 endif()
+wandrec_add_test(NAME test_emit_reader SOURCES test_emit_reader.cpp
+                 LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)

@@ -31,6 +31,7 @@ endfunction()
 wandrec_fuzz_target(protocol SOURCES protocol.cpp ${PROJECT_SOURCE_DIR}/daemon/net/protocol.cpp
                     LIBS wandrec_common OpenSSL::Crypto)
 wandrec_fuzz_target(mrs SOURCES mrs.cpp LIBS wandrec_emit)
+wandrec_fuzz_target(motion SOURCES motion.cpp LIBS wandrec_emit)
 wandrec_fuzz_target(csv SOURCES csv.cpp LIBS wandrec_pipeline_io)
 # The sources the config reader needs are compiled in rather than
 # wandrec_daemon, wandrec_net and wandrec_tracker linked: clang-14 cannot
