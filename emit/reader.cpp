@@ -69,9 +69,9 @@ Eigen::Quaterniond sample_quat(const SampledTrack& tr, double t) {
     case Interp::Step: return q[k].normalized();
     case Interp::Linear: return q[k].normalized().slerp(s, q[k + 1].normalized());
     case Interp::CubicSpline: {
-      const Eigen::Vector4d c = hermite<Eigen::Vector4d>(q[3 * k + 1].coeffs(), q[3 * k + 2].coeffs(),
-                                                         q[3 * k + 4].coeffs(), q[3 * k + 3].coeffs(),
-                                                         td, s);
+      const Eigen::Vector4d c =
+          hermite<Eigen::Vector4d>(q[3 * k + 1].coeffs(), q[3 * k + 2].coeffs(),
+                                   q[3 * k + 4].coeffs(), q[3 * k + 3].coeffs(), td, s);
       // Opposite tangents can cancel: then the nearer value.
       if (!(c.norm() > 1e-9)) return (s < 0.5 ? q[3 * k + 1] : q[3 * k + 4]).normalized();
       return Eigen::Quaterniond(c).normalized();
@@ -255,7 +255,8 @@ Eigen::AlignedBox3d position_bounds(const Motion& m, Frame frame) {
   }
   for (std::size_t k = 0; k + 1 < n; ++k) {
     const double td = tr.times[k + 1] - tr.times[k];
-    const Eigen::Vector3d v0 = v[3 * k + 1], b0 = v[3 * k + 2], v1 = v[3 * k + 4], a1 = v[3 * k + 3];
+    const Eigen::Vector3d v0 = v[3 * k + 1], b0 = v[3 * k + 2], v1 = v[3 * k + 4],
+                          a1 = v[3 * k + 3];
     const Eigen::Vector3d c3 = 2 * v0 + td * b0 - 2 * v1 + td * a1;
     const Eigen::Vector3d c2 = -3 * v0 - 2 * td * b0 + 3 * v1 - td * a1;
     const Eigen::Vector3d c1 = td * b0;

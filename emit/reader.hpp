@@ -97,7 +97,7 @@ Motion read_motion_file(const std::filesystem::path& path);
 Frame recording_frame(const Motion& m, Frame assumed);
 
 struct MotionPose {
-  Eigen::Vector3d position_mm;  // where the object is: origin + p (relative) or p
+  Eigen::Vector3d position_mm;     // where the object is: origin + p (relative) or p
   Eigen::Quaterniond orientation;  // unit, w >= 0
 };
 

@@ -83,7 +83,8 @@ Word BvhReader::expect(std::string_view want) {
   const Word w = next();
   if (w.text != want) {
     fail(w, "expected '" + std::string(want) + "', got " +
-                (w.text.empty() ? std::string("the end of the file") : "'" + std::string(w.text) + "'"));
+                (w.text.empty() ? std::string("the end of the file")
+                                : "'" + std::string(w.text) + "'"));
   }
   return w;
 }
@@ -146,7 +147,8 @@ void BvhReader::joint_body(bool root) {
       expect("}");
     } else {
       fail(w, "expected 'JOINT', 'End Site' or '}', got " +
-                  (w.text.empty() ? std::string("the end of the file") : "'" + std::string(w.text) + "'"));
+                  (w.text.empty() ? std::string("the end of the file")
+                                  : "'" + std::string(w.text) + "'"));
     }
   }
   --depth_;
@@ -214,7 +216,8 @@ Motion BvhReader::run() {
     while (pos_ < text_.size() && text_[pos_] != '\n') {
       if (text_[pos_] != ' ' && text_[pos_] != '\t' && text_[pos_] != '\r')
         fail(line_, pos_ - line_start_ + 1,
-             "frame " + std::to_string(f) + " has more than " + std::to_string(channels_) + " values");
+             "frame " + std::to_string(f) + " has more than " + std::to_string(channels_) +
+                 " values");
       ++pos_;
     }
     Eigen::Vector3d p = root_offset_;
@@ -222,7 +225,8 @@ Motion BvhReader::run() {
       if (pos_col_[a] >= 0) p[a] += vals[static_cast<std::size_t>(pos_col_[a])];
     }
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-    for (const auto& [col, axis] : rot_cols_) q = q * axis_rotation(axis, vals[static_cast<std::size_t>(col)]);
+    for (const auto& [col, axis] : rot_cols_)
+      q = q * axis_rotation(axis, vals[static_cast<std::size_t>(col)]);
     const double t = static_cast<double>(f) * dt;
     tr.times.push_back(t);
     rr.times.push_back(t);

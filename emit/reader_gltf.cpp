@@ -73,8 +73,7 @@ class GltfReader {
                             std::size_t& count);
   SampledTrack track(const Json& anim, std::size_t sampler, bool rotation, const JsonPath& at);
   const Json& array_item(const char* name, std::size_t i, const JsonPath& from);
-  void node_transform(std::size_t node, Eigen::Vector3d& t, Eigen::Quaterniond& q,
-                      bool animated);
+  void node_transform(std::size_t node, Eigen::Vector3d& t, Eigen::Quaterniond& q, bool animated);
 
   const JsonDoc& d_;
   std::optional<std::string_view> bin_;
@@ -83,7 +82,8 @@ class GltfReader {
 
 const Json& GltfReader::array_item(const char* name, std::size_t i, const JsonPath& from) {
   const Json* arr = d_.optional(d_.root(), name);
-  if (!arr || !arr->is_array()) d_.fail(from, std::string("refers to ") + name + " but there are none");
+  if (!arr || !arr->is_array())
+    d_.fail(from, std::string("refers to ") + name + " but there are none");
   if (i >= arr->size())
     d_.fail(from, std::string(name) + "[" + std::to_string(i) + "] does not exist (there are " +
                       std::to_string(arr->size()) + ")");
@@ -136,19 +136,22 @@ std::vector<float> GltfReader::floats(std::size_t i, const JsonPath& from, const
   const JsonPath vat = JsonPath{"bufferViews"} / vi;
   const Json& v = array_item("bufferViews", vi, at / "bufferView");
   const std::size_t bi = d_.index(d_.member(v, vat, "buffer"), vat / "buffer", kMaxBytes);
-  const std::size_t v_len = d_.index(d_.member(v, vat, "byteLength"), vat / "byteLength", kMaxBytes);
+  const std::size_t v_len =
+      d_.index(d_.member(v, vat, "byteLength"), vat / "byteLength", kMaxBytes);
   const std::size_t v_off =
       d_.optional(v, "byteOffset") ? d_.index(v["byteOffset"], vat / "byteOffset", kMaxBytes) : 0;
   const std::size_t elem = 4 * static_cast<std::size_t>(comps);
   std::size_t stride = elem;
   if (const Json* s = d_.optional(v, "byteStride")) {
     stride = d_.index(*s, vat / "byteStride", 252);
-    if (stride < elem || stride % 4) d_.fail(vat / "byteStride", "byteStride does not fit the accessor");
+    if (stride < elem || stride % 4)
+      d_.fail(vat / "byteStride", "byteStride does not fit the accessor");
   }
   const std::string& data = buffer(bi, vat / "buffer");
   if (v_off + v_len > data.size())
     d_.fail(vat, "buffer view runs past the end of buffer " + std::to_string(bi) + " (" +
-                     std::to_string(v_off + v_len) + " > " + std::to_string(data.size()) + " bytes)");
+                     std::to_string(v_off + v_len) + " > " + std::to_string(data.size()) +
+                     " bytes)");
   if (a_off % 4) d_.fail(at / "byteOffset", "byteOffset is not a multiple of 4");
   if (a_off + (count - 1) * stride + elem > v_len)
     d_.fail(at, "accessor runs past the end of its buffer view (" +
@@ -192,7 +195,8 @@ SampledTrack GltfReader::track(const Json& anim, std::size_t sampler, bool rotat
   const std::size_t outi = d_.index(d_.member(s, at, "output"), at / "output", kMaxBytes);
   std::size_t n = 0, m = 0;
   const std::vector<float> times = floats(in, at / "input", "SCALAR", 1, n);
-  if (n > kMaxMotionSamples) d_.fail(at / "input", "more than " + std::to_string(kMaxMotionSamples) + " times");
+  if (n > kMaxMotionSamples)
+    d_.fail(at / "input", "more than " + std::to_string(kMaxMotionSamples) + " times");
   for (std::size_t k = 0; k < n; ++k) {
     tr.times.push_back(times[k]);
     if (k > 0 && !(times[k] > times[k - 1]))
@@ -200,12 +204,13 @@ SampledTrack GltfReader::track(const Json& anim, std::size_t sampler, bool rotat
               "time " + std::to_string(k) + " is not after the previous one");
   }
   const int comps = rotation ? 4 : 3;
-  const std::vector<float> values = floats(outi, at / "output", rotation ? "VEC4" : "VEC3", comps, m);
+  const std::vector<float> values =
+      floats(outi, at / "output", rotation ? "VEC4" : "VEC3", comps, m);
   const bool cubic = tr.interpolation == SampledTrack::Interpolation::CubicSpline;
   if (m != (cubic ? 3 * n : n))
-    d_.fail(JsonPath{"accessors"} / outi, "output has " + std::to_string(m) + " elements, expected " +
-                                              std::to_string(cubic ? 3 * n : n) + " for " +
-                                              std::to_string(n) + " times");
+    d_.fail(JsonPath{"accessors"} / outi,
+            "output has " + std::to_string(m) + " elements, expected " +
+                std::to_string(cubic ? 3 * n : n) + " for " + std::to_string(n) + " times");
   for (std::size_t k = 0; k < m; ++k) {
     const float* v = &values[k * static_cast<std::size_t>(comps)];
     if (rotation) {
@@ -233,7 +238,8 @@ void GltfReader::node_transform(std::size_t node, Eigen::Vector3d& t, Eigen::Qua
     if (!mat->is_array() || mat->size() != 16) d_.fail(at / "matrix", "expected 16 numbers");
     Eigen::Matrix4d M;
     for (int k = 0; k < 16; ++k)
-      M(k % 4, k / 4) = d_.number((*mat)[static_cast<std::size_t>(k)], at / "matrix" / static_cast<std::size_t>(k));
+      M(k % 4, k / 4) = d_.number((*mat)[static_cast<std::size_t>(k)],
+                                  at / "matrix" / static_cast<std::size_t>(k));
     const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
     if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
         M.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
@@ -245,8 +251,9 @@ void GltfReader::node_transform(std::size_t node, Eigen::Vector3d& t, Eigen::Qua
   if (const Json* tr = d_.optional(n, "translation")) t = d_.vec3(*tr, at / "translation");
   if (const Json* r = d_.optional(n, "rotation")) {
     if (!r->is_array() || r->size() != 4) d_.fail(at / "rotation", "expected [x, y, z, w]");
-    q = Eigen::Quaterniond(d_.number((*r)[3], at / "rotation" / 3), d_.number((*r)[0], at / "rotation" / 0),
-                           d_.number((*r)[1], at / "rotation" / 1), d_.number((*r)[2], at / "rotation" / 2));
+    q = Eigen::Quaterniond(
+        d_.number((*r)[3], at / "rotation" / 3), d_.number((*r)[0], at / "rotation" / 0),
+        d_.number((*r)[1], at / "rotation" / 1), d_.number((*r)[2], at / "rotation" / 2));
     if (std::abs(q.norm() - 1.0) > 1e-5) d_.fail(at / "rotation", "not a unit quaternion");
     q.normalize();
   }
@@ -262,7 +269,8 @@ void GltfReader::node_transform(std::size_t node, Eigen::Vector3d& t, Eigen::Qua
 Motion GltfReader::run() {
   const Json& r = d_.root();
   const Json& asset = d_.member(r, {}, "asset");
-  const std::string& version = d_.string(d_.member(asset, {"asset"}, "version"), {"asset", "version"});
+  const std::string& version =
+      d_.string(d_.member(asset, {"asset"}, "version"), {"asset", "version"});
   if (version.rfind("2.", 0) != 0) d_.fail({"asset", "version"}, "not glTF 2.x");
   const Json* anims = d_.optional(r, "animations");
   if (!anims || !anims->is_array() || anims->empty()) d_.fail({}, "the asset has no animation");
@@ -275,7 +283,8 @@ Motion GltfReader::run() {
     const JsonPath cat = aat / "channels" / i;
     const Json& c = channels[i];
     const Json& target = d_.member(c, cat, "target");
-    const std::string& path = d_.string(d_.member(target, cat / "target", "path"), cat / "target" / "path");
+    const std::string& path =
+        d_.string(d_.member(target, cat / "target", "path"), cat / "target" / "path");
     if (path != "translation" && path != "rotation") continue;
     const Json* nj = d_.optional(target, "node");
     if (!nj) continue;
@@ -306,7 +315,8 @@ Motion GltfReader::run() {
     if (!ch->is_array()) d_.fail(at, "expected an array");
     for (std::size_t k = 0; k < ch->size(); ++k) {
       const std::size_t c = d_.index((*ch)[k], at / k, nodes->size() - 1);
-      if (parent[c] || c == i) d_.fail(at / k, "node " + std::to_string(c) + " has two parents or is its own");
+      if (parent[c] || c == i)
+        d_.fail(at / k, "node " + std::to_string(c) + " has two parents or is its own");
       parent[c] = i;
     }
   }
@@ -327,7 +337,8 @@ Motion GltfReader::run() {
     const Json* v = extras ? d_.optional(*extras, key) : nullptr;
     return v ? d_.string(*v, eat / key) : std::string();
   };
-  if (const Json* n = d_.optional(nj, "name")) m.name = d_.string(*n, JsonPath{"nodes"} / *node / "name");
+  if (const Json* n = d_.optional(nj, "name"))
+    m.name = d_.string(*n, JsonPath{"nodes"} / *node / "name");
   if (m.name.empty()) m.name = extra_string("name");
   const std::string frame = extra_string("input_frame");
   if (!frame.empty()) {
@@ -375,26 +386,31 @@ Motion read_gltf(std::string_view bytes, const std::string& file, bool binary) {
   }
   if (bytes.size() < 12) glb_fail(file, bytes.size(), "shorter than the 12-byte GLB header");
   if (u32_at(bytes, 0) != 0x46546C67) glb_fail(file, 0, "not a GLB file (magic is not \"glTF\")");
-  if (u32_at(bytes, 4) != 2) glb_fail(file, 4, "GLB version " + std::to_string(u32_at(bytes, 4)) + " (this reader knows 2)");
+  if (u32_at(bytes, 4) != 2)
+    glb_fail(file, 4, "GLB version " + std::to_string(u32_at(bytes, 4)) + " (this reader knows 2)");
   const std::size_t length = u32_at(bytes, 8);
   if (length != bytes.size())
-    glb_fail(file, 8, "header gives a length of " + std::to_string(length) + " bytes, the file has " +
-                          std::to_string(bytes.size()));
+    glb_fail(file, 8,
+             "header gives a length of " + std::to_string(length) + " bytes, the file has " +
+                 std::to_string(bytes.size()));
   if (bytes.size() < 20) glb_fail(file, 12, "the file ends before the JSON chunk header");
   const std::size_t json_len = u32_at(bytes, 12);
   if (u32_at(bytes, 16) != 0x4E4F534A) glb_fail(file, 16, "the first chunk is not JSON");
   if (json_len > bytes.size() - 20)
-    glb_fail(file, 12, "JSON chunk of " + std::to_string(json_len) + " bytes runs past the end of the file (" +
-                           std::to_string(bytes.size() - 20) + " bytes left)");
+    glb_fail(file, 12,
+             "JSON chunk of " + std::to_string(json_len) +
+                 " bytes runs past the end of the file (" + std::to_string(bytes.size() - 20) +
+                 " bytes left)");
   std::optional<std::string_view> bin;
   const std::size_t next = 20 + json_len;
   if (bytes.size() - next >= 8) {
     const std::size_t bin_len = u32_at(bytes, next);
     if (u32_at(bytes, next + 4) == 0x004E4942) {
       if (bin_len > bytes.size() - next - 8)
-        glb_fail(file, next, "BIN chunk of " + std::to_string(bin_len) +
-                                 " bytes runs past the end of the file (" +
-                                 std::to_string(bytes.size() - next - 8) + " bytes left)");
+        glb_fail(file, next,
+                 "BIN chunk of " + std::to_string(bin_len) +
+                     " bytes runs past the end of the file (" +
+                     std::to_string(bytes.size() - next - 8) + " bytes left)");
       bin = bytes.substr(next + 8, bin_len);
     }
   } else if (bytes.size() != next) {

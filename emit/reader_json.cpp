@@ -222,8 +222,8 @@ namespace {
 
 Eigen::Quaterniond unit_wxyz(const JsonDoc& d, const Json& v, const JsonPath& at) {
   if (!v.is_array() || v.size() != 4) d.fail(at, "expected [w, x, y, z]");
-  const Eigen::Quaterniond q(d.number(v[0], at / 0), d.number(v[1], at / 1),
-                             d.number(v[2], at / 2), d.number(v[3], at / 3));
+  const Eigen::Quaterniond q(d.number(v[0], at / 0), d.number(v[1], at / 1), d.number(v[2], at / 2),
+                             d.number(v[3], at / 3));
   if (std::abs(q.norm() - 1.0) > 1e-6)
     d.fail(at, "orientation is not a unit quaternion (|q| must be 1 within 1e-6)");
   return q;
@@ -233,7 +233,8 @@ void expect_const(const JsonDoc& d, const Json& obj, const JsonPath& at, const c
                   const char* want) {
   const Json& v = d.member(obj, at, key);
   if (d.string(v, at / key) != want)
-    d.fail(at / key, std::string("expected \"") + want + "\", got \"" + v.get<std::string>() + "\"");
+    d.fail(at / key,
+           std::string("expected \"") + want + "\", got \"" + v.get<std::string>() + "\"");
 }
 
 }  // namespace
@@ -306,12 +307,11 @@ Motion read_json_motion(std::string_view text, const std::string& file) {
     const auto want = pipeline::evaluate(m.keyframes, t);
     const double dp = (p - want.p).norm();
     if (!(dp <= 1e-6 * (1.0 + want.p.norm())))
-      d.fail(at / "p",
-             "curve sample is " + format_double(dp) + " mm off the keyframes' curve at t " +
-                 format_double(t));
+      d.fail(at / "p", "curve sample is " + format_double(dp) +
+                           " mm off the keyframes' curve at t " + format_double(t));
     if (q.angularDistance(want.q) > 1e-6)
-      d.fail(at / "q", "curve sample's orientation is off the keyframes' curve at t " +
-                           format_double(t));
+      d.fail(at / "q",
+             "curve sample's orientation is off the keyframes' curve at t " + format_double(t));
   }
   m.axes = "the recording frame (camera or world; not stated in the file)";
   m.units = "mm, s";

@@ -232,9 +232,10 @@ TEST_F(InspectTake, PosesAgreeAcrossFormatsAndWithReproduced) {
       EXPECT_GT((wbvh_as_camera.poses[n].p - wmrs.poses[n].p).norm(), 1.0);
     }
   }
-  std::printf("inspect --at at %zu times: glTF cubic %.3g mm, linear bake %.3g mm, BVH %.3g mm "
-              "from the .mrs\n",
-              at.size(), worst_gltf, worst_lin, worst_bvh);
+  std::printf(
+      "inspect --at at %zu times: glTF cubic %.3g mm, linear bake %.3g mm, BVH %.3g mm "
+      "from the .mrs\n",
+      at.size(), worst_gltf, worst_lin, worst_bvh);
 }
 
 // Exit status 2 and the message of a refused inspect.
@@ -258,12 +259,14 @@ TEST_F(InspectTake, HostileFilesExitTwoNamingThePlace) {
   const std::string json = slurp(dir() / "cam" / "c.json");
   const std::size_t k1 = json.find("\n", json.find("\"keyframes\": [") + 20) + 10;
   write_text(bad / "cut.json", json.substr(0, k1));
-  std::size_t line = 1 + static_cast<std::size_t>(std::count(json.begin(), json.begin() + k1, '\n'));
+  std::size_t line =
+      1 + static_cast<std::size_t>(std::count(json.begin(), json.begin() + k1, '\n'));
   expect_refused(shell_quote((bad / "cut.json").string()),
                  (bad / "cut.json").string() + ":" + std::to_string(line) + ":10: invalid JSON");
   // A keyframe whose time goes back: the place of the value and its path.
   std::string back = json;
-  const std::size_t t2 = back.find("{\"t\": ", back.find("{\"t\": ", back.find("\"keyframes\"")) + 1);
+  const std::size_t t2 =
+      back.find("{\"t\": ", back.find("{\"t\": ", back.find("\"keyframes\"")) + 1);
   back.replace(t2, 6, "{\"t\": -1, \"x\": ");
   write_text(bad / "back.json", back);
   line = 1 + static_cast<std::size_t>(std::count(back.begin(), back.begin() + t2, '\n'));

@@ -23,7 +23,8 @@ namespace {
 using nlohmann::json;
 
 Eigen::Vector3d world(const EmitInput& in, double t) {
-  return (in.relative ? in.origin : Eigen::Vector3d::Zero()) + pipeline::evaluate(in.keyframes, t).p;
+  return (in.relative ? in.origin : Eigen::Vector3d::Zero()) +
+         pipeline::evaluate(in.keyframes, t).p;
 }
 
 double angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
@@ -100,8 +101,7 @@ TEST(EmitReader, CubicGltfAndGlbPlayTheCurveWithinFloat32) {
         EXPECT_EQ(m.name, in.name);
         EXPECT_EQ(m.count, in.keyframes.size());
         EXPECT_EQ(m.sampled, in.keyframes.size() < 2);
-        EXPECT_NEAR(m.t_last - m.t_first,
-                    in.keyframes.back().s.t - in.keyframes.front().s.t, 1e-6);
+        EXPECT_NEAR(m.t_last - m.t_first, in.keyframes.back().s.t - in.keyframes.front().s.t, 1e-6);
         for (double t : some_times(in)) {
           // The other frame would turn the path: the stated one is used.
           const MotionPose p = pose_at(m, t, recording_frame(m, Frame::Camera));
@@ -215,13 +215,15 @@ TEST(EmitReader, TruncatedOrCorruptGlbIsRefusedAtItsByte) {
   std::string bad = glb;
   const std::uint32_t huge = 0x7ffffff0;
   std::memcpy(bad.data() + 12, &huge, 4);
-  EXPECT_EQ(error_of(bad, MotionFormat::Glb, "t.glb").message().rfind("byte 12: JSON chunk", 0), 0u);
+  EXPECT_EQ(error_of(bad, MotionFormat::Glb, "t.glb").message().rfind("byte 12: JSON chunk", 0),
+            0u);
   // A BIN chunk longer than the file.
   const std::size_t bin_at = 20 + u32(glb, 12);
   bad = glb;
   std::memcpy(bad.data() + bin_at, &huge, 4);
-  EXPECT_EQ(error_of(bad, MotionFormat::Glb, "t.glb").message().rfind(
-                "byte " + std::to_string(bin_at) + ": BIN chunk", 0),
+  EXPECT_EQ(error_of(bad, MotionFormat::Glb, "t.glb")
+                .message()
+                .rfind("byte " + std::to_string(bin_at) + ": BIN chunk", 0),
             0u);
   // A NaN time: the accessor and the element are named.
   bad = glb;
