@@ -14,5 +14,6 @@ add_dependencies(test_net_cli wandrec)
 # MqttPublisher, TakePublisher and LivePublisher against a real mosquitto started on a
 # loopback port.
 wandrec_add_test(NAME test_net_mqtt SOURCES test_mqtt_publisher.cpp test_mqtt_takes.cpp test_mqtt_live.cpp
+                         test_mqtt_tls.cpp
                  LIBS wandrec_mqtt wandrec_asio PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json
                  LABELS integration TIMEOUT 90)

@@ -4,6 +4,8 @@
 // started on a free loopback port with its own configuration and
 // persistence file in a scratch directory (retained messages survive a
 // restart), as the current user, stopped with SIGTERM. restart() keeps the port.
+// `listener_options` go right after the listener line (TLS files, an
+// acl_file, ...).
 #include <pwd.h>
 #include <signal.h>
 #include <spawn.h>
@@ -27,7 +29,8 @@ inline constexpr const char* kMosquitto = "/usr/sbin/mosquitto";
 
 class MosquittoBroker {
  public:
-  explicit MosquittoBroker(std::filesystem::path dir) : dir_(std::move(dir)) {
+  explicit MosquittoBroker(std::filesystem::path dir, const std::string& listener_options = "")
+      : dir_(std::move(dir)) {
     {
       asio::io_context io;
       asio::ip::tcp::acceptor probe(io, {asio::ip::make_address("127.0.0.1"), 0});
@@ -39,7 +42,7 @@ class MosquittoBroker {
       // the scratch directory; naming the current user keeps it
       const passwd* me = ::getpwuid(::geteuid());
       conf << "listener " << port_ << " 127.0.0.1\n"
-           << "user " << (me ? me->pw_name : "root") << "\n"
+           << listener_options << "user " << (me ? me->pw_name : "root") << "\n"
            << "allow_anonymous true\n"
            << "persistence true\n"
            << "persistence_location " << dir_.string() << "/\n"

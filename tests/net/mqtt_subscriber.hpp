@@ -29,12 +29,21 @@ struct MqttMessage {
 
 class MqttSubscriber {
  public:
+  // TLS to the broker: the CA file, and a client certificate and key.
+  struct Tls {
+    std::string ca, cert, key;
+  };
   MqttSubscriber(std::uint16_t port, std::string filter, std::string client_id = "",
-                 bool persistent = false, int qos = 1)
+                 bool persistent = false, int qos = 1, const Tls* tls = nullptr)
       : filter_(std::move(filter)), persistent_(persistent), qos_(qos) {
     mosquitto_lib_init();
     m_ = mosquitto_new(client_id.empty() ? nullptr : client_id.c_str(), !persistent, this);
     if (!m_) throw std::runtime_error("mosquitto_new failed");
+    if (tls && mosquitto_tls_set(m_, tls->ca.c_str(), nullptr, tls->cert.c_str(), tls->key.c_str(),
+                                 nullptr) != MOSQ_ERR_SUCCESS) {
+      mosquitto_destroy(m_);
+      throw std::runtime_error("subscriber: TLS files refused");
+    }
     mosquitto_connect_with_flags_callback_set(m_, &MqttSubscriber::on_connect);
     mosquitto_message_callback_set(m_, &MqttSubscriber::on_message);
     mosquitto_subscribe_callback_set(m_, &MqttSubscriber::on_subscribe);
