@@ -180,6 +180,13 @@ void read_emit(TomlReader& t, DaemonConfig& c) {
   t.finish();
 }
 
+// The machine's host name when it is a valid client name, else "wand".
+std::string host_client_name() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || net::check_session_id(host)) return "wand";
+  return host;
+}
+
 void read_server(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
   c.server.enabled = t.get("enabled", c.server.enabled);
   c.server.host = t.get("host", c.server.host);
@@ -200,6 +207,8 @@ void read_server(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& c
   c.server.tls.cert_file = path_key(t, "cert_file", ctx, c.server.tls.cert_file);
   c.server.tls.key_file = path_key(t, "key_file", ctx, c.server.tls.key_file);
   c.server.tls.insecure_plaintext = t.get("insecure_plaintext", false);
+  c.server.client = t.get("client", c.server.client);
+  if (auto why = net::check_session_id(c.server.client)) t.fail("client", *why);
   if (c.server.tls.insecure_plaintext && !net::is_loopback_host(c.server.host))
     t.fail("insecure_plaintext",
            "is allowed only for a loopback host, not \"" + c.server.host + "\"");
@@ -215,11 +224,7 @@ void read_mqtt(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx
     t.fail("port", "must be in [1, 65535] (got " + std::to_string(port) + ")");
   }
   m.broker.port = static_cast<std::uint16_t>(port);
-  char host[256] = {};
-  if (::gethostname(host, sizeof host - 1) != 0 || net::check_file_name(host)) {
-    std::snprintf(host, sizeof host, "wand");
-  }
-  m.client = t.get("client", std::string(host));
+  m.client = t.get("client", host_client_name());
   if (auto why = net::check_file_name(m.client)) t.fail("client", *why);
   m.broker.client_id = t.get("client_id", std::string());
   m.rate_hz = t.get("rate_hz", 60.0);
@@ -272,6 +277,7 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   }
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
+  c.server.client = host_client_name();
   if (auto t = r.table("server")) read_server(*t, c, ctx);
   if (auto t = r.table("mqtt")) read_mqtt(*t, c, ctx);
   c.status_led = read_status_led(r, ctx);

@@ -31,6 +31,9 @@ struct ServerSettings {
   std::chrono::milliseconds backoff_initial{200};
   std::chrono::milliseconds backoff_max{30000};
   bool enabled = true;  // false: sessions stay local, nothing is uploaded
+  // The name this wand gives itself on a plaintext link (insecure_plaintext);
+  // over TLS its certificate's CN names it.
+  std::string client;
   // Mutual TLS: CA, the wand's certificate and key (`wandrec pki enroll`).
   net::TlsSettings tls{"/etc/wandrec/pki/ca.crt", "/etc/wandrec/pki/wand.crt",
                        "/etc/wandrec/pki/wand.key", false};

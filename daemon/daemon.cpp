@@ -45,6 +45,7 @@ net::UploaderConfig uploader_config(const ServerSettings& s) {
   u.host = s.host;
   u.port = s.port;
   u.tls = s.tls;
+  u.client = s.client;
   u.backoff.initial = s.backoff_initial;
   u.backoff.max = s.backoff_max;
   u.connect_timeout = s.connect_timeout;

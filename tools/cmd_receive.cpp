@@ -275,8 +275,9 @@ const bool registered = register_command("receive", [](CLI::App& app) {
   sub->add_option("--listen", o->listen, "Address and port to listen on, HOST:PORT (port 0: any)")
       ->required();
   sub->add_option("--dir", o->dir,
-                  "Directory to store sessions in, one subdirectory per client certificate's CN "
-                  "(created if missing)")
+                  "Directory to store sessions in, one subdirectory per client: its "
+                  "certificate's CN (plaintext: the name it states, else plaintext); created if "
+                  "missing")
       ->required();
   sub->add_option("--pki", o->pki,
                   "PKI directory of `wandrec pki init`: uses its ca.crt, receiver.crt and "

@@ -238,6 +238,17 @@ BodyResult decode_ack(std::string_view frame) {
   return Frame{std::move(a)};
 }
 
+BodyResult decode_hello(std::string_view frame) {
+  Cursor c(frame, kHeaderSize);
+  Hello h;
+  const std::string none;
+  if (auto e = read_name(c, "client name", kMaxSessionIdLength, ErrorCode::BadClient, false,
+                         h.client, none, none))
+    return *e;
+  if (auto e = trailing(c, none, none)) return *e;
+  return Frame{std::move(h)};
+}
+
 BodyResult decode_error(std::string_view frame) {
   Cursor c(frame, kHeaderSize);
   ErrorReply r;
@@ -278,12 +289,14 @@ std::string to_string(ErrorCode code) {
     case ErrorCode::ValidationFailed: return "validation-failed";
     case ErrorCode::Conflict: return "conflict";
     case ErrorCode::StorageFailed: return "storage-failed";
+    case ErrorCode::BadClient: return "bad-client";
   }
   return "unknown-" + std::to_string(static_cast<unsigned>(code));
 }
 
 bool is_retryable(ErrorCode code) {
-  return code == ErrorCode::StorageFailed || code == ErrorCode::HashMismatch;
+  return code == ErrorCode::StorageFailed || code == ErrorCode::HashMismatch ||
+         code == ErrorCode::BadClient;
 }
 
 Sha256 sha256(std::string_view data) {
@@ -383,6 +396,12 @@ std::string encode(const ErrorReply& r) {
   return header(FrameType::Error, body.size()) + body;
 }
 
+std::string encode(const Hello& h) {
+  std::string body;
+  put_str8(body, h.client, kMaxSessionIdLength);
+  return header(FrameType::Hello, body.size()) + body;
+}
+
 std::string encode(const Frame& frame) {
   return std::visit([](const auto& f) { return encode(f); }, frame);
 }
@@ -406,10 +425,10 @@ HeaderResult decode_header(std::string_view b, const Limits& limits) {
   }
   if (b.size() > 5) {
     const auto t = static_cast<std::uint8_t>(b[5]);
-    if (t < 1 || t > 3) {
+    if (t < 1 || t > 4) {
       r.error = DecodeError{ErrorCode::UnknownType, 5,
                             "unknown frame type " + std::to_string(t) +
-                                " at byte 5 (1 = upload, 2 = ack, 3 = error)"};
+                                " at byte 5 (1 = upload, 2 = ack, 3 = error, 4 = hello)"};
       return r;
     }
   }
@@ -439,6 +458,10 @@ HeaderResult decode_header(std::string_view b, const Limits& limits) {
     case FrameType::Error:
       min = 2 + 8 + 1 + 1 + 2;
       max = kMaxErrorBody;
+      break;
+    case FrameType::Hello:
+      min = 1 + 1;
+      max = 1 + kMaxSessionIdLength;
       break;
   }
   if (h.body_length > max) {
@@ -496,6 +519,7 @@ DecodeResult decode_frame(std::string_view bytes, const Limits& limits) {
     case FrameType::Upload: body = decode_upload(frame, limits); break;
     case FrameType::Ack: body = decode_ack(frame); break;
     case FrameType::Error: body = decode_error(frame); break;
+    case FrameType::Hello: body = decode_hello(frame); break;
   }
   if (auto* e = std::get_if<DecodeError>(&body)) {
     r.error = std::move(*e);

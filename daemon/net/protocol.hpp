@@ -28,7 +28,7 @@ inline constexpr std::uint64_t kDefaultMaxPayload = 16ull << 20;  // 16 MiB
 // Offset value of an error that is not about one byte of the frame.
 inline constexpr std::uint64_t kNoOffset = ~0ull;
 
-enum class FrameType : std::uint8_t { Upload = 1, Ack = 2, Error = 3 };
+enum class FrameType : std::uint8_t { Upload = 1, Ack = 2, Error = 3, Hello = 4 };
 
 enum class ErrorCode : std::uint16_t {
   BadMagic = 1,            // first four bytes are not "WRUP"
@@ -42,12 +42,14 @@ enum class ErrorCode : std::uint16_t {
   ValidationFailed = 9,    // the receiver's content validator rejected the file
   Conflict = 10,           // a different file with this session id + name is stored
   StorageFailed = 11,      // the receiver could not store the file (retryable)
+  BadClient = 12,          // a HELLO's client name fails the name rule
 };
 
 // "bad-magic", "size-too-large", ...; "unknown-<n>" for codes not listed.
 std::string to_string(ErrorCode code);
 // Whether a client should resend the same file later (StorageFailed,
-// HashMismatch); every other error is permanent for that file.
+// HashMismatch, BadClient: the wand's name, not the file, was refused);
+// every other error is permanent for that file.
 bool is_retryable(ErrorCode code);
 
 using Sha256 = std::array<std::uint8_t, 32>;
@@ -111,7 +113,13 @@ struct ErrorReply {
   std::string message;               // at most kMaxMessageLength bytes
 };
 
-using Frame = std::variant<Upload, Ack, ErrorReply>;
+// The client's own name, sent first on a plaintext link (over TLS the
+// certificate's CN names the client). No reply when it is accepted.
+struct Hello {
+  std::string client;
+};
+
+using Frame = std::variant<Upload, Ack, ErrorReply, Hello>;
 
 struct DecodeError {
   DecodeError() = default;
@@ -143,6 +151,7 @@ Upload make_upload(std::string session_id, std::string name, std::string payload
 std::string encode(const Upload& upload);
 std::string encode(const Ack& ack);
 std::string encode(const ErrorReply& error);
+std::string encode(const Hello& hello);
 std::string encode(const Frame& frame);
 
 // Body length of an UPLOAD frame with these field sizes (saturates at

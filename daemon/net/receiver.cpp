@@ -119,7 +119,7 @@ struct Receiver::State : std::enable_shared_from_this<State> {
   awaitable<void> serve(std::shared_ptr<Conn> conn);
   template <class Stream>
   awaitable<void> serve_frames(Stream& s, tcp::socket& sock, const std::string& peer,
-                               const std::string& client, Clock::time_point end);
+                               std::string client, bool plaintext, Clock::time_point end);
   template <class Stream>
   awaitable<bool> send(Stream& s, const std::string& bytes, Clock::time_point end);
   awaitable<void> linger_close(tcp::socket& sock);
@@ -159,7 +159,8 @@ awaitable<void> Receiver::State::linger_close(tcp::socket& sock) {
 
 template <class Stream>
 awaitable<void> Receiver::State::serve_frames(Stream& s, tcp::socket& sock, const std::string& peer,
-                                              const std::string& client, Clock::time_point end) {
+                                              std::string client, bool plaintext,
+                                              Clock::time_point end) {
   const Limits limits{cfg.max_payload};
   asio::steady_timer timer(co_await asio::this_coro::executor);
   std::string chunk(kChunk, '\0');
@@ -177,7 +178,10 @@ awaitable<void> Receiver::State::serve_frames(Stream& s, tcp::socket& sock, cons
     co_return std::pair{ec, n};
   };
   bool open = true;
+  bool first = true;  // the connection's first frame: a HELLO may name the client
   while (open) {
+    const bool first_frame = first;
+    first = false;
     buf.clear();
     std::uint64_t got = 0;  // bytes of this frame received
     std::uint64_t need = kHeaderSize;
@@ -268,6 +272,30 @@ awaitable<void> Receiver::State::serve_frames(Stream& s, tcp::socket& sock, cons
     if (body_error) {
       rejected(*body_error, peer);
       reply = encode(*body_error);
+    } else if (header->type == FrameType::Hello) {
+      // Accepted: no reply, the client goes on with its uploads. Refused:
+      // the ERROR, then the connection is closed, as nothing the client
+      // sends after it may be stored under another name.
+      auto d = decode_frame(buf, limits);
+      std::optional<ErrorReply> e;
+      if (d.error) {
+        e = ErrorReply{d.error->code, d.error->offset, "", "", d.error->message};
+      } else if (!plaintext) {
+        e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
+                       "hello (type 4) at byte 5 is for plaintext links; over TLS the client "
+                       "certificate's CN names the client"};
+      } else if (!first_frame) {
+        e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
+                       "hello (type 4) at byte 5 must be the connection's first frame"};
+      }
+      if (!e) {
+        client = std::get<Hello>(*d.frame).client;
+        spdlog::debug("receive: {} says it is {} (plaintext)", peer, client);
+        continue;
+      }
+      rejected(*e, peer);
+      if (co_await send(s, encode(*e), end)) co_await linger_close(sock);
+      co_return;
     } else if (header->type != FrameType::Upload) {
       auto d = decode_frame(buf, limits);
       ErrorReply e =
@@ -319,7 +347,7 @@ awaitable<void> Receiver::State::serve(std::shared_ptr<Conn> conn) {
   const std::string peer = peer_of(conn->lowest());
   const Clock::time_point end = Clock::now() + cfg.connection_timeout;
   if (!conn->tls) {
-    co_await serve_frames(conn->lowest(), conn->lowest(), peer, kPlaintextClient, end);
+    co_await serve_frames(conn->lowest(), conn->lowest(), peer, kPlaintextClient, true, end);
     conn->close();
     co_return;
   }
@@ -346,7 +374,7 @@ awaitable<void> Receiver::State::serve(std::shared_ptr<Conn> conn) {
     co_return;
   }
   spdlog::debug("receive: {} is {}", peer, client);
-  co_await serve_frames(*conn->tls, conn->lowest(), peer, client, end);
+  co_await serve_frames(*conn->tls, conn->lowest(), peer, client, false, end);
   conn->close();
 }
 

@@ -51,7 +51,9 @@ class io_context;
 namespace wandrec::net {
 
 struct StoredEvent {
-  std::string client;  // the certificate's CN (kPlaintextClient without TLS)
+  // The certificate's CN; without TLS the name of the connection's HELLO,
+  // kPlaintextClient when it sent none.
+  std::string client;
   std::string session_id;
   std::string name;
   std::filesystem::path path;
@@ -66,7 +68,8 @@ struct RejectedEvent {
   std::string peer;
 };
 
-// The client directory of connections without TLS (insecure_plaintext).
+// The client directory of connections without TLS (insecure_plaintext)
+// that did not name themselves in a HELLO.
 inline constexpr const char* kPlaintextClient = "plaintext";
 
 struct ReceiverConfig {

@@ -196,10 +196,21 @@ awaitable<Frame> Uploader::Impl::read_reply(Stream& s) {
 
 awaitable<void> Uploader::Impl::send_jobs(const std::vector<Job>& jobs) {
   co_await connect();
-  if (tls)
+  if (tls) {
     co_await send_jobs_on(*tls, jobs);
-  else
-    co_await send_jobs_on(plain, jobs);
+    co_return;
+  }
+  if (!cfg.client.empty()) {
+    asio::steady_timer timer(co_await asio::this_coro::executor);
+    timer.expires_after(cfg.io_timeout);
+    const std::string hello = encode(Hello{cfg.client});
+    auto r = co_await (asio::async_write(plain, asio::buffer(hello), kTuple) ||
+                       timer.async_wait(kTuple));
+    if (r.index() == 1) throw TransientError("sending the hello timed out");
+    if (auto [ec, n] = std::get<0>(r); ec)
+      throw TransientError("sending the hello: " + describe(ec));
+  }
+  co_await send_jobs_on(plain, jobs);
 }
 
 template <class Stream>
@@ -275,7 +286,7 @@ awaitable<void> Uploader::Impl::send_jobs_on(Stream& link, const std::vector<Job
       if (cfg.on_failed) cfg.on_failed(job, *err);
       co_return;  // the server may close after an error: start a fresh connection
     } else {
-      throw TransientError("the server sent an upload frame instead of a reply");
+      throw TransientError("the server sent an upload or hello frame instead of a reply");
     }
   }
 }

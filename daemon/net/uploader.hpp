@@ -52,6 +52,10 @@ struct UploaderConfig {
   std::string host = "127.0.0.1";
   std::uint16_t port = 0;
   TlsSettings tls;  // CA, our certificate and key (TLS files are loaded per connection)
+  // On a plaintext link, the name sent in a HELLO before the first upload,
+  // which the receiver stores the files under (by the session id rule);
+  // empty: no HELLO. Over TLS the certificate's CN names the client.
+  std::string client;
   BackoffParams backoff;
   std::chrono::milliseconds connect_timeout{5000};
   // Longest wait for one chunk to be written or for the reply to a frame.

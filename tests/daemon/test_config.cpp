@@ -2,8 +2,10 @@
 // The daemon's config: the shipped file, defaults, and errors that name
 // file:line:column and the full key.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "daemon/config.hpp"
+#include "daemon/net/protocol.hpp"
 #include "drivers/gpio/gpio_options.hpp"
 #include "drivers/registry.hpp"
 #include "drivers/replay/replay_backend.hpp"
@@ -109,6 +111,24 @@ TEST(DaemonConfig, ServerTlsFilesResolveAndPlaintextStaysOnLoopback) {
   EXPECT_EQ(error_of(kMinimal + "[server]\nhost = \"192.0.2.7\"\ninsecure_plaintext = true\n"),
             "w.toml:14:22: server.insecure_plaintext: is allowed only for a loopback host, not "
             "\"192.0.2.7\"");
+}
+
+TEST(DaemonConfig, ServerClientNamesThePlaintextWandAndDefaultsToTheHostName) {
+  char host[256] = {};
+  ASSERT_EQ(::gethostname(host, sizeof host - 1), 0);
+  const std::string expected = wandrec::net::check_session_id(host) ? "wand" : host;
+  EXPECT_EQ(parse_config(kMinimal, "w.toml", "/base").server.client, expected);
+  EXPECT_EQ(parse_config(kMinimal + "[server]\nport = 7451\n", "w.toml", "/base").server.client,
+            expected);
+  EXPECT_EQ(
+      parse_config(kMinimal + "[server]\nclient = \"wand-07\"\n", "w.toml", "/base").server.client,
+      "wand-07");
+  const std::vector<std::string> bad_names = {"\"a/b\"", "\"\"",
+                                              "\"" + std::string(65, 'a') + "\""};
+  for (const std::string& bad : bad_names) {
+    const std::string e = error_of(kMinimal + "[server]\nclient = " + bad + "\n");
+    EXPECT_EQ(e.rfind("w.toml:13:10: server.client: ", 0), 0u) << e;
+  }
 }
 
 TEST(DaemonConfig, MqttTableTurnsTheLiveStreamOnAndBadValuesNameTheKey) {

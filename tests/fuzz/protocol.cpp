@@ -5,6 +5,7 @@
 // with small inputs), the rest is the stream. For any stream:
 //  - decode_frame gives exactly one of frame / error / need-more;
 //  - a frame lies within the input and re-encodes to exactly its bytes;
+//    the names of an UPLOAD and a HELLO keep the name rule;
 //  - an error has a message of at most kMaxMessageLength bytes and an
 //    offset at most one past the input (or kNoOffset);
 //  - need-more asks for more than the input holds;
@@ -36,6 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(u->payload.size() <= limits.max_payload);
       FUZZ_CHECK(sha256(u->payload) == u->sha256);
     }
+    if (const auto* h = std::get_if<Hello>(&*r.frame)) FUZZ_CHECK(!check_session_id(h->client));
   } else if (r.error) {
     FUZZ_CHECK(!r.error->message.empty());
     FUZZ_CHECK(r.error->message.size() <= kMaxMessageLength);

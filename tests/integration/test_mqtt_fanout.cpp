@@ -108,6 +108,7 @@ UploaderConfig uploader_to(std::uint16_t port) {
   UploaderConfig u;
   u.port = port;
   u.tls.insecure_plaintext = true;
+  u.client = "wand-07";  // the name of its takes' topics
   u.poll_interval = 100ms;
   u.backoff.initial = 50ms;
   u.backoff.max = 500ms;
@@ -134,7 +135,7 @@ Holding holding(const MqttSubscriber& sub, const std::map<std::string, Take>& se
     }
   }
   for (const auto& [topic, payloads] : topics) {
-    const std::string prefix = "wandrec/takes/plaintext/";
+    const std::string prefix = "wandrec/takes/wand-07/";
     if (topic.rfind(prefix, 0) != 0) {
       h.problems.push_back("foreign topic " + topic);
       continue;

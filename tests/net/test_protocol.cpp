@@ -93,6 +93,58 @@ TEST(Protocol, ErrorLayoutAndRoundTrip) {
   EXPECT_EQ(d.message, "hash differs");
 }
 
+TEST(Protocol, HelloLayoutAndRoundTrip) {
+  const std::string f = encode(Hello{"wand-07"});
+  ASSERT_EQ(f.size(), kHeaderSize + 1 + 7);
+  EXPECT_EQ(static_cast<std::uint8_t>(f[5]), 4);
+  EXPECT_EQ(be(f, 8, 8), 8u);
+  EXPECT_EQ(static_cast<std::uint8_t>(f[16]), 7);
+  EXPECT_EQ(f.substr(17), "wand-07");
+  auto r = decode_frame(f, {});
+  ASSERT_TRUE(r.frame.has_value());
+  EXPECT_EQ(r.consumed, f.size());
+  EXPECT_EQ(std::get<Hello>(*r.frame).client, "wand-07");
+}
+
+TEST(Protocol, HelloWithABadClientNameIsRejectedAtTheOffendingByte) {
+  const auto bad = [](const std::string& client) { return expect_error(encode(Hello{client})); };
+  const auto slash = bad("a/b");
+  EXPECT_EQ(slash.code, ErrorCode::BadClient);
+  EXPECT_EQ(slash.offset, 18u);
+  EXPECT_NE(slash.message.find("client name"), std::string::npos) << slash.message;
+  const auto dot = bad(".hidden");
+  EXPECT_EQ(dot.code, ErrorCode::BadClient);
+  EXPECT_EQ(dot.offset, 17u);
+  // an empty name: a body of one byte is below the minimum of two
+  const auto empty = bad("");
+  EXPECT_EQ(empty.code, ErrorCode::Malformed);
+  EXPECT_EQ(empty.offset, 8u);
+  std::string zero = encode(Hello{"x"});
+  zero[16] = 0;  // length 0, one byte left over
+  const auto e0 = expect_error(zero);
+  EXPECT_EQ(e0.code, ErrorCode::BadClient);
+  EXPECT_EQ(e0.offset, 17u);
+  // a length above the session id limit of 64, in a body of legal size
+  std::string over = encode(Hello{std::string(64, 'a')});
+  over[16] = 65;
+  const auto eo = expect_error(over);
+  EXPECT_EQ(eo.code, ErrorCode::BadClient);
+  EXPECT_EQ(eo.offset, 16u);
+  // a body of 66 bytes: above the maximum of 1 + 64 from the header alone
+  std::string longer = over + "a";
+  longer[15] = 66;
+  const auto el = expect_error(longer);
+  EXPECT_EQ(el.code, ErrorCode::Malformed);
+  EXPECT_EQ(el.offset, 8u);
+  std::string trailing = encode(Hello{"ab"});
+  trailing[16] = 1;  // "a" then one byte too many
+  const auto et = expect_error(trailing);
+  EXPECT_EQ(et.code, ErrorCode::Malformed);
+  EXPECT_EQ(et.offset, 18u);
+  EXPECT_EQ(to_string(ErrorCode::BadClient), "bad-client");
+  EXPECT_TRUE(is_retryable(ErrorCode::BadClient));
+}
+
 TEST(Protocol, ErrorReplyWithoutNamesDecodes) {
   const ErrorReply e{ErrorCode::BadMagic, 0, "", "", "bad magic"};
   auto r = decode_frame(encode(e), {});
@@ -143,7 +195,7 @@ TEST(Protocol, UnsupportedVersionUnknownTypeAndReservedBits) {
   auto ev = expect_error(v);
   EXPECT_EQ(ev.code, ErrorCode::UnsupportedVersion);
   EXPECT_EQ(ev.offset, 4u);
-  for (char type : {0, 4, 9}) {  // 1..3 are the types
+  for (char type : {0, 5, 9}) {  // 1..4 are the types
     std::string t = good;
     t[5] = type;
     auto et = expect_error(t);

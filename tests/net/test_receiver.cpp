@@ -245,6 +245,67 @@ TEST_F(ReceiverWire, TruncatedFrameGetsAMalformedReplyNamingTheOffset) {
   EXPECT_EQ(test::count_files(tmp.path), 0u);
 }
 
+TEST_F(ReceiverWire, PlaintextClientsNamedByTheirHelloKeepTheirTakesApart) {
+  start(kDefaultMaxPayload, {}, [](ReceiverConfig& c) { c.tls = plaintext().tls; });
+  // the same session id and file name from two wands and from a client
+  // that names nobody: three files, no conflict
+  for (const std::string who : {"wand-a", "wand-b", ""}) {
+    Client c(rx->port(), plaintext());
+    if (!who.empty()) c.send(encode(Hello{who}));
+    c.send(encode(make_upload("S", "take.mrs", "take of " + who)));
+    EXPECT_EQ(c.ack().status, AckStatus::Stored) << who;
+    c.send(encode(make_upload("S", "take.json", "json of " + who)));  // the name holds on
+    EXPECT_EQ(c.ack().status, AckStatus::Stored) << who;
+  }
+  EXPECT_EQ(read_file(dir / "wand-a" / "S" / "take.mrs"), "take of wand-a");
+  EXPECT_EQ(read_file(dir / "wand-b" / "S" / "take.mrs"), "take of wand-b");
+  EXPECT_EQ(read_file(dir / "wand-b" / "S" / "take.json"), "json of wand-b");
+  EXPECT_EQ(read_file(dir / kPlaintextClient / "S" / "take.mrs"), "take of ");
+  EXPECT_EQ(test::count_files(dir), 6u);
+  EXPECT_EQ(rejected_count(), 0u);
+}
+
+TEST_F(ReceiverWire, ARefusedHelloGetsItsErrorAndClosesTheConnection) {
+  start(kDefaultMaxPayload, {}, [](ReceiverConfig& c) { c.tls = plaintext().tls; });
+  {
+    Client c(rx->port(), plaintext());
+    c.send(encode(Hello{"a/b"}));
+    const ErrorReply e = c.error_reply();
+    EXPECT_EQ(e.code, ErrorCode::BadClient);
+    EXPECT_EQ(e.offset, 18u);
+    c.try_send(encode(make_upload("S", "take.mrs", "x")));
+    EXPECT_FALSE(c.reply().has_value());  // closed: nothing after the refusal is stored
+  }
+  {
+    Client c(rx->port(), plaintext());  // a HELLO after the first frame
+    c.send(encode(make_upload("S", "a.mrs", "x")));
+    EXPECT_EQ(c.ack().status, AckStatus::Stored);
+    c.send(encode(Hello{"wand-b"}));
+    const ErrorReply e = c.error_reply();
+    EXPECT_EQ(e.code, ErrorCode::UnknownType);
+    EXPECT_EQ(e.offset, 5u);
+    EXPECT_NE(e.message.find("first frame"), std::string::npos) << e.message;
+    c.try_send(encode(make_upload("S", "b.mrs", "x")));
+    EXPECT_FALSE(c.reply().has_value());
+  }
+  EXPECT_EQ(test::count_files(dir), 1u);
+  EXPECT_TRUE(std::filesystem::exists(dir / kPlaintextClient / "S" / "a.mrs"));
+  EXPECT_EQ(rejected_count(), 2u);
+}
+
+TEST_F(ReceiverWire, OverTlsTheCertificateNamesTheClientNotAHello) {
+  start();
+  Client c(rx->port());
+  c.send(encode(Hello{"wand-b"}));
+  const ErrorReply e = c.error_reply();
+  EXPECT_EQ(e.code, ErrorCode::UnknownType);
+  EXPECT_EQ(e.offset, 5u);
+  EXPECT_NE(e.message.find("TLS"), std::string::npos) << e.message;
+  c.try_send(encode(make_upload("S", "take.mrs", "x")));
+  EXPECT_FALSE(c.reply().has_value());
+  EXPECT_EQ(test::count_files(dir), 0u);
+}
+
 TEST_F(ReceiverWire, UnsupportedVersionAndNonRequestFrames) {
   start();
   {

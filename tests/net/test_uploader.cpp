@@ -173,6 +173,49 @@ TEST(Uploader, ReceiverKilledMidTransferIsResentAndStoredOnce) {
   EXPECT_EQ(read_file(tmp.path / "in" / kPlaintextClient / "S" / "take.bin"), content);
 }
 
+TEST(Uploader, TwoPlaintextWandsStoreTheSameTakeNamesUnderTheirOwnNames) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  rcfg.tls.insecure_plaintext = true;
+  ReceiverThread rx(rcfg);
+  for (const char* wand : {"wand-a", "wand-b"}) {
+    Outbox box(tmp.path / ("outbox-" + std::string(wand)));
+    box.enqueue_content("S", "take.mrs", std::string("take of ") + wand);
+    auto cfg = plaintext_config(rx.port());
+    cfg.client = wand;
+    Uploader up(box, cfg);
+    up.start();
+    ASSERT_TRUE(wait_until([&] { return up.status().acked == 1; })) << up.status().last_error;
+    up.stop();
+    EXPECT_EQ(up.status().failed, 0u);
+  }
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-a" / "S" / "take.mrs"), "take of wand-a");
+  EXPECT_EQ(read_file(tmp.path / "in" / "wand-b" / "S" / "take.mrs"), "take of wand-b");
+  EXPECT_EQ(test::count_files(tmp.path / "in"), 2u);
+  EXPECT_EQ(log.fresh(), 2u);
+}
+
+TEST(Uploader, ARefusedClientNameKeepsTheTakeQueued) {
+  TempDir tmp("upload");
+  StoreLog log;
+  auto rcfg = receiver_config(tmp.path / "in", 0, log);
+  rcfg.tls.insecure_plaintext = true;
+  ReceiverThread rx(rcfg);
+  Outbox box(tmp.path / "outbox");
+  box.enqueue_content("S", "take.mrs", "x");
+  auto cfg = plaintext_config(rx.port());
+  cfg.client = "no/such";  // what a receiver refuses; the daemon's config never lets it through
+  Uploader up(box, cfg);
+  up.start();
+  ASSERT_TRUE(wait_until([&] { return up.status().attempt >= 2; }));
+  up.stop();
+  EXPECT_EQ(up.status().failed, 0u);
+  EXPECT_EQ(box.pending_count(), 1u);
+  EXPECT_NE(up.status().last_error.find("bad-client"), std::string::npos) << up.status().last_error;
+  EXPECT_EQ(test::count_files(tmp.path / "in"), 0u);
+}
+
 TEST(Uploader, LostAckIsResentAndStoredOnce) {
   TempDir tmp("upload");
   StoreLog log;
