@@ -50,6 +50,11 @@ const char* to_string(Frame f) {
   return f == Frame::World ? "world" : "camera";
 }
 
+std::array<const char*, 3> axis_directions(Frame f) {
+  if (f == Frame::World) return {"horizontal", "horizontal", "up"};
+  return {"right", "down", "forward"};
+}
+
 Frame parse_frame(std::string_view s) {
   if (s == "camera") return Frame::Camera;
   if (s == "world") return Frame::World;

@@ -38,6 +38,9 @@ struct Playback {
 enum class Frame { Camera, World };
 
 const char* to_string(Frame f);
+// What the input frame's axes point to, as the outputs state them (x, y, z):
+// camera "right", "down", "forward"; world "horizontal", "horizontal", "up".
+std::array<const char*, 3> axis_directions(Frame f);
 // "camera" or "world"; anything else throws std::invalid_argument.
 Frame parse_frame(std::string_view s);
 

@@ -134,6 +134,9 @@ std::string js_body(const EmitInput& in) {
   o += "  const M = {};\n";
   o += "  M.name = " + detail::quoted(in.name) + ";\n";
   o += "  M.units = { length: \"mm\", time: \"s\" };\n";
+  const auto axes = axis_directions(in.frame);
+  o += std::string("  M.axes = { frame: \"") + to_string(in.frame) + "\", x: \"" + axes[0] +
+       "\", y: \"" + axes[1] + "\", z: \"" + axes[2] + "\", handedness: \"right\" };\n";
   o += "  M.source = " + detail::quoted(in.source) + ";\n";
   o += "  M.origin = [" + detail::join3(in.origin) + "];\n";
   o += std::string("  M.relative = ") + (in.relative ? "true" : "false") + ";\n";
@@ -166,7 +169,7 @@ std::string render_js(const EmitInput& in) {
   o += js_body(in);
   o += "})();\n";
   o += "export default M;\n";
-  o += "export const { name, units, source, origin, relative, call, keyframes, evaluate, "
+  o += "export const { name, units, axes, source, origin, relative, call, keyframes, evaluate, "
        "methodTime, play, world } = M;\n";
   return o;
 }

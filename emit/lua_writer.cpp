@@ -131,6 +131,9 @@ std::string render_lua(const EmitInput& in) {
   o += "local M = {}\n";
   o += "M.name = " + detail::quoted(in.name) + "\n";
   o += "M.units = { length = \"mm\", time = \"s\" }\n";
+  const auto axes = axis_directions(in.frame);
+  o += std::string("M.axes = { frame = \"") + to_string(in.frame) + "\", x = \"" + axes[0] +
+       "\", y = \"" + axes[1] + "\", z = \"" + axes[2] + "\", handedness = \"right\" }\n";
   o += "M.source = " + detail::quoted(in.source) + "\n";
   o += "M.origin = { " + detail::join3(in.origin, &lua_num) + " }\n";
   o += std::string("M.relative = ") + (in.relative ? "true" : "false") + "\n";

@@ -12,6 +12,9 @@ std::string render_mrs(const EmitInput& in) {
   o += "# " + in.name + ".mrs: wandrec motion script, language in docs/mrscript.md\n";
   o += "mrscript 1\n";
   o += "method " + in.name + " {\n";
+  const auto axes = axis_directions(in.frame);
+  o += std::string("  # axes: ") + to_string(in.frame) + " frame, x " + axes[0] + ", y " + axes[1] +
+       ", z " + axes[2] + ", right-handed\n";
   o += "  units mm s\n";
   o +=
       "  origin " + num(in.origin.x()) + " " + num(in.origin.y()) + " " + num(in.origin.z()) + "\n";

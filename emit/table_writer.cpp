@@ -35,6 +35,9 @@ std::string render_json(const EmitInput& in) {
   o += "  \"source\": " + json_string(in.source) + ",\n";
   o += "  \"units\": {\"length\": \"mm\", \"time\": \"s\", \"velocity\": \"mm/s\", "
        "\"orientation\": \"unit quaternion [w, x, y, z]\"},\n";
+  const auto axes = axis_directions(in.frame);
+  o += std::string("  \"axes\": {\"frame\": \"") + to_string(in.frame) + "\", \"x\": \"" + axes[0] +
+       "\", \"y\": \"" + axes[1] + "\", \"z\": \"" + axes[2] + "\", \"handedness\": \"right\"},\n";
   o += "  \"origin\": [" + vec(in.origin, ", ") + "],\n";
   o += std::string("  \"relative\": ") + (in.relative ? "true" : "false") + ",\n";
   o += "  \"call\": {\"start\": " + num(in.playback.start) +

@@ -39,6 +39,9 @@ TEST(EmitSchema, EmittedJsonIsValid) {
   for (auto in : all_cases()) {
     in.playback = {-1.5, 2.0, true};
     files.push_back(emit_files(in, {Format::Json}, dir).at(0));
+    in.frame = Frame::World;
+    in.name += "-world";
+    files.push_back(emit_files(in, {Format::Json}, dir).at(0));
     keyframes += in.keyframes.size();
     for (const auto& k : in.keyframes) split += k.v_in.has_value();
   }
@@ -75,6 +78,9 @@ TEST(EmitSchema, BrokenFilesAreInvalid) {
       {"extra member", [](auto& j) { j["keyframes"][0]["w"] = 1; }},
       {"path in name", [](auto& j) { j["name"] = "../x"; }},
       {"metres", [](auto& j) { j["units"]["length"] = "m"; }},
+      {"no axes", [](auto& j) { j.erase("axes"); }},
+      {"camera frame with z up", [](auto& j) { j["axes"]["z"] = "up"; }},
+      {"unknown frame", [](auto& j) { j["axes"]["frame"] = "yup"; }},
   };
   for (std::size_t i = 0; i < breaks.size(); ++i) {
     auto j = good;
@@ -88,6 +94,32 @@ TEST(EmitSchema, BrokenFilesAreInvalid) {
   // The unbroken file passes the same way (the breaks are what fails).
   write_text(dir / "good.json", good.dump(1));
   EXPECT_EQ(validate({dir / "good.json"}).status, 0);
+}
+
+// The JSON, Lua, JS and mrs outputs state the frame they were given.
+TEST(EmitSchema, EveryOutputStatesItsAxes) {
+  for (Frame f : {Frame::Camera, Frame::World}) {
+    auto in = bounce_case();
+    in.frame = f;
+    const bool world = f == Frame::World;
+    const auto j = nlohmann::json::parse(render_json(in));
+    EXPECT_EQ(j["axes"]["frame"], world ? "world" : "camera");
+    EXPECT_EQ(j["axes"]["z"], world ? "up" : "forward");
+    EXPECT_EQ(j["axes"]["y"], world ? "horizontal" : "down");
+    EXPECT_EQ(j["units"]["length"], "mm");
+    const std::string lua =
+        world ? R"(M.axes = { frame = "world", x = "horizontal", y = "horizontal", z = "up")"
+              : R"(M.axes = { frame = "camera", x = "right", y = "down", z = "forward")";
+    EXPECT_NE(render_lua(in).find(lua), std::string::npos) << render_lua(in);
+    const std::string js =
+        world ? R"(M.axes = { frame: "world", x: "horizontal", y: "horizontal", z: "up")"
+              : R"(M.axes = { frame: "camera", x: "right", y: "down", z: "forward")";
+    EXPECT_NE(render_js(in).find(js), std::string::npos);
+    EXPECT_NE(render_cjs(in).find(js), std::string::npos);
+    const std::string mrs = world ? "# axes: world frame, x horizontal, y horizontal, z up"
+                                  : "# axes: camera frame, x right, y down, z forward";
+    EXPECT_NE(render_mrs(in).find(mrs), std::string::npos) << render_mrs(in);
+  }
 }
 
 }  // namespace
