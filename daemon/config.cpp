@@ -177,6 +177,24 @@ void read_emit(TomlReader& t, DaemonConfig& c) {
     t.fail("call_repeat", "must be \"once\" or \"loop\" (got \"" + repeat + "\")");
   }
   c.playback.loop = repeat == "loop";
+  if (auto f = t.get_string("frame")) {
+    try {
+      c.frame = emit::parse_frame(*f);
+    } catch (const std::invalid_argument& e) {
+      t.fail("frame", e.what());
+    }
+  }
+  if (auto s = t.get_string("gltf_sampling")) {
+    try {
+      c.gltf_sampling = emit::parse_gltf_sampling(*s);
+    } catch (const std::invalid_argument& e) {
+      t.fail("gltf_sampling", e.what());
+    }
+  }
+  c.gltf_mesh = t.get("gltf_mesh", c.gltf_mesh);
+  c.bvh_rate_hz = t.get("bvh_rate", c.bvh_rate_hz);
+  if (!std::isfinite(c.bvh_rate_hz) || c.bvh_rate_hz < 1.0 || c.bvh_rate_hz > 10000.0)
+    t.fail("bvh_rate", "must be in 1..10000 Hz (got " + describe_double(c.bvh_rate_hz) + ")");
   t.finish();
 }
 
@@ -291,6 +309,18 @@ DaemonConfig load_config(const std::filesystem::path& path) {
   const toml::table root = parse_toml_file(path);
   const auto base = std::filesystem::absolute(path).parent_path();
   return read_root(root, path.string(), base);
+}
+
+emit::Frame emit_frame(const DaemonConfig& c, bool camera_has_world) {
+  const emit::Frame camera = camera_has_world ? emit::Frame::World : emit::Frame::Camera;
+  if (c.frame && *c.frame != camera) {
+    throw std::runtime_error(
+        c.file.string() + ": emit.frame: \"" + emit::to_string(*c.frame) +
+        "\" but the camera file " + c.camera_file.string() +
+        (camera_has_world ? " has [world_from_camera]: the poses are in the world frame"
+                          : " has no [world_from_camera]: the poses are in the camera frame"));
+  }
+  return camera;
 }
 
 DaemonConfig parse_config(std::string_view text, const std::string& source,

@@ -82,6 +82,12 @@ struct DaemonConfig {
   std::string script_name = "take";
   bool relative = true;
   emit::Playback playback;  // call_start, call_scale, call_repeat
+  // frame: the axes the outputs state; absent = the camera file's (world
+  // when it has [world_from_camera]), see emit_frame().
+  std::optional<emit::Frame> frame;
+  emit::GltfSampling gltf_sampling;  // gltf_sampling: "cubic" or "linear:HZ"
+  bool gltf_mesh = true;             // gltf_mesh
+  double bvh_rate_hz = 60.0;         // bvh_rate
 
   // [server]
   ServerSettings server;
@@ -91,6 +97,12 @@ struct DaemonConfig {
 };
 
 DaemonConfig load_config(const std::filesystem::path& path);
+
+// The frame of the emitted files: [emit] frame, or the camera's when the key
+// is absent (the tracker gives world poses when the camera file has
+// [world_from_camera]). Throws std::runtime_error naming the config file and
+// emit.frame when the key contradicts the camera file.
+emit::Frame emit_frame(const DaemonConfig& c, bool camera_has_world);
 // From text; relative paths resolve against `base_dir`.
 DaemonConfig parse_config(std::string_view text, const std::string& source,
                           const std::filesystem::path& base_dir);

@@ -18,8 +18,9 @@ namespace wandrec::daemon {
 // In the order the daemon's start-up meets them (daemon.cpp).
 void check_inputs(const DaemonConfig& c) {
   (void)make_sources(c);
-  (void)tracker::CubeTracker(tracker::load_cube_model(c.cube_file),
-                             tracker::load_camera_model(c.camera_file), c.detector);
+  const tracker::CameraModel camera = tracker::load_camera_model(c.camera_file);
+  (void)tracker::CubeTracker(tracker::load_cube_model(c.cube_file), camera, c.detector);
+  (void)emit_frame(c, camera.world_from_camera.has_value());
   check_spool(c.spool_dir);
   check_control_socket(c.control_socket, c.control_group);
   (void)drivers::make_status_led(c.status_led);

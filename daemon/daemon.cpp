@@ -126,6 +126,8 @@ struct Daemon::Impl {
             tracker::load_camera_model(config.camera_file), config.detector)),
         spool_lock(config.spool_dir),
         store(config.spool_dir) {
+    // The emitted files state the frame the tracker's poses are in.
+    config.frame = emit_frame(config, cube_tracker->camera().world_from_camera.has_value());
     if (config.server.enabled) {
       outbox = std::make_unique<net::Outbox>(config.spool_dir / "outbox");
       outbox_view = std::make_unique<OutboxView>(*outbox);

@@ -57,6 +57,10 @@ std::vector<fs::path> emit_scripts(const pipeline::Result& r, const DaemonConfig
                                    const std::string& id, const fs::path& dir) {
   emit::EmitInput in = emit::input_from(r, config.script_name, "wandrecd session " + id);
   in.playback = config.playback;
+  in.frame = config.frame.value_or(emit::Frame::Camera);
+  in.gltf_sampling = config.gltf_sampling;
+  in.gltf_mesh = config.gltf_mesh;
+  in.bvh_rate_hz = config.bvh_rate_hz;
   return emit::emit_files(in, config.formats, dir / "out");
 }
 

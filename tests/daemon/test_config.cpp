@@ -93,6 +93,41 @@ TEST(DaemonConfig, EmitCallSettings) {
       parse_config(kMinimal + "[emit]\ncall_repeat = \"once\"\n", "w.toml", "/base").playback.loop);
 }
 
+// The output choices of `wandrec process` (--frame, --gltf-sampling,
+// --gltf-mesh, --bvh-rate) as [emit] keys, and their defaults.
+TEST(DaemonConfig, EmitOutputChoices) {
+  const auto d = parse_config(kMinimal, "w.toml", "/base");
+  EXPECT_FALSE(d.frame.has_value());  // from the camera file
+  EXPECT_TRUE(d.gltf_sampling.cubic());
+  EXPECT_TRUE(d.gltf_mesh);
+  EXPECT_EQ(d.bvh_rate_hz, 60.0);
+  const auto c = parse_config(kMinimal +
+                                  "[emit]\nframe = \"world\"\ngltf_sampling = \"linear:120\"\n"
+                                  "gltf_mesh = false\nbvh_rate = 30\n",
+                              "w.toml", "/base");
+  ASSERT_TRUE(c.frame.has_value());
+  EXPECT_EQ(*c.frame, wandrec::emit::Frame::World);
+  EXPECT_EQ(c.gltf_sampling.rate_hz, 120.0);
+  EXPECT_FALSE(c.gltf_mesh);
+  EXPECT_EQ(c.bvh_rate_hz, 30.0);
+  EXPECT_EQ(*parse_config(kMinimal + "[emit]\nframe = \"camera\"\n", "w.toml", "/base").frame,
+            wandrec::emit::Frame::Camera);
+  // The key against the camera file: absent follows it, a contradiction
+  // names the config file and the key.
+  EXPECT_EQ(emit_frame(d, true), wandrec::emit::Frame::World);
+  EXPECT_EQ(emit_frame(d, false), wandrec::emit::Frame::Camera);
+  EXPECT_EQ(emit_frame(c, true), wandrec::emit::Frame::World);
+  try {
+    (void)emit_frame(c, false);
+    ADD_FAILURE() << "frame = world accepted with a camera frame camera file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("w.toml: emit.frame: \"world\" but the camera file"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("has no [world_from_camera]"), std::string::npos);
+  }
+}
+
 TEST(DaemonConfig, ServerTlsFilesResolveAndPlaintextStaysOnLoopback) {
   const auto d = parse_config(kMinimal, "w.toml", "/base");
   EXPECT_EQ(d.server.tls.ca_file, "/etc/wandrec/pki/ca.crt");
@@ -204,6 +239,21 @@ TEST(DaemonConfig, BadValuesNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[emit]\ncall_repeat = true\n")
                 .rfind("w.toml:13:15: emit.call_repeat", 0),
             0u);
+  EXPECT_EQ(error_of(kMinimal + "[emit]\nframe = \"yup\"\n"),
+            "w.toml:13:9: emit.frame: unknown frame 'yup' (valid: camera, world)");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ngltf_sampling = \"linear:0\"\n")
+                .rfind("w.toml:13:17: emit.gltf_sampling: ", 0),
+            0u);
+  EXPECT_EQ(error_of(kMinimal + "[emit]\ngltf_sampling = \"bezier\"\n")
+                .rfind("w.toml:13:17: emit.gltf_sampling: ", 0),
+            0u);
+  EXPECT_EQ(
+      error_of(kMinimal + "[emit]\ngltf_mesh = \"on\"\n").rfind("w.toml:13:13: emit.gltf_mesh", 0),
+      0u);
+  EXPECT_EQ(error_of(kMinimal + "[emit]\nbvh_rate = 0\n"),
+            "w.toml:13:12: emit.bvh_rate: must be in 1..10000 Hz (got 0)");
+  EXPECT_EQ(error_of(kMinimal + "[emit]\nbvh_rate = nan\n"),
+            "w.toml:13:12: emit.bvh_rate: must be in 1..10000 Hz (got nan)");
   EXPECT_NE(error_of(kMinimal + "[pipeline]\nrd = -1.0\n").find("w.toml:13:6: pipeline.rd"),
             std::string::npos);
   EXPECT_NE(error_of(std::string(kMinimal).insert(kMinimal.find("[buttons.replay]"),

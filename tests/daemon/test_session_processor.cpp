@@ -114,6 +114,33 @@ TEST(SessionProcessor, EmitCallSettingsReachTheScript) {
   EXPECT_NE(text.find("\n  call start 12.5 scale 0.25 repeat loop\n"), std::string::npos) << text;
 }
 
+// [emit] frame, gltf_sampling, gltf_mesh and bvh_rate reach the files as
+// the same flags of `wandrec process` do.
+TEST(SessionProcessor, EmitOutputChoicesReachTheFiles) {
+  const fs::path spool = fresh_spool("choices");
+  SessionStore store(spool);
+  const std::string id = record_take(store);
+  DaemonConfig c = config_with(true, spool);
+  c.formats = {wandrec::emit::Format::Json, wandrec::emit::Format::Gltf,
+               wandrec::emit::Format::Bvh};
+  c.frame = wandrec::emit::Frame::World;
+  c.gltf_sampling.rate_hz = 50.0;
+  c.gltf_mesh = false;
+  c.bvh_rate_hz = 20.0;
+  const ProcessOutcome r = process_session(store, id, c, nullptr, {});
+  ASSERT_EQ(r.status, TakeStatus::Processed) << r.error;
+  EXPECT_EQ(emitted(store, id)["axes"]["frame"], "world");
+  std::ifstream gin(store.dir(id) / "out" / "take.gltf");
+  const auto gltf = nlohmann::json::parse(gin);
+  EXPECT_FALSE(gltf.contains("meshes"));
+  for (const auto& s : gltf["animations"][0]["samplers"]) EXPECT_EQ(s["interpolation"], "LINEAR");
+  EXPECT_EQ(gltf["nodes"][1]["extras"]["input_frame"], "world");
+  EXPECT_EQ(gltf["nodes"][1]["extras"]["sampling"], "linear:50");
+  std::ifstream bin(store.dir(id) / "out" / "take.bvh");
+  const std::string bvh((std::istreambuf_iterator<char>(bin)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bvh.find("Frame Time: 0.05\n"), std::string::npos) << bvh.substr(0, 400);
+}
+
 TEST(SessionProcessor, ATakeNotRecordedIsRefusedAndLeftAsItWas) {
   const fs::path spool = fresh_spool("refused");
   SessionStore store(spool);
