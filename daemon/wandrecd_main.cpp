@@ -27,7 +27,11 @@ int main(int argc, char** argv) {
                "exit once a replayed camera ended and every take is processed and uploaded "
                "(exit code 1 if one failed)");
   app.set_version_flag("--version", std::string("wandrecd ") + wandrec::kVersion);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // a bad command line is a usage error, exit 2
+  }
 
   wandrec::daemon::DaemonConfig config;
   try {

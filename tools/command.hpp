@@ -13,7 +13,9 @@
 //       });
 //
 // A callback reports failure by throwing: CommandError carries an exit code
-// (default 1); any std::exception becomes "wandrec: <what>" and exit 1.
+// (default 1); any std::exception becomes "wandrec: <what>" and exit 1; a
+// CLI::ParseError (a bad command line, also when found in a callback) is
+// printed by CLI11 and exits 2.
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <stdexcept>

@@ -21,6 +21,10 @@ bool register_command(const std::string& name, CommandSetup setup) {
 
 }  // namespace wandrec::tools
 
+namespace {
+constexpr int kUsageError = 2;
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"wandrec - record, process and publish wand motion as MR animation scripts"};
   app.set_version_flag("--version", std::string("wandrec ") + wandrec::kVersion);
@@ -31,7 +35,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version end parsing with code 0; every bad command line
+    // (unknown option, missing or malformed value, failed check) is a
+    // usage error, exit 2, whichever CLI11 error it was.
+    return app.exit(e) == 0 ? 0 : kUsageError;
   } catch (const wandrec::tools::CommandError& e) {
     std::cerr << "wandrec: " << e.what() << "\n";
     return e.code;

@@ -28,10 +28,12 @@ using testing::rot;
 using wandrec::test::run_command;
 using wandrec::test::shell_quote;
 
-// CLI11's exit codes (CLI::ExitCodes) for a bad command line.
-constexpr int kValidationError = 105;  // an option's check failed
-constexpr int kRequiredError = 106;    // a required option is missing
-constexpr int kExcludesError = 108;    // two options that exclude each other
+// A bad command line exits 2 (tools/main.cpp), whichever CLI11 error it is:
+// an option's check failed, a required option is missing, two options that
+// exclude each other.
+constexpr int kValidationError = 2;
+constexpr int kRequiredError = 2;
+constexpr int kExcludesError = 2;
 
 const std::string kCube = std::string(WANDREC_SOURCE_DIR) + "/config/cube-50mm.toml";
 const std::string kCamera = std::string(WANDREC_SOURCE_DIR) + "/config/camera-640x480.toml";
