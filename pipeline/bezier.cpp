@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/number_format.hpp"
+
 namespace wandrec::pipeline {
 
 const char* to_string(KeyframeReason r) {
@@ -55,8 +57,10 @@ CurvePoint evaluate(std::span<const Keyframe> keyframes, double t) {
   if (keyframes.empty()) {
     throw std::invalid_argument("evaluate: no keyframes");
   }
-  if (std::isnan(t)) {
-    throw std::invalid_argument("evaluate: time is NaN");
+  if (!std::isfinite(t)) {
+    // As the emitted scripts (Lua, JS) and evaluate_mrs: a time that is not a
+    // finite number is a caller's bug, not a time past the ends.
+    throw std::invalid_argument("evaluate: time is not finite: " + describe_double(t));
   }
   if (t <= keyframes.front().s.t || keyframes.size() == 1) {
     const Sample& s = keyframes.front().s;

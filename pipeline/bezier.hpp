@@ -29,7 +29,8 @@ CurvePoint evaluate_segment(const Keyframe& k0, const Keyframe& k1, double t);
 // Evaluates the keyframe curve at time t. Outside [first.t, last.t] it
 // returns the nearer end keyframe as it is (pose and velocity). At a
 // keyframe's own time the segment leaving it is used (outgoing velocity).
-// Needs >= 1 keyframe.
+// Needs >= 1 keyframe. A time that is NaN or infinite throws
+// std::invalid_argument, as the emitted Lua and JS evaluate() do.
 CurvePoint evaluate(std::span<const Keyframe> keyframes, double t);
 
 }  // namespace wandrec::pipeline

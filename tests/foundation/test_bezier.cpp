@@ -49,7 +49,22 @@ TEST(Bezier, PassesThroughKeyframesWithTheirVelocity) {
   // Clamped outside the keyframe span.
   EXPECT_LT((evaluate(k, -1.0).p - k[0].s.p).norm(), 1e-12);
   EXPECT_LT((evaluate(k, 9.0).p - k[2].s.p).norm(), 1e-12);
-  EXPECT_THROW(evaluate(k, std::nan("")), std::invalid_argument);
+  // 1e300 is a time past the end like 9 (held), infinity is not a time:
+  // NaN and both infinities throw, as the emitted Lua and JS do, rather
+  // than hold an end pose (infinity) or return NaN.
+  EXPECT_LT((evaluate(k, 1e300).p - k[2].s.p).norm(), 1e-12);
+  EXPECT_LT((evaluate(k, -1e300).p - k[0].s.p).norm(), 1e-12);
+  for (double t : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    try {
+      evaluate(k, t);
+      ADD_FAILURE() << "evaluate(" << t << ") returned";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("evaluate: time is not finite"), std::string::npos)
+          << e.what();
+    }
+  }
+  std::vector<Keyframe> one(k.begin(), k.begin() + 1);  // one keyframe: no span to clamp to
+  EXPECT_THROW(evaluate(one, HUGE_VAL), std::invalid_argument);
 }
 
 TEST(Bezier, OrientationIsSlerp) {
