@@ -159,6 +159,18 @@ JsonDoc::JsonDoc(std::string_view text, std::string file, bool lines, std::size_
     const std::size_t colon = col == std::string::npos ? col : what.find(": ", col);
     if (colon != std::string::npos) what = what.substr(colon + 2);
     fail_at_offset(e.byte > 0 ? e.byte - 1 : 0, "invalid JSON: " + what);
+  } catch (const Json::out_of_range& e) {
+    // A number too large for a double: "... number overflow parsing 'TOKEN'",
+    // placed at the token's first occurrence.
+    const std::string what = e.what();
+    const std::size_t open = what.find('\'');
+    const std::size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
+    std::size_t at = 0;
+    if (close != std::string::npos) {
+      at = text.find(std::string_view(what).substr(open + 1, close - open - 1));
+      if (at == std::string_view::npos) at = 0;
+    }
+    fail_at_offset(at, "invalid JSON: number out of range");
   }
   if (!root_.is_object()) fail({}, "the document is not a JSON object");
 }

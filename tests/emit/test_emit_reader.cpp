@@ -347,6 +347,10 @@ TEST(EmitReader, BrokenJsonMotionIsRefusedAtTheValue) {
   EXPECT_NE(std::string(error_of(j.dump(1), MotionFormat::Json, "t.json").what())
                 .find("curve.samples[5].p: curve sample is 0.0"),
             std::string::npos);
+  // A number too large for a double, at that number.
+  bad = text;
+  bad.replace(bad.find("\"relative\": true"), 16, "\"relative\": 1e999");
+  refuse(bad, "1e999", "invalid JSON: number out of range");
   // Not our format; too deep.
   EXPECT_EQ(error_of("{\"format\": \"other\"}", MotionFormat::Json, "t.json").message(),
             "format: not a wandrec motion file (expected \"wandrec-motion\")");
