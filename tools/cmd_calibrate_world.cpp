@@ -16,7 +16,6 @@
 #include <limits>
 #include <memory>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -33,6 +32,7 @@
 #include "tracker/cube_tracker.hpp"
 #include "tracker/detector_settings.hpp"
 #include "tracker/frame_set.hpp"
+#include "tracker/pose_convert.hpp"
 #include "tracker/tag_detector.hpp"
 
 namespace wandrec::tools {
@@ -102,19 +102,6 @@ double polygon_area(const tracker::TagObservation& o) {
   return std::abs(a) / 2.0;
 }
 
-Eigen::Isometry3d to_isometry(const cv::Mat& rvec, const cv::Mat& tvec) {
-  cv::Mat r;
-  cv::Rodrigues(rvec, r);
-  Eigen::Matrix3d re;
-  cv::cv2eigen(r, re);
-  Eigen::Vector3d te;
-  cv::cv2eigen(tvec, te);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = re;
-  T.translation() = te;
-  return T;
-}
-
 // RMS reprojection error of a tag pose; infinite when the tag is behind the
 // camera or shows its back.
 double tag_error(const tracker::CameraModel& cam, const Eigen::Isometry3d& camera_from_tag,
@@ -179,7 +166,7 @@ Found from_tag(const WorldCmd& o, const tracker::CameraModel& cam, const tracker
   std::vector<Eigen::Isometry3d> sol;
   std::vector<double> err;
   for (std::size_t s = 0; s < rvecs.size(); ++s) {
-    sol.push_back(to_isometry(rvecs[s], tvecs[s]));
+    sol.push_back(tracker::to_isometry(rvecs[s], tvecs[s]));
     err.push_back(tag_error(cam, sol.back(), square, t));
   }
   const std::string name = "tag " + std::to_string(t.id);

@@ -9,6 +9,7 @@ add_library(wandrec_tracker
   cube_tracker.cpp
   detector_settings.cpp
   frame_set.cpp
+  pose_convert.cpp
   renderer.cpp
   tag_detector.cpp
   tag_family.cpp

@@ -8,6 +8,8 @@
 #include <opencv2/core/eigen.hpp>
 #include <stdexcept>
 
+#include "tracker/pose_convert.hpp"
+
 namespace wandrec::tracker {
 namespace {
 
@@ -18,19 +20,6 @@ constexpr double kSameRotationDeg = 8.0;
 // Two single-tag solutions at most this far apart may be averaged.
 constexpr double kMaxMeanableDeg = 20.0;
 constexpr std::size_t kMaxGaps = 256;
-
-Eigen::Isometry3d to_isometry(const cv::Mat& rvec, const cv::Mat& tvec) {
-  cv::Mat r;
-  cv::Rodrigues(rvec, r);
-  Eigen::Matrix3d re;
-  cv::cv2eigen(r, re);
-  Eigen::Vector3d te;
-  cv::cv2eigen(tvec, te);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = re;
-  T.translation() = te;
-  return T;
-}
 
 void to_rvec_tvec(const Eigen::Isometry3d& T, cv::Mat& rvec, cv::Mat& tvec) {
   cv::Mat r;
