@@ -50,6 +50,7 @@ Params defaults_for(Method m) {
     p.rd_mm_s = 50.0;
     p.tolerance_mm = 0.0;
     p.angle_tolerance_deg = 0.0;
+    p.auto_smoothing = false;
   }
   return p;
 }

@@ -31,7 +31,7 @@ enum class InflectionTest {
 
 // How the outliers are found and what the defaults are (docs/pipeline.md).
 enum class Method {
-  Auto,   // extrapolation gate (3 m/s, 10 m/s^2), error bound on (default)
+  Auto,   // extrapolation gate (3 m/s, 10 m/s^2), error bound on, automatic smoothing (default)
   Paper,  // the paper's method: eq. 2 speed rule of 50 mm/s, no error bound
 };
 
@@ -54,6 +54,9 @@ struct Params {
   // Automatic sections when `sections` is empty and this is > 0: the whole
   // recording is covered by joined sections of about this length (s).
   double section_length_s = 0.0;
+  // With no sections and no section_length: choose the length from the
+  // data (generalised cross-validation, smoothing.hpp). Off = no smoothing.
+  bool auto_smoothing = true;
   int section_degree = 5;          // degree of the automatic sections
   int joint_continuity = 2;        // C^k continuity where two sections meet (0..3)
   bool smooth_orientation = true;  // smooth the quaternion in the same sections
@@ -70,8 +73,9 @@ struct Params {
   double break_stop_s = 0.1;       // a rest this long (s) is a stop-and-go
 };
 
-// The defaults of a method: Auto is Params{}; Paper has rd = 50 mm/s and no
-// error bound (tolerance 0, angle tolerance 0).
+// The defaults of a method: Auto is Params{}; Paper has rd = 50 mm/s, no
+// error bound (tolerance 0, angle tolerance 0) and smooths only in the
+// sections given (no automatic smoothing).
 Params defaults_for(Method m);
 inline Params paper_params() {
   return defaults_for(Method::Paper);

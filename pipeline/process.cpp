@@ -148,8 +148,17 @@ Result process(const Samples& in, const Params& params) {
   warn_fast_turns(kept, r.warnings);
   r.optimized = kept;
   std::vector<Section> sections = params.sections;
-  if (sections.empty() && params.section_length_s > 0.0) {
-    sections = auto_sections(r.optimized, params.section_length_s, params.section_degree);
+  if (sections.empty()) {
+    r.section_length_s = params.section_length_s;
+    if (r.section_length_s == 0.0 && params.auto_smoothing) {
+      r.section_length_s =
+          choose_section_length(r.optimized, params.section_degree, params.joint_continuity)
+              .length_s;
+      r.section_length_chosen = r.section_length_s > 0.0;
+    }
+    if (r.section_length_s > 0.0) {
+      sections = auto_sections(r.optimized, r.section_length_s, params.section_degree);
+    }
   }
   const SmoothingOptions opts{params.joint_continuity, params.smooth_orientation};
   const double noise_mm = estimate_noise_mm(kept);  // of the samples before smoothing
@@ -158,7 +167,7 @@ Result process(const Samples& in, const Params& params) {
     r.sections = smooth(r.optimized, sections, opts);
   } else {
     r.sections =
-        smooth_between_breaks(r.optimized, r.breaks, params.sections, params.section_length_s,
+        smooth_between_breaks(r.optimized, r.breaks, params.sections, r.section_length_s,
                               params.section_degree, opts, r.warnings);
   }
   warn_about_fits(r.sections, noise_mm, r.warnings);

@@ -46,6 +46,10 @@ struct Result {
   bool relative = true;
   double start_time_s = 0.0;
   std::vector<SectionFit> sections;  // the smoothing sections as fitted
+  // The length of the automatic sections (given, or chosen from the data;
+  // 0 when the user's sections or none were used), and whether it was chosen.
+  double section_length_s = 0.0;
+  bool section_length_chosen = false;
   std::vector<Break> breaks;         // velocity breaks, indices into `optimized`
   Metrics metrics;
   std::vector<std::string> warnings;

@@ -314,4 +314,50 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
   return report;
 }
 
+SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity) {
+  SectionLengthChoice best;
+  if (s.size() < static_cast<std::size_t>(4 * (degree + 1))) return best;
+  // A long take is judged on a few windows spread over it, so that the
+  // choice costs about as much as smoothing 40 s of samples.
+  constexpr std::size_t kWindow = 1200, kWindows = 4;
+  std::vector<Samples> windows;
+  if (s.size() <= kWindow * kWindows) {
+    windows.push_back(s);
+  } else {
+    const std::size_t stride = (s.size() - kWindow) / (kWindows - 1);
+    for (std::size_t w = 0; w < kWindows; ++w) {
+      const auto at = static_cast<std::ptrdiff_t>(w * stride);
+      windows.emplace_back(s.begin() + at, s.begin() + at + static_cast<std::ptrdiff_t>(kWindow));
+    }
+  }
+  const Samples& first = windows.front();
+  const double span = first.back().t - first.front().t;
+  const double period = span / static_cast<double>(first.size() - 1);
+  const int k = std::min(joint_continuity, std::max(degree - 1, 0));
+  Samples fit;
+  // Lengths 8, 11.3, 16, ... sample periods (a factor sqrt(2) apart).
+  for (double length = 8.0 * period; length <= span * 1.0001; length *= std::sqrt(2.0)) {
+    double rss = 0.0, n = 0.0, free = 0.0;
+    for (const Samples& win : windows) {
+      const std::vector<Section> secs = auto_sections(win, length, degree);
+      if (secs.empty()) continue;
+      fit.assign(win.begin(), win.end());
+      smooth(fit, secs, SmoothingOptions{joint_continuity, false});
+      for (std::size_t i = 0; i < win.size(); ++i) rss += (fit[i].p - win[i].p).squaredNorm();
+      const auto m = static_cast<double>(secs.size());
+      n += static_cast<double>(win.size());
+      free += m * (degree + 1) - (m - 1.0) * (k + 1);
+    }
+    if (!(free < n)) continue;
+    const double gcv = n * (rss / 3.0) / ((n - free) * (n - free));
+    ++best.candidates;
+    if (best.candidates == 1 || gcv < best.gcv_mm2) {
+      best.length_s = length;
+      best.gcv_mm2 = gcv;
+    }
+  }
+  if (best.candidates < 2) return {};
+  return best;
+}
+
 }  // namespace wandrec::pipeline

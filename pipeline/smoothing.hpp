@@ -53,6 +53,25 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections,
 // span, each holding at least degree+1 samples (short ones are merged).
 std::vector<Section> auto_sections(const Samples& s, double length, int degree);
 
+// The section length chosen for `s` by generalised cross-validation: of a
+// geometric series of candidate lengths (from 8 sample periods to the whole
+// take), the one whose joined fit of `degree` (auto_sections, C^k joints)
+// minimises GCV = n RSS / (n - p)^2, where RSS is the squared distance
+// between samples and fit and p the fit's free coefficients per coordinate
+// (sections x (degree + 1) less k + 1 per joint). GCV estimates the error
+// of the fit against the unseen true path without knowing the noise, so
+// the length balances noise left in (too short) against motion smoothed
+// away (too long). A take of more than 4800 samples is judged on four
+// windows of 1200 samples spread over it (candidates up to a window's
+// span). Positions only; `s` is not changed. Returns a length of 0 when the
+// take is too short for two candidates.
+struct SectionLengthChoice {
+  double length_s = 0.0;
+  double gcv_mm2 = 0.0;       // the score of that length
+  int candidates = 0;         // lengths tried
+};
+SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity);
+
 // Legendre polynomials P_0..P_degree and their `order`-th derivative with
 // respect to x at x (out has degree+1 entries).
 void legendre_basis(double x, int degree, int order, double* out);

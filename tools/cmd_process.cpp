@@ -35,6 +35,7 @@ struct ProcessOptions {
   std::optional<double> rd, rk, tolerance, angle_tolerance, section_length, inflection_tolerance;
   std::optional<int> section_degree, joint_continuity;
   std::optional<std::string> breaks;
+  std::optional<std::string> auto_smoothing;
   std::optional<double> break_sigma, break_jump, break_stop_speed, break_stop_time;
   std::optional<std::string> inflection;
   std::vector<std::string> sections;
@@ -106,6 +107,7 @@ pipeline::Params make_params(const ProcessOptions& o) {
     if (o.world) p.world = true;
     if (o.no_orientation_smoothing) p.smooth_orientation = false;
     if (o.breaks) p.breaks = on_off("--breaks", *o.breaks);
+    if (o.auto_smoothing) p.auto_smoothing = on_off("--auto-smoothing", *o.auto_smoothing);
     if (o.break_sigma) p.break_sigma = *o.break_sigma;
     if (o.break_jump) p.break_jump_mm_s = *o.break_jump;
     if (o.break_stop_speed) p.break_stop_mm_s = *o.break_stop_speed;
@@ -274,7 +276,11 @@ const bool registered = register_command("process", [](CLI::App& app) {
                   "repeatable; replaces the config's sections");
   sub->add_option("--section-length", o->section_length,
                   "automatic joined sections of about this many seconds when no section is "
-                  "given (default 0 = off)");
+                  "given (default 0: chosen from the data, see --auto-smoothing)");
+  sub->add_option("--auto-smoothing", o->auto_smoothing,
+                  "on or off: with no sections and no --section-length, choose the section "
+                  "length by generalised cross-validation (default on; paper: off = no "
+                  "smoothing)");
   sub->add_option("--section-degree", o->section_degree,
                   "degree of the automatic sections (default 5)");
   sub->add_option("--joint-continuity", o->joint_continuity,

@@ -52,6 +52,7 @@ Params params_from_toml(wandrec::TomlReader& table, std::optional<Method> method
     }
   }
   p.section_length_s = table.get("section_length", p.section_length_s);
+  p.auto_smoothing = table.get("auto_smoothing", p.auto_smoothing);
   p.section_degree = table.get("section_degree", p.section_degree);
   p.joint_continuity = table.get("joint_continuity", p.joint_continuity);
   p.smooth_orientation = table.get("smooth_orientation", p.smooth_orientation);
@@ -88,6 +89,7 @@ nlohmann::json params_to_json(const Params& p) {
   }
   j["sections"] = secs;
   j["section_length"] = p.section_length_s;
+  j["auto_smoothing"] = p.auto_smoothing;
   j["section_degree"] = p.section_degree;
   j["joint_continuity"] = p.joint_continuity;
   j["smooth_orientation"] = p.smooth_orientation;

@@ -51,6 +51,9 @@ nlohmann::json report_json(const Result& r, const Params& params) {
   j["start_time_s"] = r.start_time_s;
   j["duration_s"] = r.input.empty() ? 0.0 : r.input.back().t;
   j["sections_fitted"] = sections_json(r);
+  // The automatic sections' length, and whether it was chosen from the data.
+  j["section_length_s"] = r.section_length_s;
+  j["section_length_chosen"] = r.section_length_chosen;
   auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json{v.x(), v.y(), v.z()}; };
   nlohmann::json breaks = nlohmann::json::array();
   for (const Break& b : r.breaks) {
