@@ -109,9 +109,10 @@ std::optional<ParamError> find_problem(const Params& p) {
   }
   if (!std::isfinite(p.section_length_s) ||
       !(p.section_length_s == 0.0 || p.section_length_s >= kMinSectionLength)) {
-    return bad("section_length", "must be 0 (off) or a length of at least " +
-                                     format_double(kMinSectionLength) + " s (got " +
-                                     describe_double(p.section_length_s) + ")");
+    return bad("section_length",
+               "must be 0 (automatic, see auto_smoothing) or a length of at least " +
+                   format_double(kMinSectionLength) + " s (got " +
+                   describe_double(p.section_length_s) + ")");
   }
   if (p.section_degree < 0 || p.section_degree > kMaxDegree) {
     return bad("section_degree", "must be in 0.." + std::to_string(kMaxDegree) + " (got " +

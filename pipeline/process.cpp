@@ -166,9 +166,8 @@ Result process(const Samples& in, const Params& params) {
   if (r.breaks.empty()) {
     r.sections = smooth(r.optimized, sections, opts);
   } else {
-    r.sections =
-        smooth_between_breaks(r.optimized, r.breaks, params.sections, r.section_length_s,
-                              params.section_degree, opts, r.warnings);
+    r.sections = smooth_between_breaks(r.optimized, r.breaks, params.sections, r.section_length_s,
+                                       params.section_degree, opts, r.warnings);
   }
   warn_about_fits(r.sections, noise_mm, r.warnings);
   for (const SectionFit& f : r.sections) {

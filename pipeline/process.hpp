@@ -50,7 +50,7 @@ struct Result {
   // 0 when the user's sections or none were used), and whether it was chosen.
   double section_length_s = 0.0;
   bool section_length_chosen = false;
-  std::vector<Break> breaks;         // velocity breaks, indices into `optimized`
+  std::vector<Break> breaks;  // velocity breaks, indices into `optimized`
   Metrics metrics;
   std::vector<std::string> warnings;
 };

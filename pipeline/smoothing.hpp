@@ -67,8 +67,8 @@ std::vector<Section> auto_sections(const Samples& s, double length, int degree);
 // take is too short for two candidates.
 struct SectionLengthChoice {
   double length_s = 0.0;
-  double gcv_mm2 = 0.0;       // the score of that length
-  int candidates = 0;         // lengths tried
+  double gcv_mm2 = 0.0;  // the score of that length
+  int candidates = 0;    // lengths tried
 };
 SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity);
 

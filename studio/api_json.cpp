@@ -109,6 +109,8 @@ pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
       p.rk_deg = number(v, key);
     } else if (key == "section_length") {
       p.section_length_s = number(v, key);
+    } else if (key == "auto_smoothing") {
+      p.auto_smoothing = boolean(v, key);
     } else if (key == "section_degree") {
       p.section_degree = integer(v, key);
     } else if (key == "joint_continuity") {

@@ -93,7 +93,7 @@ function showBars() {
 
 function showSections() {
   const explicit = studio.params.sections;
-  const auto = explicit.length === 0 && studio.params.section_length > 0;
+  const auto = explicit.length === 0 && studio.result.sections.length > 0;
   const shown = auto ? studio.result.sections : explicit;
   timeline.set(duration(), shown, auto, studio.result.keyframes.t);
 }

@@ -43,7 +43,7 @@ export class Timeline {
   }
 
   // sections: [{start, end, degree}]; auto: they come from section_length
-  // (shown as fitted; the first edit makes them explicit).
+  // or automatic smoothing (shown as fitted; the first edit makes them explicit).
   set(duration, sections, auto, keyframeTimes) {
     this.duration = Math.max(duration, 1e-6);
     this.sections = sections.map((s) => ({ start: s.start, end: s.end, degree: s.degree }));

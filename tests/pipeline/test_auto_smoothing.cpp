@@ -2,11 +2,14 @@
 // Automatic smoothing: with no sections given, process() chooses the
 // section length by generalised cross-validation. On noisy synthetic paths
 // of known noise sigma, the reproduced curve must come out within 0.6 sigma
-// RMS of the true path, and the chosen length must be close to the best
-// length an oracle that knows the truth would pick.
+// RMS of the true path, and the samples smoothed with the chosen length
+// must be about as close to the truth as with the best length of the
+// series, picked by an oracle that knows the truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -28,8 +31,8 @@ std::vector<Path> paths() {
   return {
       {"circle r150 0.4 Hz",
        [](double t) {
-         return Eigen::Vector3d(150 * std::cos(2 * kPi * 0.4 * t), 150 * std::sin(2 * kPi * 0.4 * t),
-                                400);
+         return Eigen::Vector3d(150 * std::cos(2 * kPi * 0.4 * t),
+                                150 * std::sin(2 * kPi * 0.4 * t), 400);
        }},
       {"lissajous",
        [](double t) {
@@ -39,8 +42,8 @@ std::vector<Path> paths() {
        }},
       {"wave and drift",
        [](double t) {
-         return Eigen::Vector3d(60 * t + 40 * std::sin(2 * kPi * 1.5 * t), 25 * std::cos(2 * kPi * 0.5 * t),
-                                -20 * t);
+         return Eigen::Vector3d(60 * t + 40 * std::sin(2 * kPi * 1.5 * t),
+                                25 * std::cos(2 * kPi * 0.5 * t), -20 * t);
        }},
   };
 }
@@ -51,24 +54,67 @@ double rms_vs_truth(const Samples& s, const test::Curve& f) {
   return std::sqrt(sum / static_cast<double>(s.size()));
 }
 
+// The error against the truth of the smoothed samples for each length of
+// the candidates' series (8 sample periods x sqrt(2)^k): the best an oracle
+// that knows the truth could choose.
+double oracle_rms(const Samples& noisy, const test::Curve& f, double dt) {
+  double best = 1e300;
+  const double span = noisy.back().t - noisy.front().t;
+  for (double length = 8.0 * dt; length <= span * 1.0001; length *= std::sqrt(2.0)) {
+    Samples fit = noisy;
+    smooth(fit, auto_sections(noisy, length, 5), SmoothingOptions{2, false});
+    best = std::min(best, rms_vs_truth(fit, f));
+  }
+  return best;
+}
+
 TEST(AutoSmoothing, ReproductionWithinSixTenthsSigmaOfTheTruth) {
+  const double dt = 1.0 / 120;
   for (const Path& path : paths()) {
     for (double sigma : {0.5, 2.0}) {
-      for (unsigned seed = 1; seed <= 1; ++seed) {
-        Samples s = test::sample_curve(path.f, 6 * 120 + 1, 1.0 / 120);
-        test::add_noise(s, sigma, seed);
-        Params p;
-        p.world = true;
-        const Result r = process(s, p);
-        const double opt = rms_vs_truth(r.optimized, path.f);
-        const double rep = rms_vs_truth(r.reproduced, path.f);
-        std::printf("%s sigma %.1f seed %u: L %.3f s, optimised %.3f, reproduced %.3f mm (%.2f sigma), %zu kf\n",
-                    path.name.c_str(), sigma, seed, r.section_length_s, opt, rep, rep / sigma, r.keyframes.size());
-        EXPECT_TRUE(r.section_length_chosen);
-        EXPECT_LE(rep, 0.6 * sigma) << path.name << " sigma " << sigma << " seed " << seed;
-      }
+      Samples s = test::sample_curve(path.f, 6 * 120 + 1, dt);
+      test::add_noise(s, sigma, 1);
+      Params p;
+      p.world = true;
+      const Result r = process(s, p);
+      const double opt = rms_vs_truth(r.optimized, path.f);
+      const double rep = rms_vs_truth(r.reproduced, path.f);
+      const double oracle = oracle_rms(s, path.f, dt);
+      std::printf(
+          "[auto] %s sigma %.1f: length %.3f s, optimised %.3f mm (oracle %.3f), reproduced "
+          "%.3f mm (%.2f sigma), %zu keyframes\n",
+          path.name.c_str(), sigma, r.section_length_s, opt, oracle, rep, rep / sigma,
+          r.keyframes.size());
+      EXPECT_TRUE(r.section_length_chosen);
+      EXPECT_LE(rep, 0.6 * sigma) << path.name << " sigma " << sigma;
+      // The length chosen without the truth smooths within a tenth of the
+      // best length chosen with it.
+      EXPECT_LE(opt, 1.1 * oracle) << path.name << " sigma " << sigma;
     }
   }
+}
+
+// Off, or a length given: nothing is chosen, and report.json's length is
+// the one given (0 = none, the samples as recorded).
+TEST(AutoSmoothing, OffOrGivenLengthIsKept) {
+  Samples s = test::sample_curve(paths()[0].f, 6 * 120 + 1, 1.0 / 120);
+  test::add_noise(s, 1.0, 2);
+  Params p;
+  p.world = true;
+  p.auto_smoothing = false;
+  const Result off = process(s, p);
+  EXPECT_FALSE(off.section_length_chosen);
+  EXPECT_EQ(off.section_length_s, 0.0);
+  EXPECT_TRUE(off.sections.empty());
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(off.optimized[i].p, s[i].p) << i;
+  p.auto_smoothing = true;
+  p.section_length_s = 0.5;
+  const Result given = process(s, p);
+  EXPECT_FALSE(given.section_length_chosen);
+  EXPECT_EQ(given.section_length_s, 0.5);
+  EXPECT_FALSE(given.sections.empty());
+  // The paper method does not choose.
+  EXPECT_FALSE(paper_params().auto_smoothing);
 }
 
 }  // namespace

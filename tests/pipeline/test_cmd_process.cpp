@@ -168,7 +168,8 @@ TEST(CmdProcess, ErrorsNameTheirPlace) {
   // below this take's 2 periods after.
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --section-length 1e-9");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("process: --section-length: must be 0 (off) or a length of at least"),
+  EXPECT_NE(r.out.find("process: --section-length: must be 0 (automatic, see auto_smoothing) or a "
+                       "length of at least"),
             std::string::npos)
       << r.out;
   r = run("--in " + in.string() + " --out " + (work / "o").string() + " --section-length 0.05");
@@ -224,5 +225,15 @@ TEST(CmdProcess, SpinPrintsAndReportsTheOrientationErrors) {
   EXPECT_NE(r.out.find("warning: orientation turns 180 deg between two samples at t = 1.5 s"),
             std::string::npos)
       << r.out;
-  EXPECT_EQ(report(out)["warnings"].size(), 1u);
+  // The automatic smoothing leaves the orientations around the flip as
+  // recorded, and says so.
+  const nlohmann::json warnings = report(out)["warnings"];
+  ASSERT_EQ(warnings.size(), 2u) << warnings.dump();
+  EXPECT_NE(warnings[1].get<std::string>().find("orientation turns too fast to smooth"),
+            std::string::npos)
+      << warnings.dump();
+  r = run("--in " + flipped.string() + " --out " + out.string() +
+          " --rd 2000 --auto-smoothing off");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(report(out)["warnings"].size(), 1u) << report(out)["warnings"].dump();
 }

@@ -153,7 +153,8 @@ TEST(Params, NonFiniteAndTinyValuesAreRejectedByName) {
       error_of("[pipeline]\ntolerance = inf\n"),
       "cfg.toml:2:13: pipeline.tolerance: must be a finite number >= 0 mm, 0 = off (got inf)");
   EXPECT_EQ(error_of("[pipeline]\nsection_length = 1e-9\n"),
-            "cfg.toml:2:18: pipeline.section_length: must be 0 (off) or a length of at least "
+            "cfg.toml:2:18: pipeline.section_length: must be 0 (automatic, see auto_smoothing) or "
+            "a length of at least "
             "0.002 s (got 1e-09)");
   EXPECT_EQ(from_text("[pipeline]\nsection_length = 0.002\n").section_length_s, 0.002);
   Params p;
@@ -197,8 +198,8 @@ TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
   p.tolerance_mm = 2.0;
   const nlohmann::json j = params_to_json(p);
   for (const char* k :
-       {"method", "rd", "rk", "sections", "section_length", "section_degree", "joint_continuity",
-        "smooth_orientation", "inflection", "inflection_tolerance", "tolerance",
+       {"method", "rd", "rk", "sections", "section_length", "auto_smoothing", "section_degree",
+        "joint_continuity", "smooth_orientation", "inflection", "inflection_tolerance", "tolerance",
         "angle_tolerance_deg", "world", "breaks", "break_sigma", "break_jump", "break_stop_speed",
         "break_stop_time"}) {
     EXPECT_TRUE(j.contains(k)) << k;
@@ -211,6 +212,7 @@ TEST(Params, JsonHoldsEveryKeyAndReadsBack) {
   const Params back = from_text(toml);
   EXPECT_EQ(back.method, Method::Paper);
   EXPECT_EQ(back.rd_mm_s, 50.0);
+  EXPECT_FALSE(back.auto_smoothing);
   EXPECT_EQ(back.angle_tolerance_deg, 0.0);
   EXPECT_EQ(back.tolerance_mm, 2.0);
   ASSERT_EQ(back.sections.size(), 1u);

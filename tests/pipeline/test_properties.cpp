@@ -88,6 +88,7 @@ TEST(Properties, RemovingNoiseNeverIncreasesTheKeyframeCount) {
     const Samples clean = test::sample_curve(f, 240, 1.0 / 30);
     Params p;
     p.rd_mm_s = 1e5;
+    p.auto_smoothing = false;  // the extraction itself, on the samples as given
     const std::size_t kc = process(clean, p).keyframes.size();
     for (double sigma : {0.5, 1.0, 3.0}) {
       Samples noisy = clean;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "pipeline/keyframes.hpp"
 #include "pipeline/orientation.hpp"
@@ -214,15 +216,25 @@ TEST(Turns, HalfTurnBetweenSamplesWarns) {
   Params p;
   p.rd_mm_s = 1e6;
   const Result r = process(in, p);
-  ASSERT_EQ(r.warnings.size(), 1u);
+  // And the automatic smoothing cannot fit the flip either: the section
+  // holding it keeps its orientations as recorded, and says so.
+  ASSERT_EQ(r.warnings.size(), 2u);
   EXPECT_NE(r.warnings[0].find("turns 180 deg between two samples at t = 0.5 s (2 steps"),
             std::string::npos)
       << r.warnings[0];
-  // Just within the limit (89 degrees per sample): no warning.
+  EXPECT_NE(r.warnings[1].find("orientation turns too fast to smooth in section"),
+            std::string::npos)
+      << r.warnings[1];
+  // Without smoothing only the flip is warned about.
+  Params unsmoothed = p;
+  unsmoothed.auto_smoothing = false;
+  EXPECT_EQ(process(in, unsmoothed).warnings, std::vector<std::string>{r.warnings[0]});
+  // Just within the limit (89 degrees per sample): no warning of a half
+  // turn (smoothing off: so fast a turn is too fast to smooth, as below).
   for (std::size_t i = 0; i < in.size(); ++i) {
     in[i].q = Eigen::AngleAxisd(89.0 * kDeg * static_cast<double>(i), Eigen::Vector3d::UnitY());
   }
-  EXPECT_TRUE(process(in, p).warnings.empty());
+  EXPECT_TRUE(process(in, unsmoothed).warnings.empty());
 }
 
 TEST(Turns, TooFastToSmoothIsKeptAsRecordedAndWarned) {
