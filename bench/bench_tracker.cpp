@@ -4,14 +4,25 @@
 // the same rendered frames, at 640x480 and 1280x720, 1 and 2 threads.
 // Frames: the 50 mm cube at 0.5 m showing 2-3 faces, white noise sigma 2
 // grey levels, blur 0.5 px (docs/tracking.md quotes the numbers).
+//
+// BM_Accuracy (run alone with --benchmark_filter=Accuracy) measures pose
+// accuracy against the renderer's truth on a tumbling take (the cube
+// 0.41-0.55 m away, 1-3 faces, noise sigma 2, blur 0.5 px), for
+// CubeTracker and for a straightforward baseline: AprilTag detection with
+// the same settings, then one solvePnP over the corners of every detected
+// tag of the cube. The counters are the table of docs/tracking.md.
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <map>
+#include <opencv2/calib3d.hpp>
 #include <vector>
 
+#include "tests/tracker/tracker_fixtures.hpp"
 #include "tracker/cube_tracker.hpp"
+#include "tracker/pose_convert.hpp"
 #include "tracker/renderer.hpp"
 
 namespace {
@@ -94,6 +105,116 @@ void BM_BareDetector(benchmark::State& state) {
   apriltag_detector_destroy(td);
   tag36h11_destroy(fam);
 }
+
+// The tumbling take at one resolution and its truth (camera_from_cube).
+struct Take {
+  std::vector<cv::Mat> frames;
+  std::vector<Eigen::Isometry3d> truth;
+};
+
+constexpr int kTakeFrames = 150;
+
+const Take& take(int res) {
+  static std::map<int, Take> cache;
+  Take& tk = cache[res];
+  if (tk.frames.empty()) {
+    const Renderer r(default_cube_model(), camera(res));
+    for (int i = 0; i < kTakeFrames; ++i) {
+      const Eigen::Isometry3d T = wandrec::tracker::testing::tumbling(i, kTakeFrames);
+      RenderOptions o;
+      o.noise_sigma = 2.0;
+      o.blur_sigma = 0.5;
+      o.seed = static_cast<std::uint64_t>(1000 + i);
+      tk.frames.push_back(r.render(T, o));
+      tk.truth.push_back(T);
+    }
+  }
+  return tk;
+}
+
+// The straightforward tracker: every detected tag of the cube, one
+// iterative solvePnP over all their corners (no seeds, no weights).
+class Baseline {
+ public:
+  explicit Baseline(const CameraModel& cam) : cam_(cam), detector_(cube_.family, {}) {
+    K_ = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  }
+  std::optional<Eigen::Isometry3d> track(const cv::Mat& m) {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (const TagObservation& o : detector_.detect(view(m))) {
+      const CubeFace* f = cube_.face(o.id);
+      if (f == nullptr) continue;
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d c = cube_.corner_in_cube(*f, k);
+        object.emplace_back(c.x(), c.y(), c.z());
+        const auto& px = o.corners[static_cast<std::size_t>(k)];
+        image.emplace_back(px[0], px[1]);
+      }
+    }
+    if (object.empty()) return std::nullopt;
+    cv::Mat rvec, tvec;
+    if (!cv::solvePnP(object, image, K_, cv::noArray(), rvec, tvec)) return std::nullopt;
+    return to_isometry(rvec, tvec);
+  }
+
+ private:
+  CubeModel cube_ = default_cube_model();
+  CameraModel cam_;
+  TagDetector detector_;
+  cv::Mat K_;
+};
+
+// Args: resolution (0 = 640x480, 1 = 1280x720), tracker (0 = baseline,
+// 1 = CubeTracker, 2 = CubeTracker with refine_corners off). One
+// iteration runs the whole take.
+void BM_Accuracy(benchmark::State& state) {
+  const int res = static_cast<int>(state.range(0));
+  const bool ours = state.range(1) >= 1;
+  DetectorSettings settings;
+  settings.refine_corners = state.range(1) != 2;
+  const Take& tk = take(res);
+  double sq = 0.0, worst = 0.0, asq = 0.0, aworst = 0.0, tags = 0.0;
+  int posed = 0;
+  for (auto _ : state) {
+    sq = worst = asq = aworst = tags = 0.0;
+    posed = 0;
+    CubeTracker tr(default_cube_model(), camera(res), settings);
+    Baseline base(camera(res));
+    for (std::size_t i = 0; i < tk.frames.size(); ++i) {
+      std::optional<Eigen::Isometry3d> T;
+      if (ours) {
+        if (auto p = tr.track(view(tk.frames[i]), static_cast<double>(i) / 30.0)) {
+          T = wandrec::tracker::testing::pose(p->sample.p, p->sample.q);
+          tags += p->tags_used;
+        }
+      } else {
+        T = base.track(tk.frames[i]);
+      }
+      if (!T) continue;
+      ++posed;
+      const double e = (T->translation() - tk.truth[i].translation()).norm();
+      const double a =
+          Eigen::AngleAxisd(T->linear().transpose() * tk.truth[i].linear()).angle() * 180.0 / M_PI;
+      sq += e * e;
+      asq += a * a;
+      worst = std::max(worst, e);
+      aworst = std::max(aworst, a);
+    }
+  }
+  state.counters["frames"] = static_cast<double>(tk.frames.size());
+  state.counters["posed"] = posed;
+  state.counters["pos_rms_mm"] = std::sqrt(sq / posed);
+  state.counters["pos_max_mm"] = worst;
+  state.counters["rot_rms_deg"] = std::sqrt(asq / posed);
+  state.counters["rot_max_deg"] = aworst;
+  if (ours) state.counters["tags_per_pose"] = tags / posed;
+}
+
+BENCHMARK(BM_Accuracy)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 // Args: resolution (0 = 640x480, 1 = 1280x720), detector threads.
 BENCHMARK(BM_CubeTracker)

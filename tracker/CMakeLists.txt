@@ -5,6 +5,7 @@
 add_library(wandrec_tracker
   calibration.cpp
   camera_model.cpp
+  corner_refine.cpp
   cube_model.cpp
   cube_tracker.cpp
   detector_settings.cpp
@@ -19,3 +20,8 @@ target_link_libraries(wandrec_tracker PUBLIC wandrec_pipeline wandrec_common Pkg
 # The renderer casts ~10 rays per pixel: optimise it even in Debug builds so
 # that tests stay fast (also under the sanitizers).
 set_source_files_properties(renderer.cpp PROPERTIES COMPILE_OPTIONS "-O2" COMPILE_DEFINITIONS EIGEN_NO_DEBUG)
+# The corner refinement and the weighted pose solve run on every frame of
+# the daemon: unoptimised Eigen would make a Debug daemon miss real-time
+# replay, so they are optimised in every build as well.
+set_source_files_properties(corner_refine.cpp cube_tracker.cpp PROPERTIES COMPILE_OPTIONS "-O2"
+                            COMPILE_DEFINITIONS EIGEN_NO_DEBUG)

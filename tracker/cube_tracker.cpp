@@ -8,6 +8,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <stdexcept>
 
+#include "tracker/corner_refine.hpp"
 #include "tracker/pose_convert.hpp"
 
 namespace wandrec::tracker {
@@ -20,15 +21,13 @@ constexpr double kSameRotationDeg = 8.0;
 // Two single-tag solutions at most this far apart may be averaged.
 constexpr double kMaxMeanableDeg = 20.0;
 constexpr std::size_t kMaxGaps = 256;
-
-void to_rvec_tvec(const Eigen::Isometry3d& T, cv::Mat& rvec, cv::Mat& tvec) {
-  cv::Mat r;
-  Eigen::Matrix3d re = T.linear();
-  cv::eigen2cv(re, r);
-  cv::Rodrigues(r, rvec);
-  Eigen::Vector3d te = T.translation();
-  cv::eigen2cv(te, tvec);
-}
+// Expected error of a detector corner that was not refined (px): at a
+// decimation of 2 they scatter by a few tenths of a pixel, more on
+// oblique tags.
+constexpr double kDetectorCornerSigma = 0.5;
+// A refined tag whose mean squared normalised residual (per coordinate)
+// exceeds this is not trusted: its corners are 5 standard deviations off.
+constexpr double kInconsistentChi2 = 25.0;
 
 Eigen::Isometry3d mean_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
@@ -43,14 +42,19 @@ double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
 }
 
 struct Problem {
-  std::vector<cv::Point3d> object;  // cube frame, mm
-  std::vector<cv::Point2d> image;   // pixels
+  std::vector<cv::Point3d> object;    // cube frame, mm
+  std::vector<cv::Point2d> image;     // pixels
+  std::vector<Eigen::Matrix2d> info;  // per image point: inverse covariance, 1/px^2
+  std::vector<cv::Point2d> detected;  // per image point: the detector's corner
+  std::vector<bool> refined;          // per face: corners refined
   std::vector<const CubeFace*> faces;
   cv::Mat K;
   cv::Mat dist;
 };
 
-// RMS reprojection error of a candidate; infinity when a used face looks
+// Reprojection error of a candidate: the RMS over all corners, each
+// weighted by its precision (the trace of its inverse covariance), so that
+// corners trusted little count little; infinity when a used face looks
 // away from the camera or the cube is behind it.
 double candidate_error(const Problem& p, const CameraModel& cam, const Eigen::Isometry3d& T,
                        double edge_mm) {
@@ -60,24 +64,91 @@ double candidate_error(const Problem& p, const CameraModel& cam, const Eigen::Is
     const Eigen::Vector3d c = T * (f->normal * (edge_mm / 2.0));
     if (n.dot(c) >= 0.0) return std::numeric_limits<double>::infinity();
   }
-  double sum = 0.0;
+  double sum = 0.0, weights = 0.0;
   for (std::size_t i = 0; i < p.object.size(); ++i) {
     const Eigen::Vector3d pc = T * Eigen::Vector3d(p.object[i].x, p.object[i].y, p.object[i].z);
     if (pc.z() <= 0.0) return std::numeric_limits<double>::infinity();
     const Eigen::Vector2d uv = cam.project(pc);
-    sum += (uv - Eigen::Vector2d(p.image[i].x, p.image[i].y)).squaredNorm();
+    const double w = p.info[i].trace();
+    sum += w * (uv - Eigen::Vector2d(p.image[i].x, p.image[i].y)).squaredNorm();
+    weights += w;
   }
-  return std::sqrt(sum / static_cast<double>(p.object.size()));
+  return std::sqrt(sum / weights);
+}
+
+// Weighted squared reprojection error: every corner's residual against its
+// covariance (Mahalanobis), summed.
+double weighted_cost(const Problem& p, const CameraModel& cam, const Eigen::Isometry3d& T) {
+  double cost = 0.0;
+  for (std::size_t i = 0; i < p.object.size(); ++i) {
+    const Eigen::Vector3d pc = T * Eigen::Vector3d(p.object[i].x, p.object[i].y, p.object[i].z);
+    if (pc.z() <= 0.0) return std::numeric_limits<double>::infinity();
+    const Eigen::Vector2d r = cam.project(pc) - Eigen::Vector2d(p.image[i].x, p.image[i].y);
+    cost += r.dot(p.info[i] * r);
+  }
+  return cost;
+}
+
+// Levenberg-Marquardt over the pose (a rotation and a translation applied
+// on the left), minimising weighted_cost from `seed`.
+Eigen::Isometry3d solve_weighted(const Problem& p, const CameraModel& cam, Eigen::Isometry3d T) {
+  double cost = weighted_cost(p, cam, T);
+  if (!std::isfinite(cost)) return T;
+  double lambda = 1e-3;
+  for (int it = 0; it < 30; ++it) {
+    Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> Jtr = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < p.object.size(); ++i) {
+      const Eigen::Vector3d pc = T * Eigen::Vector3d(p.object[i].x, p.object[i].y, p.object[i].z);
+      const Eigen::Vector2d r = cam.project(pc) - Eigen::Vector2d(p.image[i].x, p.image[i].y);
+      // d(pixel)/d(camera point), numerically (covers the distortion).
+      Eigen::Matrix<double, 2, 3> Jp;
+      for (int a = 0; a < 3; ++a) {
+        Eigen::Vector3d d = Eigen::Vector3d::Zero();
+        d[a] = 1e-4 * std::max(1.0, pc.norm());
+        Jp.col(a) = (cam.project(pc + d) - cam.project(pc - d)) / (2.0 * d[a]);
+      }
+      Eigen::Matrix<double, 3, 6> Jx;
+      Jx.leftCols<3>() << 0, pc.z(), -pc.y(), -pc.z(), 0, pc.x(), pc.y(), -pc.x(), 0;
+      Jx.rightCols<3>() = Eigen::Matrix3d::Identity();
+      const Eigen::Matrix<double, 2, 6> J = Jp * Jx;
+      JtJ += J.transpose() * p.info[i] * J;
+      Jtr += J.transpose() * p.info[i] * r;
+    }
+    bool improved = false;
+    for (int tries = 0; tries < 8 && !improved; ++tries) {
+      Eigen::Matrix<double, 6, 6> A = JtJ;
+      A.diagonal() *= 1.0 + lambda;
+      const Eigen::Matrix<double, 6, 1> delta = -A.ldlt().solve(Jtr);
+      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+      const Eigen::Vector3d w = delta.head<3>();
+      if (w.norm() > 0.0)
+        step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+      step.translation() = delta.tail<3>();
+      const Eigen::Isometry3d next = step * T;
+      const double c = weighted_cost(p, cam, next);
+      if (c < cost) {
+        const double gain = cost - c;
+        T = next;
+        cost = c;
+        lambda = std::max(lambda / 10.0, 1e-9);
+        improved = true;
+        if (gain < 1e-10 * std::max(1.0, cost) || delta.norm() < 1e-10) return T;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) break;
+  }
+  return T;
 }
 
 Eigen::Isometry3d refine(const Problem& p, const CameraModel& cam, const Eigen::Isometry3d& seed,
-                         double seed_err, double edge_mm) {
-  cv::Mat rvec, tvec;
-  to_rvec_tvec(seed, rvec, tvec);
-  cv::solvePnP(p.object, p.image, p.K, p.dist, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  const Eigen::Isometry3d refined = to_isometry(rvec, tvec);
+                         double edge_mm) {
+  const Eigen::Isometry3d refined = solve_weighted(p, cam, seed);
   // Refinement never makes it worse (and never flips a face away).
-  return candidate_error(p, cam, refined, edge_mm) <= seed_err + 1e-9 ? refined : seed;
+  if (!std::isfinite(candidate_error(p, cam, refined, edge_mm))) return seed;
+  return weighted_cost(p, cam, refined) <= weighted_cost(p, cam, seed) + 1e-12 ? refined : seed;
 }
 
 void erase_face(Problem& p, std::size_t i) {
@@ -86,28 +157,46 @@ void erase_face(Problem& p, std::size_t i) {
                  p.object.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
   p.image.erase(p.image.begin() + static_cast<std::ptrdiff_t>(4 * i),
                 p.image.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
+  p.info.erase(p.info.begin() + static_cast<std::ptrdiff_t>(4 * i),
+               p.info.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
+  p.detected.erase(p.detected.begin() + static_cast<std::ptrdiff_t>(4 * i),
+                   p.detected.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
+  p.refined.erase(p.refined.begin() + static_cast<std::ptrdiff_t>(i));
 }
 
-// Removes tags viewed more obliquely than max_view_deg, then at most one tag
-// whose corners disagree with the pose far more than the others' do. Keeps
-// at least one tag; returns whether anything was removed.
-bool drop_weak_tags(Problem& p, const CameraModel& cam, const Eigen::Isometry3d& T, double edge_mm,
-                    double max_view_deg) {
-  bool dropped = false;
-  std::vector<double> view(p.faces.size());
-  for (std::size_t i = 0; i < p.faces.size(); ++i) {
-    const Eigen::Vector3d n = T.linear() * p.faces[i]->normal;
-    const Eigen::Vector3d c = T * (p.faces[i]->normal * (edge_mm / 2.0));
-    view[i] = std::acos(std::clamp(-n.dot(c.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
-  }
-  const double least = *std::min_element(view.begin(), view.end());
-  for (std::size_t i = p.faces.size(); i-- > 0;) {
-    if (view[i] > max_view_deg && view[i] > least) {
-      erase_face(p, i);
-      dropped = true;
+Eigen::Matrix2d detector_info() {
+  return Eigen::Matrix2d::Identity() / (kDetectorCornerSigma * kDetectorCornerSigma);
+}
+
+// With 2+ tags in view, a refined tag whose corners disagree with the pose
+// far beyond their covariance (the refinement locked onto something else)
+// falls back to the detector's corners; returns whether one did.
+bool revert_inconsistent_tags(Problem& p, const CameraModel& cam, const Eigen::Isometry3d& T) {
+  if (p.faces.size() < 2) return false;
+  bool reverted = false;
+  for (std::size_t f = 0; f < p.faces.size(); ++f) {
+    if (!p.refined[f]) continue;
+    double chi2 = 0.0;
+    for (std::size_t k = 4 * f; k < 4 * f + 4; ++k) {
+      const Eigen::Vector3d pc = T * Eigen::Vector3d(p.object[k].x, p.object[k].y, p.object[k].z);
+      const Eigen::Vector2d r = cam.project(pc) - Eigen::Vector2d(p.image[k].x, p.image[k].y);
+      chi2 += r.dot(p.info[k] * r);
     }
+    if (chi2 / 8.0 <= kInconsistentChi2) continue;
+    for (std::size_t k = 4 * f; k < 4 * f + 4; ++k) {
+      p.image[k] = p.detected[k];
+      p.info[k] = detector_info();
+    }
+    p.refined[f] = false;
+    reverted = true;
   }
-  if (p.faces.size() < 3) return dropped;
+  return reverted;
+}
+
+// Removes, with 3+ tags in view, at most one tag whose corners disagree
+// with the pose far more than the others' do; returns whether it did.
+bool drop_outlier_tag(Problem& p, const CameraModel& cam, const Eigen::Isometry3d& T) {
+  if (p.faces.size() < 3) return false;
   std::vector<double> rms(p.faces.size());
   for (std::size_t i = 0; i < p.faces.size(); ++i) {
     double sum = 0.0;
@@ -124,16 +213,20 @@ bool drop_weak_tags(Problem& p, const CameraModel& cam, const Eigen::Isometry3d&
       static_cast<std::size_t>(std::max_element(rms.begin(), rms.end()) - rms.begin());
   if (rms[worst] > 1.0 && rms[worst] > 4.0 * median) {
     erase_face(p, worst);
-    dropped = true;
+    return true;
   }
-  return dropped;
+  return false;
 }
 
 // The corners of every known tag in `seen` (the first of a repeated id: a
-// second one is a reflection or a misread), as 3D-2D pairs; tags of other
-// cubes are counted in `foreign`.
-Problem observe(const std::vector<TagObservation>& seen, const CubeModel& cube,
-                const CameraModel& camera, std::size_t& foreign) {
+// second one is a reflection or a misread), as 3D-2D pairs with their
+// inverse covariances; tags of other cubes are counted in `foreign`.
+// With black_cells > 0 the corners are refined on the full-resolution
+// image (corner_refine.hpp); a tag the refinement gives up on keeps the
+// detector's corners at kDetectorCornerSigma.
+Problem observe(const std::vector<TagObservation>& seen, const GrayImage& image,
+                const CubeModel& cube, const CameraModel& camera, int black_cells,
+                std::size_t& foreign) {
   Problem p;
   p.K = (cv::Mat_<double>(3, 3) << camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
   p.dist = cv::Mat(1, 5, CV_64F);
@@ -148,11 +241,20 @@ Problem observe(const std::vector<TagObservation>& seen, const CubeModel& cube,
     for (const CubeFace* g : p.faces) duplicate = duplicate || g == f;
     if (duplicate) continue;
     p.faces.push_back(f);
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d c = cube.corner_in_cube(*f, k);
+    const std::optional<RefinedCorners> r =
+        black_cells > 0 ? refine_corners(image, camera, o.corners, black_cells) : std::nullopt;
+    p.refined.push_back(r.has_value());
+    for (std::size_t k = 0; k < 4; ++k) {
+      const Eigen::Vector3d c = cube.corner_in_cube(*f, static_cast<int>(k));
       p.object.emplace_back(c.x(), c.y(), c.z());
-      p.image.emplace_back(o.corners[static_cast<std::size_t>(k)][0],
-                           o.corners[static_cast<std::size_t>(k)][1]);
+      p.detected.emplace_back(o.corners[k][0], o.corners[k][1]);
+      if (r) {
+        p.image.emplace_back(r->px[k].x(), r->px[k].y());
+        p.info.push_back(r->cov[k].inverse());
+      } else {
+        p.image.push_back(p.detected.back());
+        p.info.push_back(detector_info());
+      }
     }
   }
   return p;
@@ -236,21 +338,19 @@ void resolve_single_tag(const Problem& p, const CubeModel& cube, const CameraMod
   c.err = d0 <= d1 ? err[0] : err[1];
 }
 
-// One PnP over every corner, seeded with the choice. Tags seen nearly
-// edge-on have poorly located corners and pull the pose: they (and a tag
-// that disagrees with the others) are dropped and the pose solved again.
-// Returns the refined pose; `err` becomes its reprojection error.
+// One weighted solve over every corner, seeded with the choice. A refined
+// tag that disagrees with it beyond its covariance takes the detector's
+// corners, and a tag that disagrees with the others (3+ in view) is
+// dropped, each followed by a new solve. Returns the refined pose; `err`
+// becomes its reprojection error (candidate_error).
 Eigen::Isometry3d refine_choice(Problem& p, const CubeModel& cube, const CameraModel& camera,
-                                const DetectorSettings& settings, const Choice& c, double& err) {
-  Eigen::Isometry3d refined =
-      c.mirror_mean ? c.pose : refine(p, camera, c.pose, c.err, cube.edge_mm);
-  err = candidate_error(p, camera, refined, cube.edge_mm);
-  if (p.faces.size() > 1 &&
-      drop_weak_tags(p, camera, refined, cube.edge_mm, settings.max_view_angle_deg)) {
-    const double e0 = candidate_error(p, camera, refined, cube.edge_mm);
-    refined = refine(p, camera, refined, e0, cube.edge_mm);
-    err = candidate_error(p, camera, refined, cube.edge_mm);
+                                const Choice& c, double& err) {
+  Eigen::Isometry3d refined = c.mirror_mean ? c.pose : refine(p, camera, c.pose, cube.edge_mm);
+  if (revert_inconsistent_tags(p, camera, refined)) {
+    refined = refine(p, camera, refined, cube.edge_mm);
   }
+  if (drop_outlier_tag(p, camera, refined)) refined = refine(p, camera, refined, cube.edge_mm);
+  err = candidate_error(p, camera, refined, cube.edge_mm);
   return refined;
 }
 
@@ -260,7 +360,12 @@ CubeTracker::CubeTracker(CubeModel cube, CameraModel camera, DetectorSettings se
     : cube_(std::move(cube)),
       camera_(std::move(camera)),
       settings_(settings),
-      detector_(cube_.family, settings_) {}
+      detector_(cube_.family, settings_) {
+  const apriltag_family_t& fam = detector_.family();
+  // Refinable: a black square framed by a one-cell white border.
+  const bool framed = !fam.reversed_border && fam.total_width == fam.width_at_border + 2;
+  refine_cells_ = settings_.refine_corners && framed ? fam.width_at_border : 0;
+}
 
 CubeTracker::~CubeTracker() = default;
 
@@ -297,7 +402,8 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
                                 std::to_string(camera_.height));
   }
   ++stats_.frames;
-  Problem p = observe(detector_.detect(image), cube_, camera_, stats_.foreign_tags);
+  Problem p =
+      observe(detector_.detect(image), image, cube_, camera_, refine_cells_, stats_.foreign_tags);
   if (p.faces.empty()) return reject(t, stats_.frames_without_tags);
 
   const bool have_previous = previous_ && std::abs(t - previous_t_) <= kPreviousMaxAge;
@@ -308,7 +414,7 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   if (!std::isfinite(c.err)) return reject(t, stats_.rejected_reprojection);
 
   double err = 0.0;
-  const Eigen::Isometry3d refined = refine_choice(p, cube_, camera_, settings_, c, err);
+  const Eigen::Isometry3d refined = refine_choice(p, cube_, camera_, c, err);
   if (!(err <= settings_.max_reprojection_px)) return reject(t, stats_.rejected_reprojection);
   return accept(refined, err, static_cast<int>(p.faces.size()), t);
 }

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// CubeTracker turns grey frames into cube poses: AprilTag detection, then one
-// PnP over every corner of every visible tag of the cube (OpenCV), seeded by
-// the best of: both IPPE solutions of every single tag and the previous pose.
+// CubeTracker turns grey frames into cube poses: AprilTag detection, corners
+// refined at full resolution with their covariance (corner_refine.hpp), then
+// one pose over every corner of every visible tag of the cube, each weighted
+// by its inverse covariance, seeded by the best of: both IPPE solutions of
+// every single tag and the previous pose.
 // A single-tag view whose two IPPE solutions explain the corners about
 // equally well (flip ambiguity) is resolved by the previous pose; without
 // one, two solutions less than 20 degrees apart (a nearly frontal tag) give
@@ -34,7 +36,7 @@ namespace wandrec::tracker {
 struct TrackedPose {
   pipeline::Sample sample;
   int tags_used = 0;
-  double reprojection_error_px = 0.0;  // RMS over all used corners
+  double reprojection_error_px = 0.0;  // RMS over all used corners, precision-weighted
 };
 
 // A run of consecutive frames without a pose: first and last frame time.
@@ -89,6 +91,7 @@ class CubeTracker {
   CameraModel camera_;
   DetectorSettings settings_;
   TagDetector detector_;
+  int refine_cells_ = 0;  // cells across the black square when corners are refined, else 0
   TrackerStats stats_;
   double reprojection_sum_ = 0.0;
   std::deque<TrackGap> gaps_;

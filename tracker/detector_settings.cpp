@@ -24,10 +24,7 @@ DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r) {
   if (!(s.max_reprojection_px > 0.0)) r.fail("max_reprojection_px", "must be > 0");
   s.ambiguity_ratio = r.get("ambiguity_ratio", s.ambiguity_ratio);
   if (!(s.ambiguity_ratio >= 1.0)) r.fail("ambiguity_ratio", "must be >= 1");
-  s.max_view_angle_deg = r.get("max_view_angle_deg", s.max_view_angle_deg);
-  if (!(s.max_view_angle_deg > 0.0 && s.max_view_angle_deg <= 90.0)) {
-    r.fail("max_view_angle_deg", "must be in (0, 90]");
-  }
+  s.refine_corners = r.get("refine_corners", s.refine_corners);
   r.finish();
   return s;
 }

@@ -13,8 +13,8 @@
 //   ambiguity_ratio = 2.0       # one tag: reject unless the second-best PnP
 //                               # solution's error is this many times worse
 //                               # (or a recent pose decides between them)
-//   max_view_angle_deg = 55.0   # with other tags in view, tags seen more
-//                               # obliquely than this are left out of the pose
+//   refine_corners = true       # sub-pixel corners from the tag edges on the
+//                               # full-resolution image (tracker/corner_refine.hpp)
 #include "common/toml_reader.hpp"
 
 namespace wandrec::tracker {
@@ -29,7 +29,7 @@ struct DetectorSettings {
   double min_decision_margin = 20.0;
   double max_reprojection_px = 3.0;
   double ambiguity_ratio = 2.0;
-  double max_view_angle_deg = 55.0;
+  bool refine_corners = true;
 };
 
 DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r);

@@ -61,41 +61,26 @@ TEST(CubeTracker, MovingTrajectoryAccuracyAt640x480WithNoise) {
   EXPECT_EQ(tr.stats().gaps, 0u);
 }
 
-// View angle of a face (0 = facing the camera).
-double view_deg(const CubeModel& cube, const CubeFace& f, const Eigen::Isometry3d& T) {
-  const Eigen::Vector3d n = T.linear() * f.normal;
-  const Eigen::Vector3d c = T * (f.normal * cube.edge_mm / 2.0);
-  return std::acos(-n.dot(c.normalized())) * 180.0 / M_PI;
-}
-
 TEST(CubeTracker, OneTwoAndThreeVisibleFaces) {
   const CubeModel cube = default_cube_model();
   const CameraModel cam;
   const Renderer r(cube, cam);
   // A frontal single tag pins the orientation least (perspective is weak):
-  // its tolerances are wider. Three faces are never all within the default
-  // 55 degree view limit, so that case also runs with the limit at 65.
+  // its tolerances are wider. Every visible face is used, the oblique ones
+  // (up to 60 degrees here) included.
   struct Case {
     int faces;
     Eigen::Isometry3d T;
-    double max_view_deg, max_mm, max_deg;
+    double max_mm, max_deg;
   };
   const std::vector<Case> cases{
-      {1, pose({20, -10, 500}, rot(-10, {0, 0, 1})), 55.0, 2.5, 4.0},
-      {2, pose({-30, 20, 500}, rot(40, {0, 1, 0})), 55.0, 1.5, 1.0},
-      {3, pose({10, 15, 480}, rot(-33, {1, 0, 0}) * rot(45, {0, 1, 0})), 65.0, 1.5, 1.0},
+      {1, pose({20, -10, 500}, rot(-10, {0, 0, 1})), 2.5, 4.0},
+      {2, pose({-30, 20, 500}, rot(40, {0, 1, 0})), 0.6, 0.4},
+      {3, pose({10, 15, 480}, rot(-33, {1, 0, 0}) * rot(45, {0, 1, 0})), 0.6, 0.4},
   };
   for (const Case& c : cases) {
     ASSERT_EQ(visible_faces(cube, c.T), c.faces);
-    for (const auto& f : cube.faces) {  // every visible face within the limit
-      const double v = view_deg(cube, f, c.T);
-      if (v < 90.0) {
-        ASSERT_LT(v, c.max_view_deg) << c.faces;
-      }
-    }
-    DetectorSettings ds;
-    ds.max_view_angle_deg = c.max_view_deg;
-    CubeTracker tr(cube, cam, ds);
+    CubeTracker tr(cube, cam, DetectorSettings{});
     RenderOptions o;
     o.noise_sigma = 3.0;
     o.seed = static_cast<std::uint64_t>(c.faces);
@@ -109,6 +94,51 @@ TEST(CubeTracker, OneTwoAndThreeVisibleFaces) {
     EXPECT_LT(e, c.max_mm);
     EXPECT_LT(a, c.max_deg);
   }
+}
+
+// The accuracy goal on a short tumbling take (1-3 faces at every view
+// angle, noise sigma 2, blur 0.5 px): at most 0.5 mm and 0.3 degrees RMS at
+// 640x480. The limits asserted are tighter than the goal, as the tracker
+// does better (docs/tracking.md). On the longer take of bench_tracker the
+// detector's own corners (no refinement) give about 0.5 mm and 0.5
+// degrees, and leaving faces beyond 55 degrees out gives about 1.1 tags per
+// pose where all visible faces give 1.5.
+TEST(CubeTracker, TumblingTakeAccuracyAt640x480) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  CubeTracker tr(cube, cam, DetectorSettings{});
+  constexpr int kFrames = 20;
+  double sq = 0.0, worst = 0.0, asq = 0.0, aworst = 0.0, tags = 0.0;
+  int tracked = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    const auto T = testing::tumbling(i, kFrames);
+    RenderOptions o;
+    o.noise_sigma = 2.0;
+    o.blur_sigma = 0.5;
+    o.seed = static_cast<std::uint64_t>(500 + i);
+    const auto p = tr.track(view(r.render(T, o)), i / 30.0);
+    if (!p) continue;
+    ++tracked;
+    tags += p->tags_used;
+    const double e = (p->sample.p - T.translation()).norm();
+    const double a = angle_deg(p->sample.q, quat(T));
+    sq += e * e;
+    asq += a * a;
+    worst = std::max(worst, e);
+    aworst = std::max(aworst, a);
+  }
+  ASSERT_GT(tracked, 0);
+  const double rms = std::sqrt(sq / tracked), arms = std::sqrt(asq / tracked);
+  std::cout << "[tumbling] " << tracked << "/" << kFrames << " frames, position RMS " << rms
+            << " mm, max " << worst << " mm; orientation RMS " << arms << " deg, max " << aworst
+            << " deg; " << tags / tracked << " tags per pose\n";
+  EXPECT_EQ(tracked, kFrames);
+  EXPECT_LT(rms, 0.3);
+  EXPECT_LT(arms, 0.2);
+  EXPECT_LT(worst, 0.8);
+  EXPECT_LT(aworst, 0.6);
+  EXPECT_GT(tags / tracked, 1.4);
 }
 
 TEST(CubeTracker, OccludedTagsGiveGapsNotGarbage) {

@@ -41,6 +41,17 @@ inline Eigen::Isometry3d moving(int i, int n) {
       rot(40 * std::sin(s), {0, 1, 0}) * rot(35 * std::cos(s), {1, 0, 0}) * rot(20 * s, {0, 0, 1}));
 }
 
+// A tumbling take, frame i of n: the cube 0.41-0.55 m in front of the
+// camera, moving across the view and turning a full turn about a tilted
+// axis while it wobbles, so that one to three faces show at every view
+// angle from frontal to edge-on.
+inline Eigen::Isometry3d tumbling(int i, int n) {
+  const double s = 2.0 * M_PI * i / n;
+  return pose({70 * std::sin(s), 45 * std::sin(2 * s + 0.5), 480 + 70 * std::sin(3 * s)},
+              rot(360.0 * i / n, {0.3, 1, 0.2}) * rot(50 * std::sin(2 * s), {1, 0, 0}) *
+                  rot(30 * std::cos(s), {0, 0, 1}));
+}
+
 // Eight views of the calibration grid (GridTarget's default 4 x 5 tags) at
 // 0.4-0.56 m, tilted up to 28 degrees about different axes.
 inline std::vector<Eigen::Isometry3d> calibration_views() {
