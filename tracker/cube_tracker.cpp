@@ -21,6 +21,9 @@ constexpr double kSameRotationDeg = 8.0;
 // Two single-tag solutions at most this far apart may be averaged.
 constexpr double kMaxMeanableDeg = 20.0;
 constexpr std::size_t kMaxGaps = 256;
+// Two tags of one cube place its centre within this of each other (any of
+// their two single-tag solutions); the cube is 50 mm across.
+constexpr double kAgreeMm = 20.0;
 // Expected error of a detector corner that was not refined (px): at a
 // decimation of 2 they scatter by a few tenths of a pixel, more on
 // oblique tags.
@@ -218,8 +221,8 @@ bool drop_outlier_tag(Problem& p, const CameraModel& cam, const Eigen::Isometry3
   return false;
 }
 
-// The corners of every known tag in `seen` (the first of a repeated id: a
-// second one is a reflection or a misread), as 3D-2D pairs with their
+// The corners of every known tag in `seen` (a repeated id included), as
+// 3D-2D pairs with their
 // inverse covariances; tags of other cubes are counted in `foreign`.
 // With black_cells > 0 the corners are refined on the full-resolution
 // image (corner_refine.hpp); a tag the refinement gives up on keeps the
@@ -237,9 +240,6 @@ Problem observe(const std::vector<TagObservation>& seen, const GrayImage& image,
       ++foreign;
       continue;
     }
-    bool duplicate = false;
-    for (const CubeFace* g : p.faces) duplicate = duplicate || g == f;
-    if (duplicate) continue;
     p.faces.push_back(f);
     const std::optional<RefinedCorners> r =
         black_cells > 0 ? refine_corners(image, camera, o.corners, black_cells) : std::nullopt;
@@ -258,6 +258,99 @@ Problem observe(const std::vector<TagObservation>& seen, const GrayImage& image,
     }
   }
   return p;
+}
+
+// Both IPPE solutions of tag i of the problem, as camera_from_cube.
+std::vector<Eigen::Isometry3d> tag_solutions(const Problem& p, const CubeModel& cube,
+                                             std::size_t i) {
+  std::vector<cv::Point3d> square;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d c = cube.tag_corner(k);
+    square.emplace_back(c.x(), c.y(), c.z());
+  }
+  std::vector<cv::Point2d> corners(p.image.begin() + static_cast<std::ptrdiff_t>(4 * i),
+                                   p.image.begin() + static_cast<std::ptrdiff_t>(4 * i + 4));
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::solvePnPGeneric(square, corners, p.K, p.dist, rvecs, tvecs, false, cv::SOLVEPNP_IPPE_SQUARE);
+  std::vector<Eigen::Isometry3d> out;
+  for (std::size_t s = 0; s < rvecs.size(); ++s) {
+    out.push_back(to_isometry(rvecs[s], tvecs[s]) * p.faces[i]->cube_from_tag.inverse());
+  }
+  return out;
+}
+
+// With 2+ tags in view, keeps the largest group of tags that place the
+// cube's centre alike (some solution of each within kAgreeMm of some
+// solution of another in the group): a copy of one of the cube's ids
+// elsewhere in the view (a printout, a second cube with the same ids)
+// then cannot join the pose, whether or not the cube shows the same id.
+// Among groups of the same size the one that places the cube where the
+// previous pose had it wins; returns false when none does or more than one
+// does (two tags that disagree, no recent pose): no pose can be trusted.
+bool keep_agreeing_tags(Problem& p, const CubeModel& cube, const Eigen::Isometry3d* previous) {
+  const std::size_t n = p.faces.size();
+  if (n < 2) return true;
+  std::vector<std::vector<Eigen::Isometry3d>> sol(n);
+  for (std::size_t i = 0; i < n; ++i) sol[i] = tag_solutions(p, cube, i);
+  auto agree = [&sol](std::size_t i, std::size_t j) {
+    for (const auto& a : sol[i]) {
+      for (const auto& b : sol[j]) {
+        if ((a.translation() - b.translation()).norm() < kAgreeMm) return true;
+      }
+    }
+    return false;
+  };
+  auto near_previous = [&](const std::vector<std::size_t>& g) {
+    if (previous == nullptr) return false;
+    for (std::size_t i : g) {
+      for (const auto& a : sol[i]) {
+        if ((a.translation() - previous->translation()).norm() < kAgreeMm) return true;
+      }
+    }
+    return false;
+  };
+  std::vector<std::vector<std::size_t>> groups(n);
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j || agree(i, j)) groups[i].push_back(j);
+    }
+    if (groups[i].size() > groups[best].size()) best = i;
+  }
+  std::vector<std::size_t> rivals;  // distinct groups of the largest size
+  for (std::size_t i = 0; i < n; ++i) {
+    if (groups[i].size() != groups[best].size()) continue;
+    bool seen = false;
+    for (std::size_t r : rivals) seen = seen || groups[r] == groups[i];
+    if (!seen) rivals.push_back(i);
+  }
+  if (rivals.size() > 1) {
+    std::size_t chosen = n, votes = 0;
+    for (std::size_t r : rivals) {
+      if (near_previous(groups[r])) {
+        chosen = r;
+        ++votes;
+      }
+    }
+    if (votes != 1) return false;
+    best = chosen;
+  }
+  for (std::size_t i = n; i-- > 0;) {
+    if (std::find(groups[best].begin(), groups[best].end(), i) == groups[best].end()) {
+      erase_face(p, i);
+    }
+  }
+  return true;
+}
+
+// Keeps the first of tags with the same id (a reflection or a misread).
+void drop_duplicate_ids(Problem& p) {
+  for (std::size_t i = p.faces.size(); i-- > 1;) {
+    if (std::find(p.faces.begin(), p.faces.begin() + static_cast<std::ptrdiff_t>(i), p.faces[i]) !=
+        p.faces.begin() + static_cast<std::ptrdiff_t>(i)) {
+      erase_face(p, i);
+    }
+  }
 }
 
 // The starting pose for the refinement and its reprojection error.
@@ -408,6 +501,8 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
 
   const bool have_previous = previous_ && std::abs(t - previous_t_) <= kPreviousMaxAge;
   const Eigen::Isometry3d* previous = have_previous ? &*previous_ : nullptr;
+  if (!keep_agreeing_tags(p, cube_, previous)) return reject(t, stats_.rejected_reprojection);
+  drop_duplicate_ids(p);
   Choice c = best_candidate(p, cube_, camera_, previous);
   if (p.faces.size() == 1) resolve_single_tag(p, cube_, camera_, settings_, previous, c);
   if (c.ambiguous) return reject(t, stats_.rejected_ambiguous);
