@@ -13,4 +13,4 @@ wandrec_add_test(NAME test_v4l2_options SOURCES test_v4l2_options.cpp
 wandrec_add_test(NAME test_registry SOURCES test_registry.cpp
                  LIBS wandrec_backends wandrec_common LABELS unit)
 wandrec_add_test(NAME test_libcamera_options SOURCES test_libcamera_options.cpp
-                 LIBS wandrec_libcamera wandrec_common LABELS unit)
+                 LIBS wandrec_backends wandrec_libcamera wandrec_common LABELS unit)

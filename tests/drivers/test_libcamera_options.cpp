@@ -3,14 +3,15 @@
 // named error (not a crash) when the camera asked for does not exist.
 #include <gtest/gtest.h>
 
+#include <any>
+#include <memory>
 #include <stdexcept>
 
 #include "common/toml_reader.hpp"
 #include "drivers/libcamera/libcamera_options.hpp"
-#ifdef WANDREC_HAVE_LIBCAMERA
-#include "drivers/libcamera/libcamera_source.hpp"
+#include "drivers/registry.hpp"
 #include "tests/support/config_errors.hpp"
-#endif
+#include "tests/support/skip.hpp"
 
 using namespace wandrec::drivers;
 
@@ -64,22 +65,26 @@ TEST(LibcameraOptions, Validate) {
   EXPECT_FALSE(libcamera_format_supported("nv12"));
 }
 
-#ifdef WANDREC_HAVE_LIBCAMERA
+// Through the registry, as the daemon makes it: a build without libcamera
+// lists the back end without a factory.
 TEST(LibcameraSource, MissingCameraIsANamedError) {
+  const CameraBackend* b = find_backend(registry().cameras, "libcamera");
+  ASSERT_NE(b, nullptr);
+  if (!b->built_in()) WANDREC_SKIP_UNLESS_CI("wandrec_libcamera built without libcamera");
   LibcameraOptions o;
   o.camera_id = "/no/such/camera";
-  LibcameraFrameSource src(o);
+  SourceContext ctx;
+  const std::unique_ptr<FrameSource> src = b->make(std::any(o), ctx);
   struct NullSink : FrameSink {
     void push_frame(const Frame&) override {}
   } sink;
   try {
-    src.start(sink);
+    src->start(sink);
     FAIL() << "started a camera that does not exist";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no camera '/no/such/camera'"), std::string::npos)
         << e.what();
   }
-  EXPECT_EQ(src.stats().frames, 0u);
-  src.stop();
+  EXPECT_EQ(src->stats().frames, 0u);
+  src->stop();
 }
-#endif

@@ -60,20 +60,18 @@ if(NOT WANDREC_BLENDER_EXECUTABLE)
 endif()
 
 # `wandrec process --emit` through the built CLI.
-if(TARGET wandrec)
-  wandrec_add_test(NAME test_emit_consumers SOURCES test_emit_consumers.cpp
-                   LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit
-                   FIXTURES_REQUIRED three)
-  add_dependencies(test_emit_consumers wandrec)
-  target_compile_definitions(test_emit_consumers PRIVATE
-    WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}" WANDREC_THREE_PREFIX="${WANDREC_THREE_PREFIX}"
-    WANDREC_BLENDER="${WANDREC_BLENDER_EXECUTABLE}")
-  wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
-                   LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
-  add_dependencies(test_emit_cli wandrec)
-  wandrec_add_test(NAME test_emit_inspect SOURCES test_emit_inspect.cpp
-                   LIBS wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
-  add_dependencies(test_emit_inspect wandrec)
-endif()
+wandrec_add_test(NAME test_emit_consumers SOURCES test_emit_consumers.cpp
+                 LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit
+                 FIXTURES_REQUIRED three)
+add_dependencies(test_emit_consumers wandrec)
+target_compile_definitions(test_emit_consumers PRIVATE
+  WANDREC_NODE="${WANDREC_NODE_EXECUTABLE}" WANDREC_THREE_PREFIX="${WANDREC_THREE_PREFIX}"
+  WANDREC_BLENDER="${WANDREC_BLENDER_EXECUTABLE}")
+wandrec_add_test(NAME test_emit_cli SOURCES test_emit_cli.cpp
+                 LIBS wandrec_emit wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
+add_dependencies(test_emit_cli wandrec)
+wandrec_add_test(NAME test_emit_inspect SOURCES test_emit_inspect.cpp
+                 LIBS wandrec_pipeline_io nlohmann_json::nlohmann_json LABELS unit)
+add_dependencies(test_emit_inspect wandrec)
 wandrec_add_test(NAME test_emit_reader SOURCES test_emit_reader.cpp
                  LIBS wandrec_emit nlohmann_json::nlohmann_json LABELS unit)

@@ -42,52 +42,37 @@ function(wandrec_hil_group)
     PROPERTIES LABELS hil FIXTURES_REQUIRED hil_${G_NAME} SKIP_RETURN_CODE 77 TIMEOUT 30)
 endfunction()
 
-# Optional driver libraries: a probe built without one reports its checks as
-# skipped with the reason instead of not existing.
-function(wandrec_hil_optional out)
-  set(libs "")
-  set(defs "")
-  foreach(lib ${ARGN})
-    if(TARGET ${lib})
-      list(APPEND libs ${lib})
-      string(TOUPPER ${lib} up)
-      list(APPEND defs HIL_HAVE_${up}=1)
-    endif()
-  endforeach()
-  set(${out}_LIBS ${libs} PARENT_SCOPE)
-  set(${out}_DEFS ${defs} PARENT_SCOPE)
+# A driver library whose hardware API is optional (WANDREC_WITH_*): a probe
+# built without it reports its checks as skipped with the reason instead of
+# not existing. HIL_HAVE_<LIB> tells the probe the hardware part is built.
+function(wandrec_hil_optional out lib option)
+  if(${option})
+    set(${out}_DEFS HIL_HAVE_${lib}=1 PARENT_SCOPE)
+  else()
+    set(${out}_DEFS "" PARENT_SCOPE)
+  endif()
 endfunction()
 
-wandrec_hil_optional(SERIAL wandrec_serial)
+wandrec_hil_optional(SERIAL SERIALPORT WANDREC_WITH_SERIALPORT)
 wandrec_hil_group(NAME serial PROBE hil_serial_probe SOURCES hil_serial_probe.cpp hil_util.cpp
-                  LIBS ${SERIAL_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${SERIAL_DEFS})
+                  LIBS wandrec_serial nlohmann_json::nlohmann_json DEFINITIONS ${SERIAL_DEFS})
 
-wandrec_hil_optional(V4L2 wandrec_v4l2 wandrec_tracker)
-if(TARGET wandrec AND TARGET wandrec_tracker)  # the cube frames come from `wandrec render`
-  list(APPEND V4L2_DEFS WANDREC_HIL_WANDREC_CLI="$<TARGET_FILE:wandrec>")
-  list(APPEND V4L2_LIBS OpenCV::imgcodecs)
-else()
-  list(REMOVE_ITEM V4L2_DEFS HIL_HAVE_WANDREC_TRACKER=1)
-endif()
+# The cube frames come from `wandrec render`.
 wandrec_hil_group(NAME vivid PROBE hil_v4l2_probe
                   SOURCES hil_v4l2_probe.cpp vivid_output.cpp hil_util.cpp
-                  LIBS ${V4L2_LIBS} DEFINITIONS ${V4L2_DEFS} WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(TARGET wandrec)
-  add_dependencies(hil_v4l2_probe wandrec)
-endif()
+                  LIBS wandrec_v4l2 wandrec_tracker OpenCV::imgcodecs
+                  DEFINITIONS WANDREC_HIL_WANDREC_CLI="$<TARGET_FILE:wandrec>"
+                              WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(hil_v4l2_probe wandrec)
 
-wandrec_hil_optional(GPIO wandrec_gpio)
-if(TARGET wandrecd)
-  list(APPEND GPIO_DEFS WANDREC_HIL_WANDRECD="$<TARGET_FILE:wandrecd>")
-  list(APPEND GPIO_LIBS wandrec_daemon)  # control_request: is wandrecd ready?
-endif()
+wandrec_hil_optional(GPIO GPIOD WANDREC_WITH_GPIOD)
+# wandrec_daemon for control_request: is wandrecd ready?
 wandrec_hil_group(NAME gpio PROBE hil_gpio_probe SOURCES hil_gpio_probe.cpp hil_util.cpp
-                  LIBS ${GPIO_LIBS} nlohmann_json::nlohmann_json DEFINITIONS ${GPIO_DEFS}
+                  LIBS wandrec_gpio wandrec_daemon nlohmann_json::nlohmann_json
+                  DEFINITIONS ${GPIO_DEFS} WANDREC_HIL_WANDRECD="$<TARGET_FILE:wandrecd>"
                   WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(TARGET wandrecd)
-  add_dependencies(hil_gpio_probe wandrecd)
-endif()
+add_dependencies(hil_gpio_probe wandrecd)
 
-wandrec_hil_optional(LIBCAMERA wandrec_libcamera)
+wandrec_hil_optional(LIBCAMERA LIBCAMERA WANDREC_WITH_LIBCAMERA)
 wandrec_hil_group(NAME libcamera PROBE hil_libcamera_probe SOURCES hil_libcamera_probe.cpp hil_util.cpp
-                  LIBS ${LIBCAMERA_LIBS} DEFINITIONS ${LIBCAMERA_DEFS})
+                  LIBS wandrec_libcamera DEFINITIONS ${LIBCAMERA_DEFS})

@@ -21,12 +21,10 @@
 
 extern char** environ;
 
-#include "tests/hil/hil_util.hpp"
-#ifdef WANDREC_HIL_WANDRECD
 #include "daemon/control_client.hpp"
-#endif
+#include "tests/hil/hil_util.hpp"
 
-#if defined(HIL_HAVE_WANDREC_GPIO) && defined(WANDREC_HAVE_GPIOD)
+#ifdef HIL_HAVE_GPIOD
 #include "drivers/gpio/gpio_buttons.hpp"
 #include "drivers/gpio/gpio_led.hpp"
 #include "drivers/gpio/led_pattern.hpp"
@@ -42,8 +40,7 @@ class GpioSim : public ::testing::Test {
  protected:
   void SetUp() override {
 #ifndef HIL_GPIO
-    GTEST_SKIP() << "wandrec_gpio built without libgpiod (WANDREC_WITH_GPIOD off or "
-                    "drivers/gpio missing)";
+    GTEST_SKIP() << "wandrec_gpio built without libgpiod (WANDREC_WITH_GPIOD=OFF)";
 #endif
     const auto chip = wandrec::hil::env("WANDREC_HIL_GPIO_CHIP");
     const auto sysfs = wandrec::hil::env("WANDREC_HIL_GPIO_SYSFS");
@@ -241,9 +238,6 @@ TEST_F(GpioSim, LedLineFollowsTheStatePattern) {
 // (2 marks), a second record press stops the take; a record press held past
 // long_press_ms discards the next take ("cancelled").
 TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
-#ifndef WANDREC_HIL_WANDRECD
-  GTEST_SKIP() << "wandrecd is not part of this build";
-#else
   const auto camera = wandrec::hil::env("WANDREC_HIL_VIVID_CAPTURE");
   if (!camera) GTEST_SKIP() << "no vivid camera in this guest";
   namespace fs = std::filesystem;
@@ -411,7 +405,6 @@ TEST_F(GpioSim, ButtonLinesDriveTakesInWandrecd) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
       << "wandrecd exit status " << status << "; log:\n"
       << wandrec::hil::read_file(log);
-#endif
 }
 
 }  // namespace

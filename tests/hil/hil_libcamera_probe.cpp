@@ -14,7 +14,7 @@
 
 #include "tests/hil/hil_util.hpp"
 
-#if defined(HIL_HAVE_WANDREC_LIBCAMERA) && defined(WANDREC_HAVE_LIBCAMERA)
+#ifdef HIL_HAVE_LIBCAMERA
 #include "drivers/libcamera/libcamera_source.hpp"
 #define HIL_LIBCAMERA 1
 #endif
@@ -38,8 +38,7 @@ class LibcameraVimc : public ::testing::TestWithParam<const char*> {
  protected:
   void SetUp() override {
 #ifndef HIL_LIBCAMERA
-    GTEST_SKIP() << "wandrec_libcamera built without libcamera (WANDREC_WITH_LIBCAMERA off or "
-                    "drivers/libcamera missing)";
+    GTEST_SKIP() << "wandrec_libcamera built without libcamera (WANDREC_WITH_LIBCAMERA=OFF)";
 #endif
     if (!wandrec::hil::env("WANDREC_HIL_VIMC")) GTEST_SKIP() << "no vimc: not in the HIL guest";
   }

@@ -15,7 +15,7 @@
 
 #include "tests/hil/hil_util.hpp"
 
-#if defined(HIL_HAVE_WANDREC_SERIAL) && defined(WANDREC_HAVE_SERIALPORT)
+#ifdef HIL_HAVE_SERIALPORT
 #include "drivers/serial/serial_port.hpp"
 #define HIL_SERIAL 1
 #endif
@@ -78,8 +78,7 @@ class SerialLink : public ::testing::Test {
   }
 #else
   void SetUp() override {
-    GTEST_SKIP() << "wandrec_serial built without libserialport (WANDREC_WITH_SERIALPORT off "
-                    "or drivers/serial missing)";
+    GTEST_SKIP() << "wandrec_serial built without libserialport (WANDREC_WITH_SERIALPORT=OFF)";
   }
 #endif
 };

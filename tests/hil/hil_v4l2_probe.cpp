@@ -15,25 +15,19 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <random>
 #include <set>
 #include <thread>
 #include <vector>
 
+#include "drivers/v4l2/v4l2_source.hpp"
 #include "tests/hil/hil_util.hpp"
 #include "tests/hil/vivid_output.hpp"
-
-#ifdef HIL_HAVE_WANDREC_V4L2
-#include "drivers/v4l2/v4l2_source.hpp"
-#endif
-#ifdef HIL_HAVE_WANDREC_TRACKER
-#include <opencv2/imgcodecs.hpp>
-
 #include "tracker/camera_model.hpp"
 #include "tracker/cube_model.hpp"
 #include "tracker/cube_tracker.hpp"
-#endif
 
 namespace {
 
@@ -63,9 +57,6 @@ using wandrec::hil::FrameCollector;
 class VividLoopback : public ::testing::Test {
  protected:
   void SetUp() override {
-#ifndef HIL_HAVE_WANDREC_V4L2
-    GTEST_SKIP() << "wandrec_v4l2 (drivers/v4l2) is not part of this build";
-#endif
     const auto cap = wandrec::hil::env("WANDREC_HIL_VIVID_CAPTURE");
     const auto out = wandrec::hil::env("WANDREC_HIL_VIVID_OUTPUT");
     if (!cap || !out) GTEST_SKIP() << "vivid devices not given: not in the HIL guest";
@@ -75,7 +66,6 @@ class VividLoopback : public ::testing::Test {
     wandrec::hil::set_control_by_name(capture_, "OSD Text Mode", 2);  // no text over the picture
   }
 
-#ifdef HIL_HAVE_WANDREC_V4L2
   // Capture options for vivid's capture device at the loopback size.
   wandrec::drivers::V4l2Options options(wandrec::drivers::PixelFormat format) const {
     wandrec::drivers::V4l2Options o;
@@ -85,7 +75,6 @@ class VividLoopback : public ::testing::Test {
     o.height = kHeight;
     return o;
   }
-#endif
 
   // Writes `frames` (in the output's `fourcc`) and captures `count` frames in
   // `format` through V4l2FrameSource with `buffers` mmap buffers.
@@ -96,7 +85,6 @@ class VividLoopback : public ::testing::Test {
     double fps = 0;
     std::string negotiated;
   };
-#ifdef HIL_HAVE_WANDREC_V4L2
   Run run(std::uint32_t fourcc, wandrec::drivers::PixelFormat format,
           const std::vector<std::vector<std::uint8_t>>& frames, std::size_t count, int buffers,
           FrameCollector& sink) {
@@ -132,7 +120,6 @@ class VividLoopback : public ::testing::Test {
     EXPECT_TRUE(all) << "only " << r.frames.size() << " of " << count << " frames in 60 s";
     return r;
   }
-#endif
 
   // Every frame after the warm-up must be one of the written luma patterns.
   // Index of the pattern `f` equals byte for byte, or -1.
@@ -213,7 +200,6 @@ class VividLoopback : public ::testing::Test {
 // A size the driver will not deliver is refused at start, naming what it
 // offers: the camera model is calibrated for one size.
 TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   // the first of these sizes the driver itself says it would change (with
   // ccs_cap_mode=0, vivid.sh, it gives only its source size)
   std::optional<std::pair<int, int>> asked, offered;
@@ -247,7 +233,6 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
     EXPECT_NE(m.find("camera.v4l2.width/height"), std::string::npos) << m;
   }
   EXPECT_EQ(sink.take().size(), 0u);
-#endif
 }
 
 // An unplugged camera: vivid's "Disconnect" control unregisters its nodes
@@ -255,7 +240,6 @@ TEST_F(VividLoopback, SizeTheDriverAdjustsIsRefusedAtStart) {
 // closed, when it registers them again. The source must count the loss,
 // close, reopen with backoff and capture on, numbering frames on.
 TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   wandrec::drivers::V4l2Options o = options(wandrec::drivers::PixelFormat::Gray8);
   o.reopen_min_ms = 50;
   o.reopen_max_ms = 400;
@@ -281,14 +265,12 @@ TEST_F(VividLoopback, UnpluggedDeviceIsReopenedAndCaptureGoesOn) {
   }
   std::cout << frames.size() << " frames, " << src.stats().errors << " device error(s), " << at_loss
             << " frames before the loss\n";
-#endif
 }
 
 // Controls from config reach the device: a manual gain switches autogain
 // off and sets the gain; an exposure vivid has no control for is left as it
 // is (logged) and capture starts all the same.
 TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   wandrec::drivers::V4l2Options o = options(wandrec::drivers::PixelFormat::Gray8);
   o.gain = 42;
   o.exposure_us = 8000;
@@ -300,11 +282,9 @@ TEST_F(VividLoopback, GainFromConfigIsSetOnTheDevice) {
   EXPECT_EQ(wandrec::hil::get_control(capture_, V4L2_CID_GAIN), 42);
   src.stop();
   EXPECT_EQ(src.stats().errors, 0u);
-#endif
 }
 
 TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
   FrameCollector sink;
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 20, 4, sink);
@@ -315,11 +295,9 @@ TEST_F(VividLoopback, GreyFramesComeBackByteForByte) {
   expect_drops(r);
   EXPECT_EQ(r.stats.frames, r.frames.size());
   EXPECT_EQ(r.stats.errors, 0u);
-#endif
 }
 
 TEST_F(VividLoopback, YuyvLumaMatchesTheWrittenY) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
   std::vector<std::vector<std::uint8_t>> yuyv;
   std::mt19937 rng(99);
@@ -336,13 +314,11 @@ TEST_F(VividLoopback, YuyvLumaMatchesTheWrittenY) {
   expect_loopback(r.frames, luma);
   expect_clock(r);
   EXPECT_EQ(r.stats.errors, 0u);
-#endif
 }
 
 // NV12: the frame handed on is the luma plane itself (no copy); the
 // interleaved chroma plane after it must not leak into it.
 TEST_F(VividLoopback, Nv12LumaPlaneMatchesTheWrittenY) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
   std::vector<std::vector<std::uint8_t>> nv12;
   std::mt19937 rng(7);
@@ -357,11 +333,9 @@ TEST_F(VividLoopback, Nv12LumaPlaneMatchesTheWrittenY) {
   expect_loopback(r.frames, luma);
   expect_clock(r);
   EXPECT_EQ(r.stats.errors, 0u);
-#endif
 }
 
 TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
-#ifdef HIL_HAVE_WANDREC_V4L2
   const auto luma = luma_patterns();
   FrameCollector sink(4, 120ms);  // two buffers, a sink that stalls for ~7 frame periods
   const Run r = run(V4L2_PIX_FMT_GREY, wandrec::drivers::PixelFormat::Gray8, luma, 24, 2, sink);
@@ -370,7 +344,6 @@ TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
   EXPECT_GE(r.stats.dropped, 3u) << "the stalling sink caused (almost) no drop";
   expect_drops(r);
   expect_clock(r);
-#endif
 }
 
 // Frames of the marker cube rendered by `wandrec render` (the CLI, run in the
@@ -378,10 +351,6 @@ TEST_F(VividLoopback, DropsCountedAsTheDriverSkipsFrames) {
 // V4l2FrameSource; the tracker's poses from the captured frames must match
 // the rendered ground truth.
 TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
-#if defined(HIL_HAVE_WANDREC_V4L2) && !defined(HIL_HAVE_WANDREC_TRACKER)
-  GTEST_SKIP() << "wandrec_tracker is not part of this build";
-#endif
-#if defined(HIL_HAVE_WANDREC_V4L2) && defined(HIL_HAVE_WANDREC_TRACKER)
   namespace tr = wandrec::tracker;
   namespace fs = std::filesystem;
   // Accuracy bound for a noise-free 1280x720 view of a 50 mm cube at 35-45 cm.
@@ -465,7 +434,6 @@ TEST_F(VividLoopback, TrackedPosesMatchTheRenderedGroundTruth) {
     }
   }
   EXPECT_GE(tracked.size(), 2u) << "the capture did not follow the changing output";
-#endif
 }
 
 }  // namespace
