@@ -22,7 +22,7 @@ using Clock = std::chrono::steady_clock;
 using TlsStream = asio::ssl::stream<tcp::socket>;
 using namespace asio::experimental::awaitable_operators;
 constexpr auto kTuple = asio::experimental::as_tuple(asio::use_awaitable);
-constexpr std::size_t kChunk = 64 * 1024;
+constexpr std::size_t kChunk = std::size_t{64} * 1024;
 constexpr auto kDrainTime = std::chrono::milliseconds(2000);
 constexpr auto kAcceptBackoffMin = std::chrono::milliseconds(50);
 constexpr auto kAcceptBackoffMax = std::chrono::milliseconds(1000);
@@ -81,6 +81,70 @@ Clock::time_point until(Clock::time_point from, double ms, Clock::time_point cap
          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms));
 }
 
+// One connection's side of the exchange: the stream frames arrive on, the
+// peer and client (a plaintext client may name itself in a first HELLO),
+// the connection's end, and reads each bounded by a deadline.
+template <class Stream>
+struct Link {
+  Link(Stream& s_, tcp::socket& sock_, const std::string& peer_, std::string client_,
+       bool plaintext_, Clock::time_point end_, const asio::any_io_executor& ex)
+      : s(s_),
+        sock(sock_),
+        peer(peer_),
+        client(std::move(client_)),
+        plaintext(plaintext_),
+        end(end_),
+        timer(ex) {}
+
+  // At most `want` bytes before `deadline`, as a view of `chunk`;
+  // asio::error::timed_out when the deadline passed.
+  awaitable<std::pair<asio::error_code, std::string_view>> read(std::size_t want,
+                                                                Clock::time_point deadline) {
+    timer.expires_at(deadline);
+    auto r =
+        co_await (s.async_read_some(asio::buffer(chunk.data(), std::min(want, kChunk)), kTuple) ||
+                  timer.async_wait(kTuple));
+    if (r.index() == 1)
+      co_return std::pair{asio::error_code(asio::error::timed_out), std::string_view()};
+    auto [ec, n] = std::get<0>(r);
+    co_return std::pair{ec, std::string_view(chunk.data(), n)};
+  }
+
+  Stream& s;
+  tcp::socket& sock;
+  const std::string& peer;
+  std::string client;
+  bool plaintext;
+  bool first_frame = true;  // until the first frame is answered
+  Clock::time_point end;
+  asio::steady_timer timer;
+  std::string chunk = std::string(kChunk, '\0');
+};
+
+// What is known of the frame being read.
+struct FrameInProgress {
+  std::string buf;        // the header and an upload's fields (its payload is streamed)
+  std::uint64_t got = 0;  // bytes of this frame received
+  std::uint64_t need = kHeaderSize;
+  Clock::time_point deadline;
+  Clock::time_point start{};  // when its first byte came
+  std::optional<FrameHeader> header;
+  std::optional<UploadHead> head;
+  std::optional<ErrorReply> body_error;  // the reply, once the frame is consumed
+  std::unique_ptr<FileStore::Incoming> incoming;
+
+  bool is_upload() const { return header && header->type == FrameType::Upload; }
+  // Keeps `piece`: in buf until the upload's fields are read, then in the
+  // incoming file; after an error, nowhere.
+  void take(std::string_view piece) {
+    if (!head || body_error) {
+      if (!body_error) buf.append(piece);
+    } else if (incoming) {
+      incoming->write(piece);
+    }
+  }
+};
+
 }  // namespace
 
 struct Receiver::State : std::enable_shared_from_this<State> {
@@ -117,9 +181,40 @@ struct Receiver::State : std::enable_shared_from_this<State> {
 
   awaitable<void> accept_loop();
   awaitable<void> serve(std::shared_ptr<Conn> conn);
+  // Reads frames and answers each until the connection is done with.
   template <class Stream>
   awaitable<void> serve_frames(Stream& s, tcp::socket& sock, const std::string& peer,
                                std::string client, bool plaintext, Clock::time_point end);
+  // Reads one frame (never beyond it): the header and an upload's fields are
+  // checked as soon as they are there, the payload is streamed into the
+  // store. False when the connection is done with (truncated, bad header).
+  template <class Stream>
+  awaitable<bool> read_frame(Link<Stream>& l, FrameInProgress& f);
+  // A frame that ended early: dropped, and a peer that closed hears why.
+  template <class Stream>
+  awaitable<void> truncated(Link<Stream>& l, FrameInProgress& f, asio::error_code ec);
+  // When a body of `bytes` that began at `start` must be in (at most `end`).
+  Clock::time_point payload_deadline(Clock::time_point start, std::uint64_t bytes,
+                                     Clock::time_point end) const;
+  // An upload's fields, once all there: checked, then the payload's file
+  // begun in the store, or the error the rest of the body is read for.
+  void begin_upload(FrameInProgress& f, const std::string& client, Clock::time_point end,
+                    const Limits& limits);
+  // Why a frame read whole is refused; nothing for an intact upload.
+  std::optional<ErrorReply> refusal(const FrameInProgress& f) const;
+  // A HELLO: the plaintext client's name taken (no reply), or refused with
+  // an ERROR and the connection closed. False when the connection is done
+  // with.
+  template <class Stream>
+  awaitable<bool> hello(Link<Stream>& l, const FrameInProgress& f);
+  // Stores and acks an intact upload, or replies with the refusal. False
+  // when the connection is done with.
+  template <class Stream>
+  awaitable<bool> answer(Link<Stream>& l, FrameInProgress& f);
+  // A stored upload: told to the callbacks and acked. False when the
+  // connection is done with.
+  template <class Stream>
+  awaitable<bool> acknowledge(Link<Stream>& l, const Ack& ack, std::uint64_t size);
   template <class Stream>
   awaitable<bool> send(Stream& s, const std::string& bytes, Clock::time_point end);
   awaitable<void> linger_close(tcp::socket& sock);
@@ -161,185 +256,186 @@ template <class Stream>
 awaitable<void> Receiver::State::serve_frames(Stream& s, tcp::socket& sock, const std::string& peer,
                                               std::string client, bool plaintext,
                                               Clock::time_point end) {
-  const Limits limits{cfg.max_payload};
-  asio::steady_timer timer(co_await asio::this_coro::executor);
-  std::string chunk(kChunk, '\0');
-  std::string buf;
-  // Reads at most `want` bytes before `deadline`; timed_out when it passed.
-  auto read =
-      [&](std::size_t want,
-          Clock::time_point deadline) -> awaitable<std::pair<asio::error_code, std::size_t>> {
-    timer.expires_at(deadline);
-    auto r =
-        co_await (s.async_read_some(asio::buffer(chunk.data(), std::min(want, kChunk)), kTuple) ||
-                  timer.async_wait(kTuple));
-    if (r.index() == 1) co_return std::pair{asio::error_code(asio::error::timed_out), 0};
-    auto [ec, n] = std::get<0>(r);
-    co_return std::pair{ec, n};
-  };
-  bool open = true;
-  bool first = true;  // the connection's first frame: a HELLO may name the client
-  while (open) {
-    const bool first_frame = first;
-    first = false;
-    buf.clear();
-    std::uint64_t got = 0;  // bytes of this frame received
-    std::uint64_t need = kHeaderSize;
-    Clock::time_point deadline = std::min(end, Clock::now() + cfg.idle_timeout);
-    Clock::time_point frame_start{};
-    std::optional<FrameHeader> header;
-    std::optional<UploadHead> head;
-    std::optional<ErrorReply> body_error;  // the reply, once the frame is consumed
-    std::unique_ptr<FileStore::Incoming> incoming;
-    // Reads one frame (never beyond it); the header and the upload's fields
-    // are checked as soon as they are there, the payload is streamed.
-    while (got < need) {
-      auto [ec, n] = co_await read(
-          static_cast<std::size_t>(std::min<std::uint64_t>(need - got, kChunk)), deadline);
-      if (n > 0 && got == 0) {
-        frame_start = Clock::now();
-        deadline = std::min(end, frame_start + cfg.io_timeout);
-      }
-      const std::string_view piece(chunk.data(), n);
-      got += n;
-      if (!head || body_error) {
-        if (!body_error) buf.append(piece);
-      } else if (incoming) {
-        incoming->write(piece);
-      }
-      if (ec && got < need) {
-        incoming.reset();  // nothing of a truncated frame stays, not even its temporary file
-        if (ec == asio::error::timed_out) count([](Stats& st) { ++st.timed_out; });
-        if (got > 0) {
-          ErrorReply e{ErrorCode::Malformed, got, "", "",
-                       "frame truncated: " +
-                           (ec == asio::error::timed_out ? std::string("deadline passed")
-                                                         : std::string("connection ended")) +
-                           " after " + std::to_string(got) + " of " + std::to_string(need) +
-                           " bytes"};
-          rejected(e, peer);
-          if (ec == asio::error::eof || ec == asio::ssl::error::stream_truncated)
-            co_await send(s, encode(e), end);
-        }
-        co_return;
-      }
-      if (!header) {
-        auto h = decode_header(buf, limits);
-        if (h.error) {
-          ErrorReply e{h.error->code, h.error->offset, "", "", h.error->message};
-          rejected(e, peer);
-          if (co_await send(s, encode(e), end)) co_await linger_close(sock);
-          co_return;
-        }
-        if (!h.header) continue;
-        header = h.header;
-        need = kHeaderSize + header->body_length;
-        if (header->type != FrameType::Upload) continue;  // small: read whole, decoded below
-      }
-      if (header->type == FrameType::Upload && !head && !body_error) {
-        auto u = decode_upload_head(buf, limits);
-        if (u.error) {
-          body_error = ErrorReply{u.error->code, u.error->offset, u.error->session_id,
-                                  u.error->name, u.error->message};
-          // The rest of the body is read and dropped, in the time a payload
-          // of that size is given.
-          deadline = until(frame_start,
-                           static_cast<double>(cfg.io_timeout.count()) +
-                               1000.0 * static_cast<double>(header->body_length) /
-                                   static_cast<double>(std::max<std::uint64_t>(cfg.min_rate, 1)),
-                           end);
-          continue;
-        }
-        if (!u.head) continue;
-        head = std::move(u.head);
-        deadline = until(frame_start,
-                         static_cast<double>(cfg.io_timeout.count()) +
-                             1000.0 * static_cast<double>(head->payload_size) /
-                                 static_cast<double>(std::max<std::uint64_t>(cfg.min_rate, 1)),
-                         end);
-        auto b = store.begin(client, head->session_id, head->name);
-        if (auto* e = std::get_if<ErrorReply>(&b)) {
-          body_error = std::move(*e);
-        } else {
-          incoming = std::move(std::get<std::unique_ptr<FileStore::Incoming>>(b));
-          incoming->write(std::string_view(buf).substr(head->size));
-        }
-        buf.clear();
-      }
-    }
-
-    std::string reply;
-    if (body_error) {
-      rejected(*body_error, peer);
-      reply = encode(*body_error);
-    } else if (header->type == FrameType::Hello) {
-      // Accepted: no reply, the client goes on with its uploads. Refused:
-      // the ERROR, then the connection is closed, as nothing the client
-      // sends after it may be stored under another name.
-      auto d = decode_frame(buf, limits);
-      std::optional<ErrorReply> e;
-      if (d.error) {
-        e = ErrorReply{d.error->code, d.error->offset, "", "", d.error->message};
-      } else if (!plaintext) {
-        e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
-                       "hello (type 4) at byte 5 is for plaintext links; over TLS the client "
-                       "certificate's CN names the client"};
-      } else if (!first_frame) {
-        e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
-                       "hello (type 4) at byte 5 must be the connection's first frame"};
-      }
-      if (!e) {
-        client = std::get<Hello>(*d.frame).client;
-        spdlog::debug("receive: {} says it is {} (plaintext)", peer, client);
-        continue;
-      }
-      rejected(*e, peer);
-      if (co_await send(s, encode(*e), end)) co_await linger_close(sock);
-      co_return;
-    } else if (header->type != FrameType::Upload) {
-      auto d = decode_frame(buf, limits);
-      ErrorReply e =
-          d.error ? ErrorReply{d.error->code, d.error->offset, d.error->session_id, d.error->name,
-                               d.error->message}
-                  : ErrorReply{ErrorCode::UnknownType, 5, "", "",
-                               std::string("frame type ") +
-                                   (header->type == FrameType::Ack ? "2 (ack)" : "3 (error)") +
-                                   " at byte 5 is not a request; send upload frames "
-                                   "(type 1)"};
-      rejected(e, peer);
-      reply = encode(e);
-    } else if (const Sha256 actual = incoming->digest(); actual != head->sha256) {
-      const auto d = hash_mismatch(*head, actual);
-      ErrorReply e{d.code, d.offset, d.session_id, d.name, d.message};
-      rejected(e, peer);
-      reply = encode(e);
+  Link<Stream> link(s, sock, peer, std::move(client), plaintext, end,
+                    co_await asio::this_coro::executor);
+  for (;; link.first_frame = false) {
+    FrameInProgress f;
+    f.deadline = std::min(end, Clock::now() + cfg.idle_timeout);
+    if (!co_await read_frame(link, f)) co_return;
+    // Two statements, not `co_await (c ? hello(..) : answer(..))`: GCC 12
+    // miscompiles a co_await on a conditional of two awaitables (a crash).
+    bool open = false;
+    if (!f.body_error && f.header->type == FrameType::Hello) {
+      open = co_await hello(link, f);
     } else {
-      auto result = store.commit(*incoming, head->sha256);
-      incoming.reset();  // the temporary file is gone before the reply
-      if (auto* ack = std::get_if<Ack>(&result)) {
-        StoredEvent ev{client,
-                       ack->session_id,
-                       ack->name,
-                       store.path_of(client, ack->session_id, ack->name),
-                       head->payload_size,
-                       ack->sha256,
-                       ack->status == AckStatus::AlreadyStored,
-                       peer};
-        spdlog::debug("receive: {} stored {}/{}/{} ({} bytes{})", peer, client, ev.session_id,
-                      ev.name, ev.size, ev.duplicate ? ", already stored" : "");
-        if (cfg.on_stored) cfg.on_stored(ev);
-        if (cfg.before_ack && !cfg.before_ack(ev)) co_return;
-        if (!co_await send(s, encode(*ack), end)) co_return;
-        if (cfg.on_acked) cfg.on_acked(ev);
-        continue;
-      }
-      const auto& e = std::get<ErrorReply>(result);
-      rejected(e, peer);
-      reply = encode(e);
+      open = co_await answer(link, f);
     }
-    incoming.reset();
-    open = co_await send(s, reply, end);
+    if (!open) co_return;
   }
+}
+
+template <class Stream>
+awaitable<bool> Receiver::State::read_frame(Link<Stream>& l, FrameInProgress& f) {
+  const Limits limits{cfg.max_payload};
+  while (f.got < f.need) {
+    auto [ec, piece] = co_await l.read(
+        static_cast<std::size_t>(std::min<std::uint64_t>(f.need - f.got, kChunk)), f.deadline);
+    if (!piece.empty() && f.got == 0) {
+      f.start = Clock::now();
+      f.deadline = std::min(l.end, f.start + cfg.io_timeout);
+    }
+    f.got += piece.size();
+    f.take(piece);
+    if (ec && f.got < f.need) {
+      co_await truncated(l, f, ec);
+      co_return false;
+    }
+    if (!f.header) {
+      auto h = decode_header(f.buf, limits);
+      if (h.error) {
+        ErrorReply e{h.error->code, h.error->offset, "", "", h.error->message};
+        rejected(e, l.peer);
+        if (co_await send(l.s, encode(e), l.end)) co_await linger_close(l.sock);
+        co_return false;
+      }
+      if (!h.header) continue;
+      f.header = h.header;
+      f.need = kHeaderSize + f.header->body_length;
+      if (!f.is_upload()) continue;  // small: read whole, decoded by refusal()
+    }
+    if (f.is_upload() && !f.head && !f.body_error) begin_upload(f, l.client, l.end, limits);
+  }
+  co_return true;
+}
+
+template <class Stream>
+awaitable<void> Receiver::State::truncated(Link<Stream>& l, FrameInProgress& f,
+                                           asio::error_code ec) {
+  f.incoming.reset();  // nothing of a truncated frame stays, not even its temporary file
+  const bool timed_out = ec == asio::error::timed_out;
+  if (timed_out) count([](Stats& st) { ++st.timed_out; });
+  if (f.got == 0) co_return;
+  ErrorReply e{
+      ErrorCode::Malformed, f.got, "", "",
+      "frame truncated: " + std::string(timed_out ? "deadline passed" : "connection ended") +
+          " after " + std::to_string(f.got) + " of " + std::to_string(f.need) + " bytes"};
+  rejected(e, l.peer);
+  if (ec == asio::error::eof || ec == asio::ssl::error::stream_truncated)
+    co_await send(l.s, encode(e), l.end);
+}
+
+Clock::time_point Receiver::State::payload_deadline(Clock::time_point start, std::uint64_t bytes,
+                                                    Clock::time_point end) const {
+  return until(start,
+               static_cast<double>(cfg.io_timeout.count()) +
+                   1000.0 * static_cast<double>(bytes) /
+                       static_cast<double>(std::max<std::uint64_t>(cfg.min_rate, 1)),
+               end);
+}
+
+void Receiver::State::begin_upload(FrameInProgress& f, const std::string& client,
+                                   Clock::time_point end, const Limits& limits) {
+  auto u = decode_upload_head(f.buf, limits);
+  if (u.error) {
+    f.body_error = ErrorReply{u.error->code, u.error->offset, u.error->session_id, u.error->name,
+                              u.error->message};
+    // The rest of the body is read and dropped, in the time a payload of
+    // that size is given.
+    f.deadline = payload_deadline(f.start, f.header->body_length, end);
+    return;
+  }
+  if (!u.head) return;
+  f.head = std::move(u.head);
+  f.deadline = payload_deadline(f.start, f.head->payload_size, end);
+  auto b = store.begin(client, f.head->session_id, f.head->name);
+  if (auto* e = std::get_if<ErrorReply>(&b)) {
+    f.body_error = std::move(*e);
+  } else {
+    f.incoming = std::move(std::get<std::unique_ptr<FileStore::Incoming>>(b));
+    f.incoming->write(std::string_view(f.buf).substr(f.head->size));
+  }
+  f.buf.clear();
+}
+
+std::optional<ErrorReply> Receiver::State::refusal(const FrameInProgress& f) const {
+  if (f.body_error) return f.body_error;
+  if (!f.is_upload()) {
+    auto d = decode_frame(f.buf, Limits{cfg.max_payload});
+    if (d.error) {
+      return ErrorReply{d.error->code, d.error->offset, d.error->session_id, d.error->name,
+                        d.error->message};
+    }
+    return ErrorReply{ErrorCode::UnknownType, 5, "", "",
+                      std::string("frame type ") +
+                          (f.header->type == FrameType::Ack ? "2 (ack)" : "3 (error)") +
+                          " at byte 5 is not a request; send upload frames (type 1)"};
+  }
+  if (const Sha256 actual = f.incoming->digest(); actual != f.head->sha256) {
+    const auto d = hash_mismatch(*f.head, actual);
+    return ErrorReply{d.code, d.offset, d.session_id, d.name, d.message};
+  }
+  return std::nullopt;
+}
+
+template <class Stream>
+awaitable<bool> Receiver::State::hello(Link<Stream>& l, const FrameInProgress& f) {
+  // Refused: the ERROR, then the connection is closed, as nothing the
+  // client sends after it may be stored under another name.
+  auto d = decode_frame(f.buf, Limits{cfg.max_payload});
+  std::optional<ErrorReply> e;
+  if (d.error) {
+    e = ErrorReply{d.error->code, d.error->offset, "", "", d.error->message};
+  } else if (!l.plaintext) {
+    e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
+                   "hello (type 4) at byte 5 is for plaintext links; over TLS the client "
+                   "certificate's CN names the client"};
+  } else if (!l.first_frame) {
+    e = ErrorReply{ErrorCode::UnknownType, 5, "", "",
+                   "hello (type 4) at byte 5 must be the connection's first frame"};
+  }
+  if (!e) {
+    l.client = std::get<Hello>(*d.frame).client;
+    spdlog::debug("receive: {} says it is {} (plaintext)", l.peer, l.client);
+    co_return true;
+  }
+  rejected(*e, l.peer);
+  if (co_await send(l.s, encode(*e), l.end)) co_await linger_close(l.sock);
+  co_return false;
+}
+
+template <class Stream>
+awaitable<bool> Receiver::State::answer(Link<Stream>& l, FrameInProgress& f) {
+  std::optional<ErrorReply> e = refusal(f);
+  if (!e) {
+    auto result = store.commit(*f.incoming, f.head->sha256);
+    f.incoming.reset();  // the temporary file is gone before the reply
+    if (const auto* ack = std::get_if<Ack>(&result)) {
+      co_return co_await acknowledge(l, *ack, f.head->payload_size);
+    }
+    e = std::get<ErrorReply>(result);
+  }
+  rejected(*e, l.peer);
+  f.incoming.reset();
+  co_return co_await send(l.s, encode(*e), l.end);
+}
+
+template <class Stream>
+awaitable<bool> Receiver::State::acknowledge(Link<Stream>& l, const Ack& ack, std::uint64_t size) {
+  StoredEvent ev{l.client,
+                 ack.session_id,
+                 ack.name,
+                 store.path_of(l.client, ack.session_id, ack.name),
+                 size,
+                 ack.sha256,
+                 ack.status == AckStatus::AlreadyStored,
+                 l.peer};
+  spdlog::debug("receive: {} stored {}/{}/{} ({} bytes{})", l.peer, l.client, ev.session_id,
+                ev.name, ev.size, ev.duplicate ? ", already stored" : "");
+  if (cfg.on_stored) cfg.on_stored(ev);
+  if (cfg.before_ack && !cfg.before_ack(ev)) co_return false;
+  if (!co_await send(l.s, encode(ack), l.end)) co_return false;
+  if (cfg.on_acked) cfg.on_acked(ev);
+  co_return true;
 }
 
 awaitable<void> Receiver::State::serve(std::shared_ptr<Conn> conn) {

@@ -79,9 +79,9 @@ struct ReceiverConfig {
   std::uint64_t max_payload = kDefaultMaxPayload;
   Validator validator;  // empty = accept every well-formed file
   TlsSettings tls;      // CA, the receiver's certificate and key (or insecure_plaintext)
-  std::chrono::milliseconds idle_timeout{60000};  // longest wait for the next frame
-  std::chrono::milliseconds io_timeout{10000};    // TLS handshake; fields of a frame; a reply
-  std::uint64_t min_rate = 32 * 1024;             // bytes/s a payload arrives at, on average
+  std::chrono::milliseconds idle_timeout{60000};      // longest wait for the next frame
+  std::chrono::milliseconds io_timeout{10000};        // TLS handshake; fields of a frame; a reply
+  std::uint64_t min_rate = std::uint64_t{32} * 1024;  // bytes/s a payload arrives at, on average
   std::chrono::milliseconds connection_timeout{900000};  // whole life of a connection
   std::size_t max_connections = 64;
   std::function<void(const StoredEvent&)> on_stored;  // stored or found stored, before the ACK
