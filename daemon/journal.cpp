@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "common/atomic_file.hpp"
+#include "common/input_error.hpp"
 #include "common/number_format.hpp"
 #include "daemon/crc32.hpp"
 
@@ -201,7 +202,7 @@ bool read_body_record(const std::vector<std::string>& w, JournalContents& c) {
 
 std::string read_all(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open journal");
+  if (!in) throw InputError(path.string(), "cannot open journal");
   std::ostringstream buf;
   buf << in.rdbuf();
   return buf.str();
@@ -228,24 +229,23 @@ JournalContents read_journal(const std::filesystem::path& path) {
   JournalContents c;
   c.total_bytes = data.size();
   std::size_t pos = 0;
-  std::size_t record = 0;  // records read, good or bad
   std::size_t kept = 0;
+  std::size_t line_no = 1;  // of the line being read
   bool intact = true;
   auto bad = [&](std::size_t at, const std::string& why) {
     ++c.skipped_records;
     if (intact) {
       intact = false;
       c.good_bytes = at;
-      std::ostringstream os;
-      os << path.string() << ": byte " << at << " (record " << record + 1 << "): " << why;
-      c.tail_error = os.str();
+      c.tail_error =
+          InputError(path.string(), line_no, 0, "byte " + std::to_string(at) + ": " + why).what();
     }
   };
   auto keep = [&](const std::string& payload, std::size_t at) {
     const auto w = split_spaces(payload);
     if (kept == 0) {
       if (!read_header(w, c)) {
-        throw std::runtime_error(path.string() + ": not a wandrec journal (bad header)");
+        throw InputError(path.string(), line_no, 0, "not a wandrec journal (bad header)");
       }
     } else if (!read_body_record(w, c)) {
       bad(at, "malformed record \"" + payload.substr(0, 40) + "\"");
@@ -257,7 +257,6 @@ JournalContents read_journal(const std::filesystem::path& path) {
     const std::size_t nl = data.find('\n', pos);
     if (nl == std::string::npos) {
       bad(pos, "incomplete record (no end of line)");
-      ++record;
       break;
     }
     const std::string line = data.substr(pos, nl - pos);
@@ -271,16 +270,15 @@ JournalContents read_journal(const std::filesystem::path& path) {
       bad(pos, "bad checksum");
       const std::size_t glued = find_glued_record(line);
       if (glued != std::string::npos) {
-        ++record;
         keep(*checked_payload(line.substr(glued)), pos + glued);
       }
     }
-    ++record;
+    ++line_no;
     pos = nl + 1;
     if (intact) c.good_bytes = pos;
   }
   if (kept == 0) {
-    throw std::runtime_error(path.string() + ": not a wandrec journal (no intact header)");
+    throw InputError(path.string(), 1, 0, "not a wandrec journal (no intact header)");
   }
   if (!intact) {
     c.tail_error += "; skipped " + std::to_string(c.skipped_records) + " bad record" +

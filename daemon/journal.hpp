@@ -100,12 +100,13 @@ struct JournalContents {
   std::size_t total_bytes = 0;      // file size
   std::size_t skipped_records = 0;  // incomplete, corrupt or malformed
   std::size_t refused_samples = 0;  // the largest L record: samples the disk refused
-  std::string tail_error;           // where the first bad record is ("" when intact)
+  // Where the first bad record is, "file:line: byte N: what" ("" when intact).
+  std::string tail_error;
 };
 
 // Reads every good record of a journal, skipping bad ones (each record has
-// its own checksum). Throws std::runtime_error when the file cannot be read
-// or its header is bad (then nothing is usable).
+// its own checksum). Throws wandrec::InputError naming the file (and line 1)
+// when the file cannot be read or its header is bad (then nothing is usable).
 JournalContents read_journal(const std::filesystem::path& path);
 
 // One record as it is written (payload + checksum + newline), for tests.

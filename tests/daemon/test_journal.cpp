@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "common/input_error.hpp"
 #include "daemon/crc32.hpp"
 #include "daemon/journal.hpp"
 
@@ -116,7 +117,11 @@ TEST(Journal, TruncatedTailKeepsEveryCompleteRecord) {
     EXPECT_EQ(c.samples.back().p, samples[18].p);
     EXPECT_EQ(c.good_bytes, last_start);
     EXPECT_EQ(c.total_bytes, cut);
-    EXPECT_NE(c.tail_error.find("byte " + std::to_string(last_start)), std::string::npos)
+    // file:line of the cut record: the header and 19 samples come before it.
+    EXPECT_EQ(
+        c.tail_error.rfind(
+            (dir / "journal.wjl").string() + ":21: byte " + std::to_string(last_start) + ": ", 0),
+        0u)
         << c.tail_error;
     EXPECT_NE(c.tail_error.find("incomplete"), std::string::npos) << c.tail_error;
     EXPECT_FALSE(c.end.has_value());
@@ -144,8 +149,11 @@ TEST(Journal, OneFlippedBitLosesOnlyItsRecord) {
   }
   EXPECT_EQ(c.skipped_records, 1u);
   EXPECT_EQ(c.good_bytes, pos);
-  EXPECT_NE(c.tail_error.find("byte " + std::to_string(pos) + " (record 8): bad checksum"),
-            std::string::npos)
+  // Line 8: the header, six good samples, then the flipped one.
+  EXPECT_EQ(
+      c.tail_error.rfind(
+          (dir / "journal.wjl").string() + ":8: byte " + std::to_string(pos) + ": bad checksum", 0),
+      0u)
       << c.tail_error;
   EXPECT_NE(c.tail_error.find("skipped 1 bad record, kept 11 records"), std::string::npos)
       << c.tail_error;
@@ -216,13 +224,26 @@ TEST(Journal, WriteFailingPartWayIsRolledBack) {
   EXPECT_EQ(text.find("\nL ", note + 1), std::string::npos) << "noted once";
 }
 
-TEST(Journal, BadHeaderIsAnError) {
+// Every failure names the file, and line 1 when the header is what is wrong.
+TEST(Journal, BadHeaderIsAnInputErrorNamingFileAndLine) {
   const auto dir = fresh_dir("header");
-  spit(dir / "a.wjl", journal_record("something else 1 x 0"));
-  EXPECT_THROW(read_journal(dir / "a.wjl"), std::runtime_error);
+  auto error_of = [](const fs::path& p) -> std::pair<std::string, std::size_t> {
+    try {
+      read_journal(p);
+    } catch (const wandrec::InputError& e) {
+      return {e.file(), e.line()};
+    }
+    return {"no InputError", 0};
+  };
+  spit(dir / "a.wjl",
+       journal_record("something else 1 x 0") + journal_record("S 10 1 2 3 1 0 0 0"));
+  EXPECT_EQ(error_of(dir / "a.wjl"), std::pair((dir / "a.wjl").string(), std::size_t{1}));
   spit(dir / "b.wjl", "");
-  EXPECT_THROW(read_journal(dir / "b.wjl"), std::runtime_error);
-  EXPECT_THROW(read_journal(dir / "missing.wjl"), std::runtime_error);
+  EXPECT_EQ(error_of(dir / "b.wjl"), std::pair((dir / "b.wjl").string(), std::size_t{1}));
+  spit(dir / "c.wjl", "not a record\n" + journal_record("wandrec-journal 1 s-4 0"));
+  EXPECT_EQ(error_of(dir / "c.wjl"), std::pair((dir / "c.wjl").string(), std::size_t{1}));
+  EXPECT_EQ(error_of(dir / "missing.wjl"),
+            std::pair((dir / "missing.wjl").string(), std::size_t{0}));
 }
 
 TEST(Journal, MalformedRecordWithGoodChecksumIsSkipped) {
@@ -236,5 +257,10 @@ TEST(Journal, MalformedRecordWithGoodChecksumIsSkipped) {
   EXPECT_EQ(c.samples[0].p, Eigen::Vector3d(1, 2, 3));
   EXPECT_EQ(c.samples[1].ts_ns, 30);
   EXPECT_EQ(c.skipped_records, 1u);
-  EXPECT_NE(c.tail_error.find("malformed"), std::string::npos);
+  const std::size_t third = journal_record("wandrec-journal 1 s-4 0").size() +
+                            journal_record("S 10 1 2 3 1 0 0 0").size();
+  EXPECT_EQ(c.tail_error.rfind(
+                (dir / "j.wjl").string() + ":3: byte " + std::to_string(third) + ": malformed", 0),
+            0u)
+      << c.tail_error;
 }
