@@ -10,6 +10,7 @@ std::string to_string(PixelFormat f) {
     case PixelFormat::Nv12: return "NV12";
     case PixelFormat::Mjpeg: return "MJPG";
     case PixelFormat::Rgb24: return "RGB3";
+    case PixelFormat::Bgr24: return "BGR3";
   }
   return "unknown";
 }

@@ -16,7 +16,8 @@
 
 namespace wandrec::drivers {
 
-enum class PixelFormat { Gray8, Yuyv, Nv12, Mjpeg, Rgb24 };
+// Rgb24 and Bgr24 are 3 bytes a pixel, stored R,G,B and B,G,R.
+enum class PixelFormat { Gray8, Yuyv, Nv12, Mjpeg, Rgb24, Bgr24 };
 
 std::string to_string(PixelFormat f);
 

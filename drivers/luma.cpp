@@ -160,14 +160,10 @@ Frame to_luma(const Frame& frame, BufferPool& pool) {
     }
     case PixelFormat::Yuyv: return yuyv_luma(frame, pool);
     case PixelFormat::Rgb24: return rgb_luma(frame, pool, 0, 2);
+    case PixelFormat::Bgr24: return rgb_luma(frame, pool, 2, 0);
     case PixelFormat::Mjpeg: return mjpeg_luma(frame, pool);
   }
   reject(frame.format, "unknown pixel format");
-}
-
-Frame bgr24_to_luma(const Frame& frame, BufferPool& pool) {
-  if (frame.format != PixelFormat::Rgb24) reject(frame.format, "not a 3-byte-per-pixel format");
-  return rgb_luma(frame, pool, 2, 0);
 }
 
 }  // namespace wandrec::drivers

@@ -9,7 +9,7 @@
 //          come as Nv12.
 //   Yuyv   luma is every other byte: copied into a pooled buffer.
 //   Rgb24  R,G,B bytes weighted 77/150/29 (BT.601, 8-bit fixed point) into a
-//          pooled buffer.
+//   Bgr24  pooled buffer (Bgr24: the same with the bytes stored B,G,R).
 //   Mjpeg  decoded by libjpeg(-turbo) straight to grayscale (only the Y
 //          component) into a pooled buffer; tables a UVC camera leaves out
 //          are the standard ones. libjpeg warnings count as errors: a damaged
@@ -27,9 +27,6 @@
 namespace wandrec::drivers {
 
 Frame to_luma(const Frame& frame, BufferPool& pool);
-
-// Rgb24 geometry with the bytes stored B,G,R (libcamera's RGB888).
-Frame bgr24_to_luma(const Frame& frame, BufferPool& pool);
 
 // Largest accepted JPEG side, against garbage headers claiming huge images.
 inline constexpr int kMaxJpegSide = 8192;

@@ -11,11 +11,13 @@
 #include <string>
 
 #include "common/atomic_file.hpp"
+#include "drivers/buffer_pool.hpp"
+#include "drivers/luma.hpp"
+#include "drivers/replay/frame_image.hpp"
 #include "drivers/replay/frame_list.hpp"
 #include "tools/calibrate_world.hpp"
 #include "tools/command.hpp"
 #include "tracker/calibration.hpp"
-#include "tracker/frame_set.hpp"
 
 namespace wandrec::tools {
 namespace {
@@ -46,7 +48,13 @@ void run(const CalibrateCmd& o) {
   }
   if (files.empty()) throw CommandError("calibrate: no images in " + o.frames, 2);
   std::vector<cv::Mat> images;
-  for (const auto& f : files) images.push_back(tracker::load_gray(f));
+  drivers::BufferPool pool;
+  for (const auto& f : files) {
+    const drivers::Frame g = drivers::to_luma(drivers::read_frame_image(f), pool);
+    images.push_back(cv::Mat(g.height, g.width, CV_8UC1, const_cast<std::uint8_t*>(g.data.data()),
+                             static_cast<std::size_t>(g.stride))
+                         .clone());
+  }
   tracker::DetectorSettings det;
   det.decimate = o.decimate;
   tracker::CalibrationOptions opt = o.opt;

@@ -24,6 +24,9 @@
 #include "common/atomic_file.hpp"
 #include "common/number_format.hpp"
 #include "common/toml_reader.hpp"
+#include "drivers/buffer_pool.hpp"
+#include "drivers/luma.hpp"
+#include "drivers/replay/frame_image.hpp"
 #include "drivers/replay/frame_list.hpp"
 #include "tools/calibrate_world.hpp"
 #include "tools/command.hpp"
@@ -31,7 +34,6 @@
 #include "tracker/cube_model.hpp"
 #include "tracker/cube_tracker.hpp"
 #include "tracker/detector_settings.hpp"
-#include "tracker/frame_set.hpp"
 #include "tracker/pose_convert.hpp"
 #include "tracker/tag_detector.hpp"
 
@@ -351,13 +353,14 @@ void run(const WorldCmd& o) {
     throw CLI::ValidationError("calibrate world: give one of --tag-size MM or --cube FILE");
   const tracker::CameraModel cam = tracker::load_camera_model(o.camera);
   const fs::path frame = first_frame(o);
-  const cv::Mat im = tracker::load_gray(frame);
-  if (im.cols != cam.width || im.rows != cam.height) {
-    throw CommandError("calibrate world: " + frame.string() + " is " + std::to_string(im.cols) +
-                       "x" + std::to_string(im.rows) + ", the camera model " + o.camera + " is " +
+  drivers::BufferPool pool;
+  const drivers::Frame im = drivers::to_luma(drivers::read_frame_image(frame), pool);
+  if (im.width != cam.width || im.height != cam.height) {
+    throw CommandError("calibrate world: " + frame.string() + " is " + std::to_string(im.width) +
+                       "x" + std::to_string(im.height) + ", the camera model " + o.camera + " is " +
                        std::to_string(cam.width) + "x" + std::to_string(cam.height));
   }
-  const tracker::GrayImage g{im.data, im.cols, im.rows, static_cast<int>(im.step[0])};
+  const tracker::GrayImage g{im.data.data(), im.width, im.height, im.stride};
   tracker::DetectorSettings det;
   det.decimate = o.decimate;
   const Found f = o.cube.empty() ? from_tag(o, cam, g, det, frame.string())

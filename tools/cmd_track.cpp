@@ -10,11 +10,13 @@
 #include <string>
 
 #include "common/toml_reader.hpp"
+#include "drivers/buffer_pool.hpp"
+#include "drivers/luma.hpp"
+#include "drivers/replay/frame_image.hpp"
 #include "drivers/replay/frame_list.hpp"
 #include "pipeline/io/csv.hpp"
 #include "tools/command.hpp"
 #include "tracker/cube_tracker.hpp"
-#include "tracker/frame_set.hpp"
 
 namespace wandrec::tools {
 namespace {
@@ -38,17 +40,18 @@ void run(const TrackCmd& o) {
   if (o.threads) settings.threads = *o.threads;
   const std::vector<drivers::FrameEntry> frames = drivers::read_frame_list(o.frames);
   tracker::CubeTracker tr(cube, camera, settings);
+  drivers::BufferPool pool;
   pipeline::Samples out;
   std::vector<double> errors;
   std::array<std::size_t, 7> tags_hist{};
   for (const auto& f : frames) {
-    const cv::Mat im = tracker::load_gray(f.file);
-    if (im.cols != camera.width || im.rows != camera.height) {
-      throw CommandError("track: " + f.file.string() + " is " + std::to_string(im.cols) + "x" +
-                         std::to_string(im.rows) + ", the camera model " + o.camera + " is " +
+    const drivers::Frame im = drivers::to_luma(drivers::read_frame_image(f.file), pool);
+    if (im.width != camera.width || im.height != camera.height) {
+      throw CommandError("track: " + f.file.string() + " is " + std::to_string(im.width) + "x" +
+                         std::to_string(im.height) + ", the camera model " + o.camera + " is " +
                          std::to_string(camera.width) + "x" + std::to_string(camera.height));
     }
-    const tracker::GrayImage g{im.data, im.cols, im.rows, static_cast<int>(im.step[0])};
+    const tracker::GrayImage g{im.data.data(), im.width, im.height, im.stride};
     if (auto p = tr.track(g, f.t)) {
       out.push_back(p->sample);
       errors.push_back(p->reprojection_error_px);

@@ -166,18 +166,19 @@ void LibcameraFrameSource::State::on_complete(lc::Request* req) {
   // the last holder of the frame requeues the request. Converted formats
   // requeue at once.
   const bool zero_copy = fmt == "YUV420" || fmt == "NV12" || fmt == "R8";
-  raw.format = fmt == "R8"     ? PixelFormat::Gray8
-               : zero_copy     ? PixelFormat::Nv12
-               : fmt == "YUYV" ? PixelFormat::Yuyv
-                               : PixelFormat::Rgb24;
+  // libcamera's RGB888 is stored B,G,R in memory, BGR888 R,G,B.
+  raw.format = fmt == "R8"       ? PixelFormat::Gray8
+               : zero_copy       ? PixelFormat::Nv12
+               : fmt == "YUYV"   ? PixelFormat::Yuyv
+               : fmt == "RGB888" ? PixelFormat::Bgr24
+                                 : PixelFormat::Rgb24;
   if (zero_copy) {
     raw.keepalive = std::shared_ptr<const void>(raw.data.data(),
                                                 [self, req](const void*) { self->requeue(req); });
   }
   Frame f;
   try {
-    // libcamera's RGB888 is stored B,G,R in memory, BGR888 R,G,B.
-    f = fmt == "RGB888" ? bgr24_to_luma(raw, pool) : to_luma(raw, pool);
+    f = to_luma(raw, pool);
   } catch (const std::invalid_argument&) {
     ++errors;
     if (!zero_copy) requeue(req);

@@ -3,10 +3,12 @@
 # (frames.csv + images, events.csv). The only hardware-free back end; used by
 # the demo, CI and every integration test.
 add_library(wandrec_replay
+  frame_image.cpp
   frame_list.cpp
   replay_backend.cpp
   replay_clock.cpp
   replay_event_source.cpp
   replay_frame_source.cpp
 )
-target_link_libraries(wandrec_replay PUBLIC wandrec_drivers PRIVATE OpenCV::imgcodecs OpenCV::core)
+target_link_libraries(wandrec_replay PUBLIC wandrec_drivers wandrec_common_base
+                                     PRIVATE OpenCV::imgcodecs OpenCV::core)

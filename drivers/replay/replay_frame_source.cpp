@@ -1,9 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "drivers/replay/replay_frame_source.hpp"
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-
+#include "common/input_error.hpp"
+#include "drivers/replay/frame_image.hpp"
 #include "drivers/replay/frame_list.hpp"
 
 namespace wandrec::drivers {
@@ -56,25 +55,20 @@ void ReplayFrameSource::run(FrameSink& sink) {
       ReplayClock::sleep_until(ts, stop_);
       if (stop_) break;
     }
-    auto image = std::make_shared<cv::Mat>(cv::imread(e.file.string(), cv::IMREAD_GRAYSCALE));
-    if (image->empty() || image->type() != CV_8UC1) {
+    Frame f;
+    try {
+      f = read_frame_image(e.file);
+    } catch (const InputError& err) {
       ++errors_;
       std::lock_guard lock(error_mu_);
-      last_error_ = e.file.string() + ": cannot decode image";
+      last_error_ = err.what();
       ++sequence;
       continue;
     }
     clock_->frame_before(ReplayClock::rel_ns(e.t), stop_);
     if (stop_) break;
-    Frame f;
-    f.width = image->cols;
-    f.height = image->rows;
-    f.stride = static_cast<int>(image->step[0]);
-    f.format = PixelFormat::Gray8;
-    f.data = std::span<const std::uint8_t>(image->data, image->step[0] * image->rows);
     f.timestamp_ns = ts;
     f.sequence = sequence++;
-    f.keepalive = image;
     sink.push_frame(f);
     ++frames_;
   }

@@ -2,8 +2,10 @@
 #pragma once
 // ReplayFrameSource: plays a frame directory as a camera. The directory
 // holds frames.csv (frame_list.hpp) and the images (PNG, or anything OpenCV
-// imgcodecs reads), as written by `wandrec render`. Frames are pushed as
-// Gray8 with timestamp clock.origin + t on CLOCK_MONOTONIC.
+// imgcodecs reads), as written by `wandrec render`. Frames are pushed in
+// the file's own pixels (frame_image.hpp: Gray8 or Bgr24; the daemon's
+// converter makes them luma) with timestamp clock.origin + t on
+// CLOCK_MONOTONIC.
 //
 // Bad input: the constructor reads and checks frames.csv (every row, every
 // image file exists) and throws InputError "frames.csv:line:column: ...".

@@ -26,6 +26,7 @@ std::uint32_t fourcc_of(PixelFormat f) {
     case PixelFormat::Nv12: return V4L2_PIX_FMT_NV12;
     case PixelFormat::Mjpeg: return V4L2_PIX_FMT_MJPEG;
     case PixelFormat::Rgb24: return V4L2_PIX_FMT_RGB24;
+    case PixelFormat::Bgr24: return V4L2_PIX_FMT_BGR24;
   }
   return 0;
 }
@@ -41,7 +42,7 @@ std::string fourcc_to_string(std::uint32_t f) {
 
 void V4l2Options::validate() const {
   if (device.empty()) throw std::invalid_argument("camera.v4l2.device: must not be empty");
-  if (format == PixelFormat::Rgb24) {
+  if (format == PixelFormat::Rgb24 || format == PixelFormat::Bgr24) {
     throw std::invalid_argument("camera.v4l2.format: must be GREY, YUYV, NV12 or MJPG");
   }
   if (width < 16 || width > 8192 || height < 16 || height > 8192) {

@@ -169,7 +169,7 @@ TEST(Luma, YuyvLumaIsEveryOtherByteWithStrides) {
   EXPECT_EQ(pool.allocated(), 1u);
 }
 
-TEST(Luma, Rgb24IsWeightedBt601InFixedPoint) {
+TEST(Luma, Rgb24AndBgr24AreWeightedBt601InFixedPoint) {
   // Four pixels a row, rows padded to 14 bytes; expected (77R+150G+29B+128)>>8.
   const int w = 4, h = 2, stride = 14;
   const std::uint8_t px[2][4][3] = {{{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}},
@@ -186,7 +186,7 @@ TEST(Luma, Rgb24IsWeightedBt601InFixedPoint) {
   }
   BufferPool pool;
   const Frame a = to_luma(frame_over(rgb, PixelFormat::Rgb24, w, h, stride), pool);
-  const Frame b = bgr24_to_luma(frame_over(bgr, PixelFormat::Rgb24, w, h, stride), pool);
+  const Frame b = to_luma(frame_over(bgr, PixelFormat::Bgr24, w, h, stride), pool);
   ASSERT_EQ(a.data.size(), static_cast<std::size_t>(w * h));
   ASSERT_EQ(b.data.size(), static_cast<std::size_t>(w * h));
   for (int y = 0; y < h; ++y) {
