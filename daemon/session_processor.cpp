@@ -55,13 +55,15 @@ std::vector<SectionRecord> section_records(const std::vector<pipeline::Section>&
 
 std::vector<fs::path> emit_scripts(const pipeline::Result& r, const DaemonConfig& config,
                                    const std::string& id, const fs::path& dir) {
-  emit::EmitInput in = emit::input_from(r, config.script_name, "wandrecd session " + id);
-  in.playback = config.playback;
-  in.frame = config.frame.value_or(emit::Frame::Camera);
-  in.gltf_sampling = config.gltf_sampling;
-  in.gltf_mesh = config.gltf_mesh;
-  in.bvh_rate_hz = config.bvh_rate_hz;
-  return emit::emit_files(in, config.formats, dir / "out");
+  emit::EmitSettings settings;
+  settings.playback = config.playback;
+  settings.frame = config.frame.value_or(emit::Frame::Camera);
+  settings.gltf_sampling = config.gltf_sampling;
+  settings.gltf_mesh = config.gltf_mesh;
+  settings.bvh_rate_hz = config.bvh_rate_hz;
+  return emit::emit_files(
+      emit::input_from(r, config.script_name, "wandrecd session " + id, settings), config.formats,
+      dir / "out");
 }
 
 // One take through its steps; each step is a member so the outcome and the

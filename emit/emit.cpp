@@ -234,8 +234,10 @@ std::vector<double> curve_times(const EmitInput& in) {
   return out;
 }
 
-EmitInput input_from(const pipeline::Result& r, std::string name, std::string source) {
+EmitInput input_from(const pipeline::Result& r, std::string name, std::string source,
+                     const EmitSettings& settings) {
   EmitInput in;
+  static_cast<EmitSettings&>(in) = settings;
   in.name = std::move(name);
   in.keyframes = r.keyframes;
   in.origin = r.origin;

@@ -72,32 +72,38 @@ struct WandMesh {
 // Linear RGB in 0..1 of a tag id (grey for -1); distinct for ids 0..5.
 Eigen::Vector3d tag_colour(int id);
 
-// Units are fixed: positions mm, velocities mm/s, times s, orientation unit
-// quaternions. When `relative` is set the keyframe positions are relative to
-// `origin` (world = origin + p); otherwise they are world coordinates and
-// `origin` records the recording's start point only.
-struct EmitInput {
-  std::string name;  // validate_name(); names the files and the method
-  pipeline::Keyframes keyframes;
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  bool relative = true;
-  std::string source;            // free provenance text (recording path, ...)
+// How the scripts are written, whatever the recording: the user's choices
+// (flags of `wandrec process`, the daemon's [emit] table).
+struct EmitSettings {
   Playback playback;             // defaults written into mrs/Lua/JS/JSON
   double curve_rate_hz = 100.0;  // dense sampling of the curve for JSON/CSV
   Frame frame = Frame::Camera;   // of keyframes and origin
-  // Recording clock time (s) of method time 0 (pipeline::Result's
-  // start_time_s); glTF's time_offset_s is start_time_s + t_first.
-  double start_time_s = 0.0;
-  GltfSampling gltf_sampling;  // glTF/GLB translation and rotation samplers
-  bool gltf_mesh = true;       // draw the wand cube on the glTF node
+  GltfSampling gltf_sampling;    // glTF/GLB translation and rotation samplers
+  bool gltf_mesh = true;         // draw the wand cube on the glTF node
   WandMesh mesh;
   double bvh_rate_hz = 60.0;  // BVH frame rate
 };
 
-// The input for a processed recording: its keyframes, origin and frame,
-// under `name` with `source` as provenance, and its start time; the other
-// settings default.
-EmitInput input_from(const pipeline::Result& r, std::string name, std::string source);
+// What the emitters write: a recording's keyframes under the settings.
+// Units are fixed: positions mm, velocities mm/s, times s, orientation unit
+// quaternions. When `relative` is set the keyframe positions are relative to
+// `origin` (world = origin + p); otherwise they are world coordinates and
+// `origin` records the recording's start point only.
+struct EmitInput : EmitSettings {
+  std::string name;  // validate_name(); names the files and the method
+  pipeline::Keyframes keyframes;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  bool relative = true;
+  std::string source;  // free provenance text (recording path, ...)
+  // Recording clock time (s) of method time 0 (pipeline::Result's
+  // start_time_s); glTF's time_offset_s is start_time_s + t_first.
+  double start_time_s = 0.0;
+};
+
+// The input for a processed recording: its keyframes, origin and start
+// time, under `name` with `source` as provenance, written with `settings`.
+EmitInput input_from(const pipeline::Result& r, std::string name, std::string source,
+                     const EmitSettings& settings = {});
 
 enum class Format { Mrs, Lua, Js, Gltf, Glb, Bvh, Json, Csv };
 

@@ -205,8 +205,9 @@ struct Server::Impl {
     }
     const Run run = process(t, p);
     pipeline::write_outputs(run.result, p, t.export_dir);
-    emit::EmitInput ei = emit::input_from(run.result, name, rel(t.samples));
-    ei.playback.time_scale = scale;
+    emit::EmitSettings settings;
+    settings.playback.time_scale = scale;
+    const emit::EmitInput ei = emit::input_from(run.result, name, rel(t.samples), settings);
     json files = json::array();
     for (const char* f : {"optimized.csv", "keyframes.csv", "reproduced.csv", "report.json"})
       files.push_back(rel(t.export_dir / f));

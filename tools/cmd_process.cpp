@@ -2,9 +2,9 @@
 // `wandrec process`: runs the motion pipeline (pipeline/process.hpp) on a
 // sample CSV and writes its outputs. Parameters: defaults, then the
 // [pipeline] table of --config FILE, then command-line flags (flags win).
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -12,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include "common/atomic_file.hpp"
 #include "common/number_format.hpp"
 #include "common/toml_reader.hpp"
 #include "emit/emit.hpp"
@@ -166,8 +165,8 @@ std::vector<emit::Format> emit_formats(const ProcessOptions& o) {
 }
 
 // The emitters' settings of the flags, checked before any work.
-emit::EmitInput emit_settings(const ProcessOptions& o) {
-  emit::EmitInput ei;
+emit::EmitSettings emit_settings(const ProcessOptions& o) {
+  emit::EmitSettings ei;
   try {
     ei.frame = emit::parse_frame(o.frame);
   } catch (const std::invalid_argument& e) {
@@ -206,24 +205,29 @@ emit::EmitInput emit_settings(const ProcessOptions& o) {
   return ei;
 }
 
-// report.json gains the bake error of a baked glTF (the pipeline writes
-// the rest of it).
-void report_gltf_bake(const emit::EmitInput& ei, const std::string& out) {
-  const emit::BakeError b = emit::gltf_bake_error(ei);
-  const std::filesystem::path path = std::filesystem::path(out) / "report.json";
-  nlohmann::ordered_json j = nlohmann::ordered_json::parse(std::ifstream(path));
-  j["gltf_bake"] = {{"rate_hz", b.rate_hz},
-                    {"samples", b.samples},
-                    {"position_max_mm", b.position_max_mm},
-                    {"position_rms_mm", b.position_rms_mm},
-                    {"rotation_max_deg", b.rotation_max_deg}};
-  write_file_atomic(path, j.dump(2) + "\n");
+// report.json's gltf_bake: the bake error of a baked glTF, when one is
+// emitted.
+nlohmann::json gltf_bake_report(const emit::EmitInput& in,
+                                const std::vector<emit::Format>& formats) {
+  nlohmann::json extra = nlohmann::json::object();
+  const bool gltf = std::any_of(formats.begin(), formats.end(), [](emit::Format f) {
+    return f == emit::Format::Gltf || f == emit::Format::Glb;
+  });
+  if (!gltf || in.gltf_sampling.cubic()) return extra;
+  emit::validate_input(in);
+  const emit::BakeError b = emit::gltf_bake_error(in);
+  extra["gltf_bake"] = {{"rate_hz", b.rate_hz},
+                        {"samples", b.samples},
+                        {"position_max_mm", b.position_max_mm},
+                        {"position_rms_mm", b.position_rms_mm},
+                        {"rotation_max_deg", b.rotation_max_deg}};
+  return extra;
 }
 
 void run(const ProcessOptions& o) {
   const pipeline::Params params = make_params(o);
   const std::vector<emit::Format> formats = emit_formats(o);
-  emit::EmitInput ei = emit_settings(o);
+  const emit::EmitSettings settings = emit_settings(o);
   const pipeline::Recording samples = pipeline::read_recording_csv(o.in);
   pipeline::Result result;
   try {
@@ -234,23 +238,11 @@ void run(const ProcessOptions& o) {
     throw CommandError(o.in + ": " + e.what(), 1);
   }
 
-  // --- outputs -------------------------------------------------------------
-  pipeline::write_outputs(result, params, o.out);
+  const emit::EmitInput in =
+      emit::input_from(result, o.name, std::filesystem::path(o.in).filename().string(), settings);
+  pipeline::write_outputs(result, params, o.out, gltf_bake_report(in, formats));
   std::vector<std::filesystem::path> emitted;
-  if (!formats.empty()) {
-    emit::EmitInput in =
-        emit::input_from(result, o.name, std::filesystem::path(o.in).filename().string());
-    in.frame = ei.frame;
-    in.gltf_sampling = ei.gltf_sampling;
-    in.gltf_mesh = ei.gltf_mesh;
-    in.mesh = ei.mesh;
-    in.bvh_rate_hz = ei.bvh_rate_hz;
-    in.playback = ei.playback;
-    emitted = emit::emit_files(in, formats, o.out);
-    bool gltf = false;
-    for (emit::Format f : formats) gltf = gltf || f == emit::Format::Gltf || f == emit::Format::Glb;
-    if (gltf && !in.gltf_sampling.cubic()) report_gltf_bake(in, o.out);
-  }
+  if (!formats.empty()) emitted = emit::emit_files(in, formats, o.out);
 
   print_summary(result, o.out);
   for (const auto& f : emitted) std::cout << "wrote " << f.string() << "\n";

@@ -71,14 +71,17 @@ nlohmann::json report_json(const Result& r, const Params& params) {
   return j;
 }
 
-void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir) {
+void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir,
+                   const nlohmann::json& extra) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
   write_samples_csv(dir / "optimized.csv", r.optimized);
   write_keyframes_csv(dir / "keyframes.csv", r.keyframes);
   write_samples_csv(dir / "reproduced.csv", r.reproduced);
-  write_file_atomic(dir / "report.json", report_json(r, params).dump(2) + "\n");
+  nlohmann::json report = report_json(r, params);
+  report.update(extra);
+  write_file_atomic(dir / "report.json", report.dump(2) + "\n");
 }
 
 }  // namespace wandrec::pipeline

@@ -10,8 +10,11 @@
 namespace wandrec::pipeline {
 
 // Writes optimized.csv, keyframes.csv, reproduced.csv and report.json into
-// `dir` (created if needed), each atomically.
-void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir);
+// `dir` (created if needed), each atomically. The members of `extra` (an
+// object: what a caller measured beyond the pipeline, such as `wandrec
+// process`'s gltf_bake) are added to report.json's.
+void write_outputs(const Result& r, const Params& params, const std::filesystem::path& dir,
+                   const nlohmann::json& extra = nlohmann::json::object());
 
 // The metrics of a processed recording (counts, compression, the errors
 // with rms/max/count): report.json's top-level members and the daemon's
