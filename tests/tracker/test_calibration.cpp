@@ -6,19 +6,16 @@
 
 #include <iostream>
 
+#include "tests/tracker/intrinsics_bounds.hpp"
 #include "tests/tracker/tracker_fixtures.hpp"
 #include "tracker/calibration.hpp"
 
 namespace wandrec::tracker {
 namespace {
 
+// Bounds: tests/tracker/intrinsics_bounds.hpp.
 TEST(Calibration, RecoversKnownIntrinsicsFromRenderedGrid) {
-  CameraModel truth;
-  truth.fx = 612.0;
-  truth.fy = 606.0;
-  truth.cx = 324.2;
-  truth.cy = 236.7;
-  truth.dist = {-0.12, 0.05, 0.0, 0.0, 0.0};
+  const CameraModel truth = testing::calibration_truth();
   GridTarget grid;  // 4 x 5 tags of 30 mm, 10 mm apart
   std::vector<cv::Mat> frames;
   const std::vector<Eigen::Isometry3d> views = testing::calibration_views();
@@ -38,22 +35,8 @@ TEST(Calibration, RecoversKnownIntrinsicsFromRenderedGrid) {
             << c.cx << " cy " << c.cy << " k1 " << c.dist[0] << " k2 " << c.dist[1] << "\n";
   EXPECT_EQ(r.used_views.size(), views.size());
   EXPECT_EQ(c.width, 640);
-  EXPECT_EQ(c.height, 480);
   EXPECT_LT(r.rms_px, 0.3);
-  EXPECT_NEAR(c.fx, truth.fx, 0.005 * truth.fx);
-  EXPECT_NEAR(c.fy, truth.fy, 0.005 * truth.fy);
-  EXPECT_NEAR(c.cx, truth.cx, 2.0);
-  EXPECT_NEAR(c.cy, truth.cy, 2.0);
-  EXPECT_NEAR(c.dist[0], truth.dist[0], 0.03);
-  // What matters downstream: the calibrated model projects like the truth.
-  double worst = 0.0;
-  for (double x : {-150.0, 0.0, 150.0}) {
-    for (double y : {-110.0, 0.0, 110.0}) {
-      const Eigen::Vector3d p(x, y, 500.0);
-      worst = std::max(worst, (c.project(p) - truth.project(p)).norm());
-    }
-  }
-  EXPECT_LT(worst, 1.0);
+  testing::expect_intrinsics_near(c, truth);
 }
 
 TEST(Calibration, TooFewViewsIsAnError) {

@@ -14,6 +14,7 @@
 #include "common/number_format.hpp"
 #include "pipeline/io/csv.hpp"
 #include "tests/support/programs.hpp"
+#include "tests/tracker/intrinsics_bounds.hpp"
 #include "tests/tracker/tracker_fixtures.hpp"
 #include "tracker/camera_model.hpp"
 #include "tracker/frame_set.hpp"
@@ -216,21 +217,10 @@ TEST(TrackCli, ErrorsExitWithTheirCodeAndNameTheCause) {
 
 // A 4x5 grid of 30 mm tags (render's and calibrate's default) rendered by
 // `wandrec render --grid` through a camera with distortion; `wandrec
-// calibrate` must recover it. Bounds: what tracking needs of a calibration,
-// the model projecting within 1 px of the truth over the part of the image
-// the views' grid corners cover (the central 58 % x 55 %; outside it the
-// distortion is extrapolated), as the tracker rejects poses over 3 px RMS
-// and its corners carry about 0.5 px of noise; and each parameter within
-// what 0.17 px of corner noise on 640 corners leaves: focal lengths 0.5 %,
-// principal point 2 px, k1 0.03.
+// calibrate` must recover it (bounds: tests/tracker/intrinsics_bounds.hpp).
 TEST(CalibrateCli, ARenderedGridGivesTheCamerasIntrinsics) {
   TempDir tmp("calibrate-cli");
-  CameraModel truth;
-  truth.fx = 612.0;
-  truth.fy = 606.0;
-  truth.cx = 324.2;
-  truth.cy = 236.7;
-  truth.dist = {-0.12, 0.05, 0.0, 0.0, 0.0};
+  const CameraModel truth = testing::calibration_truth();
   write_text(tmp.path / "truth.toml", camera_model_to_toml(truth));
   const auto views = testing::calibration_views();
   std::vector<double> t;
@@ -247,21 +237,10 @@ TEST(CalibrateCli, ARenderedGridGivesTheCamerasIntrinsics) {
   EXPECT_NE(r.out.find("calibrate: 8 of 8 views used, 640 corners"), std::string::npos) << r.out;
   const CameraModel c = load_camera_model(tmp.path / "camera.toml");
   EXPECT_EQ(c.width, 640);
-  EXPECT_EQ(c.height, 480);
-  EXPECT_NEAR(c.fx, truth.fx, 0.005 * truth.fx);
-  EXPECT_NEAR(c.fy, truth.fy, 0.005 * truth.fy);
-  EXPECT_NEAR(c.cx, truth.cx, 2.0);
-  EXPECT_NEAR(c.cy, truth.cy, 2.0);
-  EXPECT_NEAR(c.dist[0], truth.dist[0], 0.03);
+  testing::expect_intrinsics_near(c, truth);
   EXPECT_EQ(c.dist[4], 0.0);  // k3 is fixed without --k3
-  double worst = 0.0;
-  for (double x : {-150.0, -75.0, 0.0, 75.0, 150.0})  // mm at 0.5 m: up to 184 px from the centre
-    for (double y : {-110.0, -55.0, 0.0, 55.0, 110.0}) {  // and up to 133 px
-      const Eigen::Vector3d p(x, y, 500.0);
-      worst = std::max(worst, (c.project(p) - truth.project(p)).norm());
-    }
-  std::cout << "[calibrate cli] worst projection difference " << worst << " px\n";
-  EXPECT_LT(worst, 1.0);
+  std::cout << "[calibrate cli] worst projection difference "
+            << testing::worst_projection_px(c, truth) << " px\n";
 }
 
 TEST(CalibrateCli, ErrorsExitWithTheirCodeAndNameTheCause) {
