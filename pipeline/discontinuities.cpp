@@ -385,6 +385,25 @@ std::vector<SectionFit> smooth_between_breaks(Samples& s, std::vector<Break>& br
   return fits;
 }
 
+SectionLengthChoice choose_section_length(const Samples& s, const std::vector<Break>& breaks,
+                                          int degree, int joint_continuity) {
+  if (breaks.empty()) return choose_section_length(s, degree, joint_continuity);
+  std::vector<Break> local;
+  std::vector<std::string> warnings;
+  return choose_section_length(s, degree, [&](Samples& w, std::size_t first, double length) {
+    // The window's breaks, away from its ends (as detect_breaks keeps them).
+    local.clear();
+    for (const Break& b : breaks) {
+      if (b.index < first + 2 || b.index + 3 > first + w.size()) continue;
+      local.push_back(b);
+      local.back().index -= first;
+    }
+    warnings.clear();
+    return smooth_between_breaks(w, local, {}, length, degree,
+                                 SmoothingOptions{joint_continuity, false}, warnings);
+  });
+}
+
 Keyframes keyframes_between_breaks(const Samples& s, const std::vector<Break>& breaks,
                                    const Params& p) {
   if (s.empty()) return {};

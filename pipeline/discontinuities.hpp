@@ -79,6 +79,13 @@ std::vector<SectionFit> smooth_between_breaks(Samples& s, std::vector<Break>& br
                                               const SmoothingOptions& opt,
                                               std::vector<std::string>& warnings);
 
+// choose_section_length with every candidate smoothed as
+// smooth_between_breaks smooths it (orientation aside): in pieces between
+// the breaks that lie inside a window, so that a bounce or a corner does
+// not pass for motion too fast for long sections.
+SectionLengthChoice choose_section_length(const Samples& s, const std::vector<Break>& breaks,
+                                          int degree, int joint_continuity);
+
 // extract_keyframes on each piece (its last sample arriving with the
 // break's v_in); each break sample becomes one Break keyframe with v_in.
 Keyframes keyframes_between_breaks(const Samples& s, const std::vector<Break>& breaks,

@@ -147,13 +147,15 @@ Result process(const Samples& in, const Params& params) {
 
   warn_fast_turns(kept, r.warnings);
   r.optimized = kept;
+  const double noise_mm = estimate_noise_mm(kept);  // of the samples before smoothing
+  if (params.breaks) r.breaks = detect_breaks(r.optimized, params, noise_mm);
   std::vector<Section> sections = params.sections;
   if (sections.empty()) {
     r.section_length_s = params.section_length_s;
     if (r.section_length_s == 0.0 && params.auto_smoothing) {
-      r.section_length_s =
-          choose_section_length(r.optimized, params.section_degree, params.joint_continuity)
-              .length_s;
+      r.section_length_s = choose_section_length(r.optimized, r.breaks, params.section_degree,
+                                                 params.joint_continuity)
+                               .length_s;
       r.section_length_chosen = r.section_length_s > 0.0;
     }
     if (r.section_length_s > 0.0) {
@@ -161,8 +163,6 @@ Result process(const Samples& in, const Params& params) {
     }
   }
   const SmoothingOptions opts{params.joint_continuity, params.smooth_orientation};
-  const double noise_mm = estimate_noise_mm(kept);  // of the samples before smoothing
-  if (params.breaks) r.breaks = detect_breaks(r.optimized, params, noise_mm);
   if (r.breaks.empty()) {
     r.sections = smooth(r.optimized, sections, opts);
   } else {

@@ -314,39 +314,38 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
   return report;
 }
 
-SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity) {
+SectionLengthChoice choose_section_length(const Samples& s, int degree,
+                                          const WindowFit& fit_window) {
   SectionLengthChoice best;
   if (s.size() < static_cast<std::size_t>(4 * (degree + 1))) return best;
   // A long take is judged on a few windows spread over it, so that the
   // choice costs about as much as smoothing 40 s of samples.
   constexpr std::size_t kWindow = 1200, kWindows = 4;
-  std::vector<Samples> windows;
+  std::vector<std::size_t> starts;
+  std::size_t size = s.size();
   if (s.size() <= kWindow * kWindows) {
-    windows.push_back(s);
+    starts.push_back(0);
   } else {
+    size = kWindow;
     const std::size_t stride = (s.size() - kWindow) / (kWindows - 1);
-    for (std::size_t w = 0; w < kWindows; ++w) {
-      const auto at = static_cast<std::ptrdiff_t>(w * stride);
-      windows.emplace_back(s.begin() + at, s.begin() + at + static_cast<std::ptrdiff_t>(kWindow));
-    }
+    for (std::size_t w = 0; w < kWindows; ++w) starts.push_back(w * stride);
   }
-  const Samples& first = windows.front();
-  const double span = first.back().t - first.front().t;
-  const double period = span / static_cast<double>(first.size() - 1);
-  const int k = std::min(joint_continuity, std::max(degree - 1, 0));
+  const double span = s[size - 1].t - s[0].t;
+  const double period = span / static_cast<double>(size - 1);
   Samples fit;
   // Lengths 8, 11.3, 16, ... sample periods (a factor sqrt(2) apart).
   for (double length = 8.0 * period; length <= span * 1.0001; length *= std::sqrt(2.0)) {
     double rss = 0.0, n = 0.0, free = 0.0;
-    for (const Samples& win : windows) {
-      const std::vector<Section> secs = auto_sections(win, length, degree);
-      if (secs.empty()) continue;
-      fit.assign(win.begin(), win.end());
-      smooth(fit, secs, SmoothingOptions{joint_continuity, false});
-      for (std::size_t i = 0; i < win.size(); ++i) rss += (fit[i].p - win[i].p).squaredNorm();
-      const auto m = static_cast<double>(secs.size());
-      n += static_cast<double>(win.size());
-      free += m * (degree + 1) - (m - 1.0) * (k + 1);
+    for (const std::size_t at : starts) {
+      const auto from = s.begin() + static_cast<std::ptrdiff_t>(at);
+      fit.assign(from, from + static_cast<std::ptrdiff_t>(size));
+      const std::vector<SectionFit> fits = fit_window(fit, at, length);
+      if (fits.empty()) continue;
+      for (std::size_t i = 0; i < size; ++i) rss += (fit[i].p - s[at + i].p).squaredNorm();
+      n += static_cast<double>(size);
+      for (const SectionFit& f : fits) {
+        free += f.section.degree + 1 - (f.joined_to_next >= 0 ? f.joined_to_next + 1 : 0);
+      }
     }
     if (!(free < n)) continue;
     const double gcv = n * (rss / 3.0) / ((n - free) * (n - free));
@@ -358,6 +357,14 @@ SectionLengthChoice choose_section_length(const Samples& s, int degree, int join
   }
   if (best.candidates < 2) return {};
   return best;
+}
+
+SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity) {
+  return choose_section_length(s, degree, [&](Samples& w, std::size_t, double length) {
+    const std::vector<Section> secs = auto_sections(w, length, degree);
+    if (secs.empty()) return std::vector<SectionFit>{};
+    return smooth(w, secs, SmoothingOptions{joint_continuity, false});
+  });
 }
 
 }  // namespace wandrec::pipeline

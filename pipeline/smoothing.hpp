@@ -19,6 +19,7 @@
 // Orientation (when enabled) is fitted in the same sections, each cut into
 // pieces with a local chart and blended across joints, so any number of
 // turns is smoothed correctly (orientation_smoothing.hpp).
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -58,7 +59,7 @@ std::vector<Section> auto_sections(const Samples& s, double length, int degree);
 // take), the one whose joined fit of `degree` (auto_sections, C^k joints)
 // minimises GCV = n RSS / (n - p)^2, where RSS is the squared distance
 // between samples and fit and p the fit's free coefficients per coordinate
-// (sections x (degree + 1) less k + 1 per joint). GCV estimates the error
+// (each section's degree + 1, less k + 1 per C^k joint). GCV estimates the error
 // of the fit against the unseen true path without knowing the noise, so
 // the length balances noise left in (too short) against motion smoothed
 // away (too long). A take of more than 4800 samples is judged on four
@@ -71,6 +72,13 @@ struct SectionLengthChoice {
   int candidates = 0;    // lengths tried
 };
 SectionLengthChoice choose_section_length(const Samples& s, int degree, int joint_continuity);
+// The same with each candidate fitted by `fit`: it smooths a window of `s`
+// (a copy of the samples from index `first` on) in place with sections of
+// about `length` and returns its fits, whose degrees and joints count the
+// free coefficients (discontinuities.hpp fits in pieces between breaks).
+using WindowFit =
+    std::function<std::vector<SectionFit>(Samples& window, std::size_t first, double length)>;
+SectionLengthChoice choose_section_length(const Samples& s, int degree, const WindowFit& fit);
 
 // Legendre polynomials P_0..P_degree and their `order`-th derivative with
 // respect to x at x (out has degree+1 entries).

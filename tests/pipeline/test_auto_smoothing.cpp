@@ -13,8 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/discontinuities.hpp"
 #include "pipeline/process.hpp"
 #include "pipeline/smoothing.hpp"
+#include "tests/pipeline/break_cases.hpp"
 #include "tests/pipeline/synth.hpp"
 
 namespace wandrec::pipeline {
@@ -115,6 +117,31 @@ TEST(AutoSmoothing, OffOrGivenLengthIsKept) {
   EXPECT_FALSE(given.sections.empty());
   // The paper method does not choose.
   EXPECT_FALSE(paper_params().auto_smoothing);
+}
+
+// A bounce is a break, not fast motion: the length is chosen on the pieces
+// between the breaks (as they are smoothed), not across them, where only
+// short sections could follow the turn.
+TEST(AutoSmoothing, LengthIsChosenBetweenVelocityBreaks) {
+  const test::BreakCase c = test::bouncing_ball();
+  const Samples s = c.samples();
+  Params p;
+  p.world = true;
+  const Result r = process(s, p);
+  ASSERT_EQ(r.breaks.size(), 5u);
+  const double across = choose_section_length(s, p.section_degree, p.joint_continuity).length_s;
+  Samples blind = s;
+  std::vector<Break> breaks = r.breaks;
+  std::vector<std::string> warnings;
+  smooth_between_breaks(blind, breaks, {}, across, p.section_degree, SmoothingOptions{}, warnings);
+  const double rms_between = rms_vs_truth(r.optimized, c.truth);
+  const double rms_across = rms_vs_truth(blind, c.truth);
+  std::printf(
+      "[auto] bounce: length %.3f s between breaks (%.3f mm from the truth), %.3f s "
+      "across them (%.3f mm)\n",
+      r.section_length_s, rms_between, across, rms_across);
+  EXPECT_GT(r.section_length_s, 2 * across);
+  EXPECT_LT(rms_between, 0.6 * rms_across);
 }
 
 }  // namespace
