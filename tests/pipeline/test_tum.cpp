@@ -22,59 +22,17 @@
 #include "pipeline/noise.hpp"
 #include "pipeline/process.hpp"
 #include "tests/support/skip.hpp"
+#include "tum.hpp"
 
 using namespace wandrec::pipeline;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path tum_dir() {
-  // shared/ sits beside the clone (CI and the development tree alike).
-  for (const fs::path& p : {fs::path(WANDREC_SOURCE_DIR) / ".." / "shared" / "data" / "tum"}) {
-    if (fs::exists(p / "freiburg1_xyz-rgbdslam.txt")) return p;
-  }
-  return {};
-}
-
-// TUM "timestamp tx ty tz qx qy qz qw" (m) -> our CSV (mm, quaternion w first).
-std::string tum_to_csv(const fs::path& path) {
-  std::ifstream in(path);
-  std::string line, out = "t,x,y,z,qw,qx,qy,qz\n";
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ss(line);
-    double t, x, y, z, qx, qy, qz, qw;
-    if (!(ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) continue;
-    for (double v : {t, x * 1000, y * 1000, z * 1000, qw, qx, qy}) {
-      out += wandrec::format_double(v) + ",";
-    }
-    out += wandrec::format_double(qz) + "\n";
-  }
-  return out;
-}
-
-// Ground truth position at time t by linear interpolation (nullopt when
-// outside or across a gap of more than 50 ms).
-std::optional<Eigen::Vector3d> truth_at(const Samples& gt, double t) {
-  auto it =
-      std::lower_bound(gt.begin(), gt.end(), t, [](const Sample& s, double v) { return s.t < v; });
-  if (it == gt.begin() || it == gt.end()) return std::nullopt;
-  const Sample& b = *it;
-  const Sample& a = *(it - 1);
-  if (b.t - a.t > 0.05) return std::nullopt;
-  const double u = (t - a.t) / (b.t - a.t);
-  return a.p + u * (b.p - a.p);
-}
-
-double ate(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vector3d>& gt,
-           double* max_out) {
-  const Eigen::Isometry3d T = rigid_fit(est, gt);
-  std::vector<Eigen::Vector3d> aligned;
-  for (const auto& p : est) aligned.push_back(T * p);
-  const ErrorStats e = point_error(aligned, gt);
-  if (max_out) *max_out = e.max;
-  return e.rms;
-}
+using test::ate;
+using test::truth_at;
+using test::tum_dir;
+using test::tum_to_csv;
 
 // What one setting gives on the TUM estimate, each trajectory compared
 // with the ground truth at the estimate's times (pairs within a 50 ms gap).
@@ -137,7 +95,7 @@ TEST(Tum, SettingsTable) {
   const fs::path dir = tum_dir();
   if (dir.empty()) {
     WANDREC_SKIP_UNLESS_CI(std::string("TUM data not found at ") + WANDREC_SOURCE_DIR +
-                           "/../shared/data/tum");
+                           "/../shared/data/tum (or $WANDREC_SHARED_DIR/data/tum)");
   }
   const Samples est = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-rgbdslam.txt"), "est");
   const Samples gt = parse_samples_csv(tum_to_csv(dir / "freiburg1_xyz-groundtruth.txt"), "gt");
@@ -192,7 +150,7 @@ TEST(Tum, ReproductionIsBetterThanTheRawEstimateByTheNoiseItRemoves) {
   const fs::path dir = tum_dir();
   if (dir.empty()) {
     WANDREC_SKIP_UNLESS_CI(std::string("TUM data not found at ") + WANDREC_SOURCE_DIR +
-                           "/../shared/data/tum");
+                           "/../shared/data/tum (or $WANDREC_SHARED_DIR/data/tum)");
   }
   const fs::path csv = fs::path(WANDREC_BINARY_DIR) / "tests" / "tum_fr1_xyz_rgbdslam.csv";
   fs::create_directories(csv.parent_path());

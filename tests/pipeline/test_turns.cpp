@@ -13,6 +13,7 @@
 #include "pipeline/orientation.hpp"
 #include "pipeline/process.hpp"
 #include "pipeline/smoothing.hpp"
+#include "spin_case.hpp"
 #include "synth.hpp"
 
 using namespace wandrec::pipeline;
@@ -21,26 +22,8 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
-// A wand spinning `rev_s` turns per second about its own z axis while that
-// axis nods slowly, carried along a slow circle; 60 Hz.
-Eigen::Quaterniond spin_truth(double t, double rev_s) {
-  return Eigen::AngleAxisd(0.4 * std::sin(1.3 * t), Eigen::Vector3d::UnitX()) *
-         Eigen::AngleAxisd(2.0 * kPi * rev_s * t, Eigen::Vector3d::UnitZ());
-}
-
-Samples spinning_wand(double seconds, double rev_s, double noise_deg, unsigned seed) {
-  const int n = static_cast<int>(seconds * 60.0) + 1;
-  Samples s = test::sample_curve(
-      [](double t) {
-        return Eigen::Vector3d(100 * std::cos(0.8 * t), 100 * std::sin(0.8 * t), 20 * t);
-      },
-      n, 1.0 / 60.0);
-  std::mt19937 rng(seed);
-  // Per-axis sigma so that the noise rotation angle has RMS noise_deg.
-  std::normal_distribution<double> g(0.0, noise_deg * kDeg / std::sqrt(3.0));
-  for (Sample& x : s) x.q = spin_truth(x.t, rev_s) * quaternion_exp({g(rng), g(rng), g(rng)});
-  return s;
-}
+using test::spin_truth;
+using test::spinning_wand;
 
 struct AngleStats {
   double rms = 0, max = 0;
