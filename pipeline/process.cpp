@@ -20,6 +20,34 @@
 namespace wandrec::pipeline {
 namespace {
 
+// curve_error with the curve already evaluated: `curve` holds it at every
+// input time, `ref` the samples kept of the input (all but the sorted
+// indices `skipped`, in order), each compared after subtracting `offset`.
+CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped,
+                      const Samples& ref, const Eigen::Vector3d& offset) {
+  std::vector<Eigen::Vector3d> a, b;
+  a.reserve(ref.size());
+  b.reserve(ref.size());
+  ErrorStats angle;
+  double sq = 0.0;
+  std::size_t k = 0;
+  for (std::size_t i = 0, j = 0; i < curve.size() && j < ref.size(); ++i) {
+    if (k < skipped.size() && skipped[k] == i) {
+      ++k;
+      continue;
+    }
+    a.push_back(curve[i].p);
+    b.push_back(ref[j].p - offset);
+    const double e = angle_between(curve[i].q, ref[j].q) * 180.0 / std::numbers::pi;
+    sq += e * e;
+    angle.max = std::max(angle.max, e);
+    ++j;
+  }
+  angle.count = a.size();
+  angle.rms = angle.count ? std::sqrt(sq / static_cast<double>(angle.count)) : 0.0;
+  return {point_error(a, b), angle};
+}
+
 // A step of more than a quarter turn between two recorded samples: sampled
 // orientations cannot tell a turn from the one the other way round (at half
 // a turn they are the same), so the curve, which follows the shorter way,
@@ -132,9 +160,10 @@ Result process(const Samples& in, const Params& params) {
   compute_velocities(r.input);
 
   const bool paper = params.method == Method::Paper;
-  OutlierResult o = paper ? remove_outliers(r.input, params.rd_mm_s)
-                          : gate_outliers(r.input, GateSettings{params.rd_mm_s, kGateAccel,
-                                                                estimate_noise_mm(r.input)});
+  const double input_noise_mm = paper ? 0.0 : estimate_noise_mm(r.input);
+  OutlierResult o =
+      paper ? remove_outliers(r.input, params.rd_mm_s)
+            : gate_outliers(r.input, GateSettings{params.rd_mm_s, kGateAccel, input_noise_mm});
   r.outlier_indices = std::move(o.removed);
   Samples kept = std::move(o.kept);
   if (r.outlier_indices.size() * 2 > r.input.size()) {
@@ -147,7 +176,9 @@ Result process(const Samples& in, const Params& params) {
 
   warn_fast_turns(kept, r.warnings);
   r.optimized = kept;
-  const double noise_mm = estimate_noise_mm(kept);  // of the samples before smoothing
+  // The noise of the samples before smoothing (the input's when none was dropped).
+  const double noise_mm =
+      !paper && r.outlier_indices.empty() ? input_noise_mm : estimate_noise_mm(kept);
   if (params.breaks) r.breaks = detect_breaks(r.optimized, params, noise_mm);
   std::vector<Section> sections = params.sections;
   if (sections.empty()) {
@@ -180,10 +211,8 @@ Result process(const Samples& in, const Params& params) {
 
   r.relative = !params.world;
   r.origin = r.optimized.front().p;
-  Samples kept_out = kept;  // raw kept samples in output coordinates
   if (r.relative) {
     for (Sample& s : r.optimized) s.p -= r.origin;
-    for (Sample& s : kept_out) s.p -= r.origin;
   }
 
   r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
@@ -202,8 +231,12 @@ Result process(const Samples& in, const Params& params) {
   m.keyframes = r.keyframes.size();
   m.compression_ratio = static_cast<double>(m.kept_points) /
                         static_cast<double>(std::max<std::size_t>(1, m.keyframes));
-  m.vs_optimized = curve_error(r.keyframes, r.optimized);
-  m.vs_input = curve_error(r.keyframes, kept_out);
+  // The curve at the kept samples is the reproduction at their input times.
+  m.vs_optimized =
+      kept_error(r.reproduced, r.outlier_indices, r.optimized, Eigen::Vector3d::Zero());
+  // Against the raw kept samples, in output coordinates.
+  m.vs_input = kept_error(r.reproduced, r.outlier_indices, kept,
+                          r.relative ? r.origin : Eigen::Vector3d::Zero());
   return r;
 }
 

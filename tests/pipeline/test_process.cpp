@@ -2,6 +2,7 @@
 // The whole chain: origin handling, outputs and report keys, errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -104,6 +105,42 @@ TEST(Process, MetricsMatchADirectComputation) {
   EXPECT_NEAR(r.metrics.vs_input.position_mm.rms, std::sqrt(sq / in.size()), 1e-9);
   EXPECT_NEAR(r.metrics.vs_input.position_mm.max, mx, 1e-9);
   EXPECT_DOUBLE_EQ(r.metrics.compression_ratio, 200.0 / r.keyframes.size());
+}
+
+TEST(Process, MetricsAreTheCurveErrorsAtTheKeptSamples) {
+  // With samples dropped as outliers, relative and world: the reported
+  // errors are exactly curve_error of the keyframes against the optimised
+  // samples and against the kept raw ones (in output coordinates).
+  Samples in = helix();
+  in[50].p += Eigen::Vector3d(80, 0, 0);
+  in[120].p += Eigen::Vector3d(0, -90, 30);
+  for (bool world : {false, true}) {
+    Params p;
+    p.rd_mm_s = 1000;
+    p.world = world;
+    const Result r = process(in, p);
+    ASSERT_FALSE(r.outlier_indices.empty());
+    Samples kept;
+    for (std::size_t i = 0; i < r.input.size(); ++i) {
+      if (std::find(r.outlier_indices.begin(), r.outlier_indices.end(), i) !=
+          r.outlier_indices.end())
+        continue;
+      kept.push_back(r.input[i]);
+      if (r.relative) kept.back().p -= r.origin;
+    }
+    const CurveError o = curve_error(r.keyframes, r.optimized);
+    const CurveError k = curve_error(r.keyframes, kept);
+    for (const auto& [got, want] :
+         {std::pair{r.metrics.vs_optimized, o}, {r.metrics.vs_input, k}}) {
+      EXPECT_EQ(got.position_mm.rms, want.position_mm.rms) << world;
+      EXPECT_EQ(got.position_mm.max, want.position_mm.max) << world;
+      EXPECT_EQ(got.position_mm.count, want.position_mm.count) << world;
+      EXPECT_EQ(got.orientation_deg.rms, want.orientation_deg.rms) << world;
+      EXPECT_EQ(got.orientation_deg.max, want.orientation_deg.max) << world;
+      EXPECT_EQ(got.orientation_deg.count, want.orientation_deg.count) << world;
+    }
+    EXPECT_EQ(r.metrics.vs_input.position_mm.count, in.size() - r.outlier_indices.size());
+  }
 }
 
 TEST(Process, BadInputIsAnErrorNotACrash) {
