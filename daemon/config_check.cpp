@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/config_check.hpp"
 
+#include <filesystem>
 #include <sstream>
 
 #include "daemon/control_server.hpp"
@@ -14,6 +15,20 @@
 #include "tracker/cube_tracker.hpp"
 
 namespace wandrec::daemon {
+namespace {
+
+// None of the upload link's three TLS files is there: the wand is not
+// enrolled yet. The uploader reads them at each connection attempt, so
+// takes wait in the outbox until `wandrec pki enroll` puts them in place.
+bool not_enrolled(const ServerSettings& s) {
+  if (!s.enabled || s.tls.insecure_plaintext) return false;
+  std::error_code ec;
+  for (const auto* f : {&s.tls.ca_file, &s.tls.cert_file, &s.tls.key_file})
+    if (std::filesystem::exists(*f, ec) || ec) return false;
+  return true;
+}
+
+}  // namespace
 
 // In the order the daemon's start-up meets them (daemon.cpp).
 void check_inputs(const DaemonConfig& c) {
@@ -24,7 +39,7 @@ void check_inputs(const DaemonConfig& c) {
   check_spool(c.spool_dir);
   check_control_socket(c.control_socket, c.control_group);
   (void)drivers::make_status_led(c.status_led);
-  if (c.server.enabled && !c.server.tls.insecure_plaintext)
+  if (c.server.enabled && !c.server.tls.insecure_plaintext && !not_enrolled(c.server))
     net::check_client_tls_files(c.server.tls, "server.");
   if (c.mqtt) {
     const std::string bad = net::check_mqtt_options(
@@ -56,6 +71,10 @@ std::string summary(const DaemonConfig& c) {
   os << " as \"" << c.script_name << "\"\n  server      ";
   if (c.server.enabled) {
     os << c.server.host << ":" << c.server.port << "\n";
+    if (not_enrolled(c.server))
+      os << "  TLS         not enrolled yet: none of " << c.server.tls.ca_file.string() << ", "
+         << c.server.tls.cert_file.string() << ", " << c.server.tls.key_file.string()
+         << " is there; takes wait in the outbox until they are (wandrec pki enroll)\n";
   } else {
     os << "disabled (sessions stay local)\n";
   }

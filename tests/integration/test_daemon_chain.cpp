@@ -772,6 +772,21 @@ TEST_F(DaemonChain, CheckConfigFindsBadTlsFiles) {
       c.log_text(), std::regex("server\\.cert_file: .*other/wands/chain-wand/wand\\.crt: "
                                "not signed by the CA .* \\(server\\.ca_file\\)")))
       << c.log_text();
+  // None of the three there (a wand not enrolled yet) passes, and the
+  // summary says so; one of three missing does not (above).
+  std::string none = with(cert, "cert_file = \"pki/none/wand.crt\"");
+  none.replace(none.find(key), key.size(), "key_file = \"pki/none/wand.key\"");
+  const std::string ca = "ca_file = \"pki/wands/chain-wand/ca.crt\"";
+  ASSERT_NE(none.find(ca), std::string::npos) << none;
+  none.replace(none.find(ca), ca.size(), "ca_file = \"pki/none/ca.crt\"");
+  write_file(dir / "wandrec.toml", none);
+  Child unenrolled(
+      program_argv("daemon/wandrecd", {"-c", (dir / "wandrec.toml").string(), "--check-config"}),
+      dir / "tls-none.log");
+  EXPECT_EQ(unenrolled.wait(30s), 0) << unenrolled.log_text();
+  EXPECT_TRUE(std::regex_search(unenrolled.log_text(),
+                                std::regex("TLS +not enrolled yet: none of .*pki/none/ca\\.crt")))
+      << unenrolled.log_text();
   // The good files pass.
   write_file(dir / "wandrec.toml", base);
   Child ok(
