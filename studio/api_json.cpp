@@ -2,9 +2,12 @@
 // JSON documents of the studio API (api_json.hpp).
 #include "studio/api_json.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "pipeline/io/params_io.hpp"
@@ -68,30 +71,107 @@ void append_column(std::string& out, const char* name, std::size_t n, int decima
 constexpr int kTime = 6, kPos = 4, kVel = 3, kDeg = 4, kExact = -1;
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
-// Columns t, x, y, z, vx, vy, vz, rx, ry, rz (Euler x-y-z, degrees).
-void append_dense(std::string& out, const pipeline::Samples& s) {
-  const std::size_t n = s.size();
-  std::vector<Eigen::Vector3d> euler(n);
-  for (std::size_t i = 0; i < n; ++i)
-    euler[i] = pipeline::euler_from_quaternion(s[i].q) * kDegPerRad;
-  out += '{';
-  append_column(out, "t", n, kTime, [&](std::size_t i) { return s[i].t; });
+std::vector<Eigen::Vector3d> euler_deg(const pipeline::Samples& s) {
+  std::vector<Eigen::Vector3d> e(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    e[i] = pipeline::euler_from_quaternion(s[i].q) * kDegPerRad;
+  return e;
+}
+
+// {"count": n, ["index": rows,] t, x, y, z, vx, vy, vz, rx, ry, rz (Euler
+// x-y-z, degrees)}: every sample, or the samples `rows` (with "index").
+void append_dense(std::string& out, const pipeline::Samples& s,
+                  const std::vector<Eigen::Vector3d>& euler, const std::vector<std::size_t>* rows) {
+  const std::size_t n = rows ? rows->size() : s.size();
+  const auto at = [&](std::size_t i) { return rows ? (*rows)[i] : i; };
+  out += "{\"count\":" + std::to_string(s.size()) + ',';
+  if (rows) {
+    append_column(out, "index", n, 0, [&](std::size_t i) { return static_cast<double>(at(i)); });
+    out += ',';
+  }
+  append_column(out, "t", n, kTime, [&](std::size_t i) { return s[at(i)].t; });
   const char* pos[] = {"x", "y", "z"};
   const char* vel[] = {"vx", "vy", "vz"};
   const char* rot[] = {"rx", "ry", "rz"};
   for (int a = 0; a < 3; ++a) {
     out += ',';
-    append_column(out, pos[a], n, kPos, [&](std::size_t i) { return s[i].p[a]; });
+    append_column(out, pos[a], n, kPos, [&](std::size_t i) { return s[at(i)].p[a]; });
   }
   for (int a = 0; a < 3; ++a) {
     out += ',';
-    append_column(out, vel[a], n, kVel, [&](std::size_t i) { return s[i].v[a]; });
+    append_column(out, vel[a], n, kVel, [&](std::size_t i) { return s[at(i)].v[a]; });
   }
   for (int a = 0; a < 3; ++a) {
     out += ',';
-    append_column(out, rot[a], n, kDeg, [&](std::size_t i) { return euler[i][a]; });
+    append_column(out, rot[a], n, kDeg, [&](std::size_t i) { return euler[at(i)][a]; });
   }
   out += '}';
+}
+
+// The decimated rows of both layers (see result_json), or nothing when the
+// layers go whole: rows into the input (reproduced) and into the optimised
+// samples.
+struct DisplayRows {
+  std::vector<std::size_t> input, kept;
+};
+
+std::optional<DisplayRows> display_rows(const pipeline::Result& r,
+                                        const std::vector<Eigen::Vector3d>& rep_euler,
+                                        const std::vector<Eigen::Vector3d>& opt_euler,
+                                        std::size_t buckets) {
+  const std::size_t n = r.reproduced.size();
+  const std::size_t m = r.optimized.size();
+  if (buckets == 0 || n <= 2 * buckets) return std::nullopt;
+  // The input index of every optimised sample: the input without its outliers.
+  std::vector<std::size_t> outliers = r.outlier_indices;
+  std::sort(outliers.begin(), outliers.end());
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> kept_of(n, kNone), input_of;
+  input_of.reserve(m);
+  for (std::size_t i = 0, o = 0; i < n; ++i) {
+    if (o < outliers.size() && outliers[o] == i) {
+      ++o;
+      continue;
+    }
+    kept_of[i] = input_of.size();
+    input_of.push_back(i);
+  }
+  if (input_of.size() != m) return std::nullopt;  // not aligned: send both whole
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::vector<double>> columns(18, std::vector<double>(n, nan));
+  for (std::size_t i = 0; i < n; ++i) {
+    const pipeline::Sample& s = r.reproduced[i];
+    for (int a = 0; a < 3; ++a) {
+      columns[a][i] = s.p[a];
+      columns[3 + a][i] = s.v[a];
+      columns[6 + a][i] = rep_euler[i][a];
+    }
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const pipeline::Sample& s = r.optimized[j];
+    const std::size_t i = input_of[j];
+    for (int a = 0; a < 3; ++a) {
+      columns[9 + a][i] = s.p[a];
+      columns[12 + a][i] = s.v[a];
+      columns[15 + a][i] = opt_euler[j][a];
+    }
+  }
+  std::vector<std::size_t> keep = outliers;
+  const auto keep_kept = [&](std::size_t j) {
+    if (j < m) keep.push_back(input_of[j]);
+  };
+  for (const pipeline::Keyframe& k : r.keyframes) keep_kept(k.index);
+  for (const pipeline::SectionFit& f : r.sections) {
+    if (f.count == 0) continue;
+    keep_kept(f.first);
+    keep_kept(f.first + f.count - 1);
+  }
+  DisplayRows rows;
+  rows.input = display_indices(columns, n, buckets, keep);
+  for (std::size_t i : rows.input)
+    if (kept_of[i] != kNone) rows.kept.push_back(kept_of[i]);
+  return rows;
 }
 
 }  // namespace
@@ -158,6 +238,39 @@ pipeline::Params params_from_json(const json& j, const pipeline::Params& base) {
   return p;
 }
 
+std::vector<std::size_t> display_indices(const std::vector<std::vector<double>>& columns,
+                                         std::size_t n, std::size_t buckets,
+                                         const std::vector<std::size_t>& keep) {
+  std::vector<std::size_t> all(n);
+  for (std::size_t i = 0; i < n; ++i) all[i] = i;
+  if (buckets == 0 || n <= 2 * buckets) return all;
+  for (const std::vector<double>& c : columns)
+    if (c.size() != n) throw std::invalid_argument("display_indices: a column of another length");
+  std::vector<char> mark(n, 0);
+  mark[0] = mark[n - 1] = 1;
+  for (std::size_t i : keep)
+    if (i < n) mark[i] = 1;
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::size_t lo = b * n / buckets;
+    const std::size_t hi = (b + 1) * n / buckets;
+    mark[lo] = 1;
+    for (const std::vector<double>& c : columns) {
+      std::size_t lo_at = n, hi_at = n;
+      for (std::size_t i = lo; i < hi; ++i) {
+        const double v = c[i];
+        if (std::isnan(v)) continue;
+        if (lo_at == n || v < c[lo_at]) lo_at = i;
+        if (hi_at == n || v > c[hi_at]) hi_at = i;
+      }
+      if (lo_at < n) mark[lo_at] = mark[hi_at] = 1;
+    }
+  }
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < n; ++i)
+    if (mark[i]) rows.push_back(i);
+  return rows;
+}
+
 std::string samples_json(const pipeline::Samples& s) {
   const std::size_t n = s.size();
   std::string out = "{";
@@ -180,7 +293,7 @@ std::string samples_json(const pipeline::Samples& s) {
 }
 
 std::string result_json(const pipeline::Result& r, const pipeline::Params& params,
-                        double pipeline_ms) {
+                        double pipeline_ms, std::size_t buckets) {
   json head;
   head["metrics"] = pipeline::metrics_json(r.metrics);
   head["sections"] = pipeline::sections_json(r);
@@ -221,10 +334,13 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
   json reasons = json::array();
   for (const pipeline::Keyframe& kf : k) reasons.push_back(pipeline::to_string(kf.reason));
   out += ",\"reason\":" + reasons.dump() + "}";
+  const std::vector<Eigen::Vector3d> opt_euler = euler_deg(r.optimized);
+  const std::vector<Eigen::Vector3d> rep_euler = euler_deg(r.reproduced);
+  const std::optional<DisplayRows> rows = display_rows(r, rep_euler, opt_euler, buckets);
   out += ",\"optimized\":";
-  append_dense(out, r.optimized);
+  append_dense(out, r.optimized, opt_euler, rows ? &rows->kept : nullptr);
   out += ",\"reproduced\":";
-  append_dense(out, r.reproduced);
+  append_dense(out, r.reproduced, rep_euler, rows ? &rows->input : nullptr);
   out += '}';
   return out;
 }

@@ -181,8 +181,15 @@ struct Server::Impl {
   std::string post_process(const json& body) {
     const Take& t = takes.find(string_field(body, "take"));
     const pipeline::Params p = request_params(body);
+    std::size_t buckets = 0;
+    if (body.contains("buckets")) {
+      const json& b = body["buckets"];
+      if (!b.is_number_integer() || b.get<double>() < 0 || b.get<double>() > 1e6)
+        throw HttpError(400, "\"buckets\": expected an integer from 0 to 1000000");
+      buckets = b.get<std::size_t>();
+    }
     const Run run = process(t, p);
-    return result_json(run.result, p, run.ms);
+    return result_json(run.result, p, run.ms, buckets);
   }
 
   std::string post_emit(const json& body) {

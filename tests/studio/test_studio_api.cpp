@@ -6,12 +6,15 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <asio.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -294,6 +297,137 @@ TEST(StudioApi, ProcessGivesTheNumbersOfPipelineProcess) {
   EXPECT_GE(r["pipeline_ms"].get<double>(), 0.0);
 }
 
+// The display decimation against a brute-force reading of its contract.
+TEST(StudioDisplay, KeepsTheEndsEveryBucketsExtremesAndTheKeptSamples) {
+  const std::size_t n = 10007, buckets = 100;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<std::vector<double>> c(3, std::vector<double>(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    c[0][i] = std::sin(i * 0.003) * 100 + noise(rng);
+    c[1][i] = std::cos(i * 0.0011) * 50;
+    c[2][i] = i % 7 == 3 ? std::numeric_limits<double>::quiet_NaN() : 0.01 * i;
+  }
+  // Spikes on the last sample of one bucket and the first of the next.
+  const std::size_t b41_end = 42 * n / buckets - 1;
+  c[1][b41_end] = 900.0;
+  c[1][b41_end + 1] = -900.0;
+  const std::vector<std::size_t> keep = {5, 4321, 9999, n + 10};
+  const std::vector<std::size_t> rows = display_indices(c, n, buckets, keep);
+
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows.front(), 0u);
+  EXPECT_EQ(rows.back(), n - 1);
+  EXPECT_TRUE(std::adjacent_find(rows.begin(), rows.end(), std::greater_equal<>()) == rows.end())
+      << "sorted, each once";
+  for (std::size_t k : {5u, 4321u, 9999u})
+    EXPECT_TRUE(std::binary_search(rows.begin(), rows.end(), k)) << k;
+  EXPECT_TRUE(std::binary_search(rows.begin(), rows.end(), b41_end));
+  EXPECT_TRUE(std::binary_search(rows.begin(), rows.end(), b41_end + 1));
+  // Each bucket's minimum and maximum of each column, drawn from the rows alone.
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::size_t lo = b * n / buckets, hi = (b + 1) * n / buckets;
+    EXPECT_TRUE(std::binary_search(rows.begin(), rows.end(), lo)) << "bucket " << b;
+    for (std::size_t a = 0; a < c.size(); ++a) {
+      double want_lo = INFINITY, want_hi = -INFINITY, got_lo = INFINITY, got_hi = -INFINITY;
+      for (std::size_t i = lo; i < hi; ++i) {
+        if (std::isnan(c[a][i])) continue;
+        want_lo = std::min(want_lo, c[a][i]);
+        want_hi = std::max(want_hi, c[a][i]);
+      }
+      for (auto it = std::lower_bound(rows.begin(), rows.end(), lo); it != rows.end() && *it < hi;
+           ++it) {
+        if (std::isnan(c[a][*it])) continue;
+        got_lo = std::min(got_lo, c[a][*it]);
+        got_hi = std::max(got_hi, c[a][*it]);
+      }
+      EXPECT_EQ(got_lo, want_lo) << "bucket " << b << " column " << a;
+      EXPECT_EQ(got_hi, want_hi) << "bucket " << b << " column " << a;
+    }
+  }
+  // At most the bucket's first sample and two per column, plus the kept ones.
+  EXPECT_LE(rows.size(), buckets * (1 + 2 * c.size()) + keep.size() + 2);
+  EXPECT_LT(rows.size(), n / 10);
+
+  // Short layers, or no buckets: every sample.
+  EXPECT_EQ(display_indices(c, n, 0).size(), n);
+  EXPECT_EQ(display_indices(c, n, n / 2).size(), n);
+  EXPECT_THROW(display_indices({std::vector<double>(5)}, 300, 10), std::invalid_argument);
+}
+
+// The decimated answer of /api/process against the full one.
+TEST(StudioApi, ProcessForDisplaySendsTheRowsThatDrawTheLayers) {
+  Spool s;
+  Running srv(s.root, {});
+  const pipeline::Params p = tuned();
+  const json params = pipeline::params_to_json(p);
+  const json full = srv.post("/api/process", {{"take", s.session()}, {"parameters", params}});
+  const json view =
+      srv.post("/api/process", {{"take", s.session()}, {"parameters", params}, {"buckets", 60}});
+  const pipeline::Result want = pipeline::process(s.samples, p);
+  const std::size_t n = want.reproduced.size(), m = want.optimized.size();
+  ASSERT_EQ(n, 1200u);
+  EXPECT_FALSE(full["reproduced"].contains("index"));
+  EXPECT_EQ(full["reproduced"]["count"], n);
+  EXPECT_EQ(full["optimized"]["count"], m);
+  // Keyframes, metrics and sections whole.
+  EXPECT_EQ(view["keyframes"], full["keyframes"]);
+  EXPECT_EQ(view["metrics"], full["metrics"]);
+  EXPECT_EQ(view["sections"], full["sections"]);
+
+  const json& rep = view["reproduced"];
+  const json& opt = view["optimized"];
+  EXPECT_EQ(rep["count"], n);
+  EXPECT_EQ(opt["count"], m);
+  const auto ri = rep["index"].get<std::vector<std::size_t>>();
+  const auto oi = opt["index"].get<std::vector<std::size_t>>();
+  ASSERT_GE(ri.size(), 60u);
+  EXPECT_LT(ri.size(), n / 2) << "decimated";
+  EXPECT_EQ(ri.front(), 0u);
+  EXPECT_EQ(ri.back(), n - 1);
+  // The same input samples in both layers: the optimised rows are the
+  // reproduced ones that are no outlier.
+  const std::set<std::size_t> outliers(want.outlier_indices.begin(), want.outlier_indices.end());
+  std::vector<std::size_t> kept_of(n, n);
+  for (std::size_t i = 0, j = 0; i < n; ++i)
+    if (!outliers.count(i)) kept_of[i] = j++;
+  std::vector<std::size_t> expect_oi;
+  for (std::size_t i : ri)
+    if (!outliers.count(i)) expect_oi.push_back(kept_of[i]);
+  EXPECT_EQ(oi, expect_oi);
+  for (std::size_t o : want.outlier_indices)
+    EXPECT_TRUE(std::binary_search(ri.begin(), ri.end(), o)) << "outlier " << o;
+  for (const pipeline::Keyframe& k : want.keyframes)
+    EXPECT_TRUE(std::binary_search(oi.begin(), oi.end(), k.index)) << "keyframe " << k.index;
+  for (const pipeline::SectionFit& f : want.sections) {
+    EXPECT_TRUE(std::binary_search(oi.begin(), oi.end(), f.first));
+    EXPECT_TRUE(std::binary_search(oi.begin(), oi.end(), f.first + f.count - 1));
+  }
+  // Every row is the full answer's row at its index; the extremes are there.
+  for (const char* f : {"t", "x", "vy", "rz"}) {
+    ASSERT_EQ(rep[f].size(), ri.size());
+    ASSERT_EQ(opt[f].size(), oi.size());
+    double rmax = -INFINITY, full_rmax = -INFINITY, omin = INFINITY, full_omin = INFINITY;
+    for (std::size_t r = 0; r < ri.size(); ++r) {
+      EXPECT_EQ(rep[f][r], full["reproduced"][f][ri[r]]) << f << " row " << r;
+      rmax = std::max(rmax, rep[f][r].get<double>());
+    }
+    for (std::size_t r = 0; r < oi.size(); ++r) {
+      EXPECT_EQ(opt[f][r], full["optimized"][f][oi[r]]) << f << " row " << r;
+      omin = std::min(omin, opt[f][r].get<double>());
+    }
+    for (const json& v : full["reproduced"][f]) full_rmax = std::max(full_rmax, v.get<double>());
+    for (const json& v : full["optimized"][f]) full_omin = std::min(full_omin, v.get<double>());
+    EXPECT_EQ(rmax, full_rmax) << f;
+    EXPECT_EQ(omin, full_omin) << f;
+  }
+  // Buckets enough for every sample: the layers go whole.
+  const json whole =
+      srv.post("/api/process", {{"take", s.session()}, {"parameters", params}, {"buckets", 600}});
+  EXPECT_FALSE(whole["reproduced"].contains("index"));
+  EXPECT_EQ(whole["reproduced"]["t"].size(), n);
+}
+
 TEST(StudioApi, ChangingOneParameterChangesTheResultLikeThePipeline) {
   Spool s;
   Running srv(s.root, {});
@@ -338,6 +472,10 @@ TEST(StudioApi, BadRequestsGetClearErrors) {
   auto r = srv.client.Post("/api/process", "{not json", "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 400);
+  for (const json& b : {json("many"), json(-1), json(2.5), json(1e9)}) {
+    const json eb = srv.post("/api/process", {{"take", "loose.csv"}, {"buckets", b}}, 400);
+    EXPECT_NE(eb["error"].get<std::string>().find("\"buckets\""), std::string::npos) << eb;
+  }
   srv.get("/api/take", 400);
   srv.get("/api/nothing", 404);
 }
