@@ -11,15 +11,20 @@ async function call(method, path, body) {
     headers,
     body: body === undefined ? undefined : JSON.stringify(body),
   });
-  const data = await res.json();
+  const text = await res.text();
+  const t0 = performance.now();
+  const data = JSON.parse(text);
+  api.lastParseMs = performance.now() - t0;
   if (!res.ok) throw new Error(data.error || `${path}: HTTP ${res.status}`);
   return data;
 }
 
 export const api = {
+  lastParseMs: 0,  // JSON.parse of the last answer
   takes: () => call('GET', '/api/takes'),
   take: (id) => call('GET', `/api/take?id=${encodeURIComponent(id)}`),
-  process: (take, parameters) => call('POST', '/api/process', { take, parameters }),
+  // buckets > 0: the dense layers decimated for display (docs/studio.md).
+  process: (take, parameters, buckets = 0) => call('POST', '/api/process', { take, parameters, buckets }),
   emit: (take, parameters, formats, name, scale) =>
     call('POST', '/api/emit', { take, parameters, formats, name, scale }),
   push: (take) => call('POST', '/api/push', { take }),

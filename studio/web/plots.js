@@ -3,7 +3,11 @@
 // Each axis shows the optimised samples (solid) and the reproduced curve
 // (light), the previous result's curve as a faded ghost, the deviation
 // between optimised and reproduced shaded, keyframes as red ticks and the
-// playhead as a line.
+// playhead as a line. The layers may come decimated for display (rows with
+// an `index`, docs/studio.md): both are on the same input samples, so the
+// optimised rows are the reproduced ones that are no outlier. The charts
+// are made once and get new data with setData; the previous curve, on
+// times of its own, is drawn by a hook.
 import uPlot from './vendor/uplot/dist/uPlot.esm.js';
 
 const AXES = [
@@ -17,16 +21,77 @@ export const KINDS = [
   { id: 'orientation', title: 'orientation, Euler x-y-z [deg]', fields: ['rx', 'ry', 'rz'] },
 ];
 
-// Optimised columns spread onto the input times (null at outliers).
-function spread(result, field) {
-  const n = result.reproduced.t.length;
-  const out = new Array(n).fill(null);
+// For each reproduced row, the optimised row at the same input sample, or
+// -1 at an outlier.
+function optimizedRows(result) {
+  const rep = result.reproduced;
+  const n = rep.t.length;
   const outliers = new Set(result.outliers);
+  const rows = new Int32Array(n);
   let j = 0;
-  for (let i = 0; i < n; i += 1) {
-    if (!outliers.has(i)) out[i] = result.optimized[field][j++];
+  for (let r = 0; r < n; r += 1) {
+    const i = rep.index ? rep.index[r] : r;
+    rows[r] = outliers.has(i) ? -1 : j++;
   }
+  return rows;
+}
+
+// The optimised column on the reproduced rows (null at outliers).
+function spread(result, rows, field) {
+  const col = result.optimized[field];
+  const out = new Array(rows.length);
+  for (let r = 0; r < rows.length; r += 1) out[r] = rows[r] < 0 ? null : col[rows[r]];
   return out;
+}
+
+// The previous curve of one chart, dashed grey, on its own times.
+function drawPrevious(u, prev, fields) {
+  if (!prev) return;
+  const ctx = u.ctx;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+  ctx.clip();
+  ctx.strokeStyle = 'rgba(106,122,138,0.5)';
+  ctx.lineWidth = devicePixelRatio;
+  ctx.setLineDash([4 * devicePixelRatio, 4 * devicePixelRatio]);
+  const t = prev.t;
+  const [lo, hi] = [u.scales.x.min, u.scales.x.max];
+  ctx.beginPath();
+  for (const f of fields) {
+    const v = prev[f];
+    let first = true;
+    for (let i = 0; i < t.length; i += 1) {
+      if (t[i] < lo && i + 1 < t.length && t[i + 1] < lo) continue;
+      const x = u.valToPos(t[i], 'x', true);
+      const y = u.valToPos(v[i], 'y', true);
+      if (first) ctx.moveTo(x, y);
+      else ctx.lineTo(x, y);
+      first = false;
+      if (t[i] > hi) break;
+    }
+  }
+  ctx.stroke();
+  ctx.restore();
+}
+
+// The y range of a chart: its data and the previous curve.
+function rangeWith(prev, fields) {
+  return (u, min, max) => {
+    let lo = min;
+    let hi = max;
+    if (prev()) {
+      for (const f of fields) {
+        for (const v of prev()[f]) {
+          if (v < lo) lo = v;
+          if (v > hi) hi = v;
+        }
+      }
+    }
+    if (!(hi > lo)) return [lo - 1, hi + 1];
+    const pad = 0.05 * (hi - lo);
+    return [lo - pad, hi + pad];
+  };
 }
 
 function shadeDeviation(u, kind) {
@@ -109,9 +174,6 @@ export class Plots {
         series.push({ label: `${f} optimised`, stroke: AXES[a].color, width: 1, spanGaps: false, points: { show: false } });
         series.push({ label: `${f} reproduced`, stroke: AXES[a].light, width: 2, points: { show: false } });
       });
-      kind.fields.forEach((f) => {
-        series.push({ label: `${f} previous`, stroke: 'rgba(106,122,138,0.5)', width: 1, dash: [4, 4], points: { show: false } });
-      });
       const k = { ...kind, scale: 'y' };
       const div = document.createElement('div');
       div.className = 'plot';
@@ -124,11 +186,15 @@ export class Plots {
         series,
         legend: { show: false },
         cursor: { drag: { x: true, y: false }, points: { show: false } },
-        scales: { x: { time: false } },
+        scales: { x: { time: false }, y: { range: rangeWith(() => this.previous, kind.fields) } },
         hooks: {
-          draw: [(u) => { shadeDeviation(u, k); drawKeyframes(u, this.keyframeTimes); }],
+          draw: [(u) => {
+            shadeDeviation(u, k);
+            drawPrevious(u, this.previous, kind.fields);
+            drawKeyframes(u, this.keyframeTimes);
+          }],
         },
-      }, [[0], [null], [null], [null], [null], [null], [null], [null], [null], [null]], div);
+      }, [[0], [null], [null], [null], [null], [null], [null]], div);
       chart.over.addEventListener('dblclick', (e) => {
         this.onSeek(chart.posToVal(e.offsetX, 'x'));
       });
@@ -144,15 +210,15 @@ export class Plots {
     const width = this.container.clientWidth;
     if (this.charts.length === 0) this.build(width);
     this.keyframeTimes = result.keyframes.t;
+    this.previous = previous ? previous.reproduced : null;
     const t = result.reproduced.t;
-    const sameTimes = previous && previous.reproduced.t.length === t.length;
+    const rows = optimizedRows(result);
     KINDS.forEach((kind, c) => {
       const data = [t];
       for (const f of kind.fields) {
-        data.push(spread(result, f));
+        data.push(spread(result, rows, f));
         data.push(result.reproduced[f]);
       }
-      for (const f of kind.fields) data.push(sameTimes ? previous.reproduced[f] : t.map(() => null));
       this.charts[c].setData(data);
     });
   }

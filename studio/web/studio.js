@@ -39,6 +39,7 @@ const studio = {
   lastRedraw: null,
   pending: 0,
   layers: {},
+  drawn: {},
   messages: [],
 };
 window.studio = studio;
@@ -58,6 +59,7 @@ function message(text, isError = false) {
 const fmt = (v, d = 2) => (Number.isFinite(v) ? v.toFixed(d) : '–');
 const nextFrame = () => new Promise((r) => requestAnimationFrame(() => r()));
 
+// The reproduced layer always holds its last sample, decimated or not.
 function duration() {
   const t = studio.result?.reproduced.t;
   return t && t.length ? t[t.length - 1] : 0;
@@ -111,27 +113,46 @@ function placeCube(t) {
   plots.setPlayhead(t);
 }
 
+// Buckets of the decimated dense layers: about one per pixel column of the
+// plots (docs/studio.md).
+const buckets = () => Math.min(2000, Math.max(500, Math.round($('#plots').clientWidth)));
+
 // Runs the pipeline with studio.params and redraws; the result it replaces
-// becomes the ghost (not on the first run of a take).
+// becomes the ghost (not on the first run of a take). lastRedraw splits the
+// time: the answer (pipeline_ms of it on the server, the rest encoding,
+// transfer and parse), drawing the layers, plots and timeline, and the two
+// animation frames that put it on screen.
 async function run(reason) {
   const mine = ++seq;
   const t0 = performance.now();
   studio.pending += 1;
   $('#busy').hidden = false;
   try {
-    const result = await api.process(studio.take, studio.params);
+    const result = await api.process(studio.take, studio.params, buckets());
     if (mine !== seq) return;
+    const t1 = performance.now();
     studio.previous = reason === 'load' ? null : studio.result;
     studio.result = result;
-    view.show(studio.samples, result, studio.previous);
+    view.show(result, studio.previous);
     plots.show(result, studio.previous);
     showSections();
     showBars();
     placeCube(Math.min(studio.t, duration()));
     studio.layers = { ...view.counts };
+    studio.drawn = { ...view.drawn };
+    const t2 = performance.now();
     await nextFrame();
     await nextFrame();
-    studio.lastRedraw = { reason, ms: performance.now() - t0, pipeline_ms: result.pipeline_ms };
+    const t3 = performance.now();
+    studio.lastRedraw = {
+      reason,
+      ms: t3 - t0,
+      pipeline_ms: result.pipeline_ms,
+      answer_ms: t1 - t0,
+      parse_ms: api.lastParseMs,
+      draw_ms: t2 - t1,
+      frames_ms: t3 - t2,
+    };
     studio.redraws += 1;
     showFigures();
     message(`${reason}: ${result.metrics.keyframes} keyframes`);
@@ -243,6 +264,7 @@ async function loadTake(id) {
   const data = await api.take(id);
   studio.take = id;
   studio.samples = data.samples;
+  view.setInput(data.samples);
   studio.report = data.report ?? null;
   studio.params = data.parameters;
   studio.result = null;

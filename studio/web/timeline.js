@@ -105,27 +105,36 @@ export class Timeline {
       ctx.lineTo(x, this.ticks.height - 8 * devicePixelRatio);
     }
     ctx.stroke();
-    this.bars.replaceChildren();
+    // One bar per section, made when the number of sections changes and
+    // otherwise only moved.
+    if (this.bars.children.length !== this.sections.length) {
+      this.bars.replaceChildren(...this.sections.map((_, i) => this.bar(i)));
+    }
     this.sections.forEach((s, i) => {
-      const el = document.createElement('div');
+      const el = this.bars.children[i];
       el.className = `section${this.auto ? ' auto' : ''}${i === this.selected ? ' selected' : ''}`;
-      el.dataset.index = i;
       el.style.left = `${this.xOf(s.start)}px`;
       el.style.width = `${Math.max(1, this.xOf(s.end) - this.xOf(s.start))}px`;
       el.title = `section ${s.start.toFixed(3)}–${s.end.toFixed(3)} s, degree ${s.degree}`;
-      for (const side of ['start', 'end']) {
-        const grip = document.createElement('div');
-        grip.className = `grip ${side}`;
-        grip.dataset.index = i;
-        grip.dataset.side = side;
-        grip.addEventListener('pointerdown', (e) => this.drag(e, i, side));
-        el.appendChild(grip);
-      }
-      el.addEventListener('pointerdown', (e) => {
-        if (!e.target.classList.contains('grip')) this.select(i);
-      });
-      this.bars.appendChild(el);
     });
+  }
+
+  // The bar of section i with its two grips.
+  bar(i) {
+    const el = document.createElement('div');
+    el.dataset.index = i;
+    for (const side of ['start', 'end']) {
+      const grip = document.createElement('div');
+      grip.className = `grip ${side}`;
+      grip.dataset.index = i;
+      grip.dataset.side = side;
+      grip.addEventListener('pointerdown', (e) => this.drag(e, i, side));
+      el.appendChild(grip);
+    }
+    el.addEventListener('pointerdown', (e) => {
+      if (!e.target.classList.contains('grip')) this.select(i);
+    });
+    return el;
   }
 
   drag(e, i, side) {

@@ -19,32 +19,66 @@ export const COLORS = {
   ghost: 0x6a7a8a,
 };
 
-function pointsObject(positions, color, size, opacity = 1) {
-  const g = new THREE.BufferGeometry();
-  g.setAttribute('position', new THREE.BufferAttribute(positions, 3));
-  const m = new THREE.PointsMaterial({
-    color, size, sizeAttenuation: false, transparent: opacity < 1, opacity, depthWrite: opacity >= 1,
-  });
-  return new THREE.Points(g, m);
+// Points, a line or line segments over a position buffer that is refilled
+// in place (fill) on every result: the objects of the scene stay, only the
+// numbers change. The buffer grows (a new geometry) when a layer outgrows it.
+function layerObject(kind, material) {
+  const Kind = { points: THREE.Points, line: THREE.Line, segments: THREE.LineSegments }[kind];
+  const o = new Kind(new THREE.BufferGeometry(), material);
+  o.frustumCulled = false;  // the buffers change; no bounding sphere to keep up to date
+  o.geometry.setDrawRange(0, 0);
+  return o;
 }
 
-function lineObject(positions, color, opacity = 1, segments = false) {
-  const g = new THREE.BufferGeometry();
-  g.setAttribute('position', new THREE.BufferAttribute(positions, 3));
-  const m = new THREE.LineBasicMaterial({ color, transparent: opacity < 1, opacity });
-  return segments ? new THREE.LineSegments(g, m) : new THREE.Line(g, m);
+const pointsMaterial = (color, size, opacity = 1) => new THREE.PointsMaterial({
+  color, size, sizeAttenuation: false, transparent: opacity < 1, opacity, depthWrite: opacity >= 1,
+});
+const lineMaterial = (color, opacity = 1) => new THREE.LineBasicMaterial({ color, transparent: opacity < 1, opacity });
+
+// Writes n points into o's buffer with write(array) (3 floats per point).
+function fill(o, n, write) {
+  let attr = o.geometry.getAttribute('position');
+  if (!attr || attr.count < n) {
+    const g = new THREE.BufferGeometry();
+    attr = new THREE.BufferAttribute(new Float32Array(3 * Math.max(n + (n >> 2), 64)), 3);
+    attr.setUsage(THREE.DynamicDrawUsage);
+    g.setAttribute('position', attr);
+    o.geometry.dispose();
+    o.geometry = g;
+  } else {
+    attr.clearUpdateRanges();
+    attr.addUpdateRange(0, 3 * n);
+    attr.needsUpdate = true;
+  }
+  write(attr.array);
+  o.geometry.setDrawRange(0, n);
 }
 
-const columns = (c, offset = [0, 0, 0], pick = null) => {
-  const idx = pick ?? c.x.map((_, i) => i);
-  const out = new Float32Array(idx.length * 3);
-  idx.forEach((i, j) => {
+// Columns {x, y, z} (rows `pick`, or all of them) into a buffer, minus offset.
+const writeColumns = (c, offset = [0, 0, 0], pick = null) => (out) => {
+  const n = pick ? pick.length : c.x.length;
+  for (let j = 0; j < n; j += 1) {
+    const i = pick ? pick[j] : j;
     out[3 * j] = c.x[i] - offset[0];
     out[3 * j + 1] = c.y[i] - offset[1];
     out[3 * j + 2] = c.z[i] - offset[2];
-  });
-  return out;
+  }
 };
+
+// The row of a (possibly decimated) layer that holds sample i, or -1.
+export function rowOf(layer, i) {
+  const idx = layer.index;
+  if (!idx) return i < layer.t.length ? i : -1;
+  let lo = 0;
+  let hi = idx.length - 1;
+  while (lo <= hi) {
+    const mid = (lo + hi) >> 1;
+    if (idx[mid] === i) return mid;
+    if (idx[mid] < i) lo = mid + 1;
+    else hi = mid - 1;
+  }
+  return -1;
+}
 
 function cubeMesh(edge) {
   const colors = [0xd94040, 0x40a040, 0x4060d0, 0xd0a020, 0x20a0a0, 0xa040a0];
@@ -74,6 +108,33 @@ export class View3D {
     this.layers = new THREE.Group();
     this.ghost = new THREE.Group();
     this.scene.add(this.layers, this.ghost);
+    const L = {
+      input: layerObject('points', pointsMaterial(COLORS.input, 2)),
+      reproduced: layerObject('line', lineMaterial(COLORS.reproduced)),
+      optimized: layerObject('points', pointsMaterial(COLORS.optimized, 2)),
+      tangents: layerObject('segments', lineMaterial(COLORS.tangent)),
+      keyframes: layerObject('points', pointsMaterial(COLORS.keyframe, 6)),
+      starts: layerObject('points', pointsMaterial(COLORS.start, 7)),
+      ends: layerObject('points', pointsMaterial(COLORS.end, 5)),
+      ghostReproduced: layerObject('line', lineMaterial(COLORS.ghost, 0.45)),
+      ghostKeyframes: layerObject('points', pointsMaterial(COLORS.ghost, 7, 0.6)),
+    };
+    // The curve, handles and marks stay visible over the dense sample points.
+    [L.reproduced, L.tangents, L.keyframes, L.starts, L.ends].forEach((o, i) => {
+      o.material.depthTest = false;
+      o.renderOrder = 1 + i;
+    });
+    const names = {
+      input: 'input', reproduced: 'reproduced', optimized: 'optimized', tangents: 'tangents', keyframes: 'keyframes',
+      starts: 'section-starts', ends: 'section-ends', ghostReproduced: 'ghost-reproduced', ghostKeyframes: 'ghost-keyframes',
+    };
+    for (const [key, o] of Object.entries(L)) o.name = names[key];
+    this.layers.add(L.input, L.reproduced, L.optimized, L.tangents, L.keyframes, L.starts, L.ends);
+    this.ghost.add(L.ghostReproduced, L.ghostKeyframes);
+    this.ghost.visible = false;
+    this.objects = L;
+    this.inputCount = 0;
+    this.shown = null;
     this.cube = cubeMesh(50);
     this.scene.add(this.cube);
     this.counts = {};
@@ -91,73 +152,72 @@ export class View3D {
     this.render();
   }
 
-  static clear(group) {
-    for (const o of [...group.children]) {
-      group.remove(o);
-      o.geometry?.dispose();
-      o.material?.dispose?.();
-    }
+  // The raw samples of a take (drawn once per take; they do not change
+  // with the parameters).
+  setInput(samples) {
+    const n = samples.x.length;
+    fill(this.objects.input, n, writeColumns(samples));
+    this.inputCount = n;
   }
 
-  // Draws `result` over the raw `samples`; `previous` (may be null) as ghost.
-  show(samples, result, previous) {
+  // Draws `result` over the take's samples (setInput); `previous` (may be
+  // null) as ghost. The layers are refilled in place; when `previous` is
+  // the result drawn last, its curve and keyframes move to the ghost as
+  // they are (the two objects swap buffers).
+  show(result, previous) {
+    const L = this.objects;
     const offset = result.relative ? result.origin : [0, 0, 0];
-    View3D.clear(this.layers);
-    const outliers = new Set(result.outliers);
-    const inputIdx = samples.x.map((_, i) => i);
-    const input = pointsObject(columns(samples, offset, inputIdx), COLORS.input, 2);
-    const optimized = pointsObject(columns(result.optimized), COLORS.optimized, 2);
-    const reproduced = lineObject(columns(result.reproduced), COLORS.reproduced);
-    const k = result.keyframes;
-    const keyframes = pointsObject(columns(k), COLORS.keyframe, 6);
-    const tangents = new Float32Array(k.t.length * 12);
-    for (let i = 0; i < k.t.length; i += 1) {
-      const [hin, hout] = handles(k, i);
-      const P = [k.x[i], k.y[i], k.z[i]];
-      tangents.set([...hin, ...P, ...P, ...hout], 12 * i);
+    L.input.position.set(-offset[0], -offset[1], -offset[2]);
+    if (previous && previous === this.shown) {
+      for (const [live, ghost] of [[L.reproduced, L.ghostReproduced], [L.keyframes, L.ghostKeyframes]]) {
+        [live.geometry, ghost.geometry] = [ghost.geometry, live.geometry];
+      }
+    } else if (previous) {
+      fill(L.ghostReproduced, previous.reproduced.t.length, writeColumns(previous.reproduced));
+      fill(L.ghostKeyframes, previous.keyframes.t.length, writeColumns(previous.keyframes));
     }
-    const tangentLines = lineObject(tangents, COLORS.tangent, 1, true);
+    this.ghost.visible = Boolean(previous);
+    this.shown = result;
+
     const o = result.optimized;
-    const startIdx = result.sections.map((s) => s.first);
-    const endIdx = result.sections.map((s) => s.first + s.samples - 1);
-    const starts = pointsObject(columns(o, [0, 0, 0], startIdx), COLORS.start, 7);
-    const ends = pointsObject(columns(o, [0, 0, 0], endIdx), COLORS.end, 5);
-    // The curve, handles and marks stay visible over the dense sample points.
-    for (const [i, o] of [reproduced, tangentLines, keyframes, starts, ends].entries()) {
-      o.material.depthTest = false;
-      o.renderOrder = 1 + i;
-    }
-    input.name = 'input';
-    starts.name = 'section-starts';
-    ends.name = 'section-ends';
-    optimized.name = 'optimized';
-    keyframes.name = 'keyframes';
-    tangentLines.name = 'tangents';
-    reproduced.name = 'reproduced';
-    this.layers.add(input, reproduced, optimized, tangentLines, keyframes, starts, ends);
+    const r = result.reproduced;
+    const k = result.keyframes;
+    fill(L.optimized, o.t.length, writeColumns(o));
+    fill(L.reproduced, r.t.length, writeColumns(r));
+    fill(L.keyframes, k.t.length, writeColumns(k));
+    fill(L.tangents, 4 * k.t.length, (out) => {
+      for (let i = 0; i < k.t.length; i += 1) {
+        const [hin, hout] = handles(k, i);
+        const P = [k.x[i], k.y[i], k.z[i]];
+        out.set([...hin, ...P, ...P, ...hout], 12 * i);
+      }
+    });
+    // Section marks: the first and last optimised sample of each fitted
+    // section (rows the server always sends).
+    const startRows = result.sections.map((s) => rowOf(o, s.first)).filter((j) => j >= 0);
+    const endRows = result.sections.map((s) => rowOf(o, s.first + s.samples - 1)).filter((j) => j >= 0);
+    fill(L.starts, startRows.length, writeColumns(o, [0, 0, 0], startRows));
+    fill(L.ends, endRows.length, writeColumns(o, [0, 0, 0], endRows));
+
+    // Samples each layer stands for, and the points drawn for it.
     this.counts = {
-      input: inputIdx.length,
-      outliers: outliers.size,
-      sectionMarks: startIdx.length + endIdx.length,
-      optimized: o.t.length,
+      input: this.inputCount,
+      outliers: result.outliers.length,
+      sectionMarks: startRows.length + endRows.length,
+      optimized: o.count ?? o.t.length,
       keyframes: k.t.length,
       tangentHandles: 2 * k.t.length,
-      reproduced: result.reproduced.t.length,
+      reproduced: r.count ?? r.t.length,
     };
-    View3D.clear(this.ghost);
-    if (previous) {
-      const g1 = lineObject(columns(previous.reproduced), COLORS.ghost, 0.45);
-      const g2 = pointsObject(columns(previous.keyframes), COLORS.ghost, 7, 0.6);
-      g1.name = 'ghost-reproduced';
-      g2.name = 'ghost-keyframes';
-      this.ghost.add(g1, g2);
-    }
-    if (!this.framed) this.frame(result.reproduced);
+    this.drawn = Object.fromEntries(Object.entries(L).map(([name, obj]) => [name, obj.geometry.drawRange.count]));
+    if (!this.framed) this.frame(r);
     this.render();
   }
 
   frame(c) {
-    const box = new THREE.Box3().setFromArray(columns(c));
+    const xyz = new Float32Array(3 * c.t.length);
+    writeColumns(c)(xyz);
+    const box = new THREE.Box3().setFromArray(xyz);
     const centre = box.getCenter(new THREE.Vector3());
     const size = Math.max(box.getSize(new THREE.Vector3()).length(), 100);
     this.controls.target.copy(centre);

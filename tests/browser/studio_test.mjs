@@ -122,28 +122,56 @@ async function main() {
     await page.waitForFunction(() => window.studio && window.studio.ready, { timeout: 600000 });
 
     // 1. The five layers, counted in the three.js scene, against report.json.
+    //    The dense layers are drawn decimated: the page's state gives the
+    //    samples each stands for, the scene the points drawn; the drawn
+    //    reproduced curve spans what reproduced.csv spans.
     const layers = await page.evaluate(() => {
-      const count = (name) => window.studio.view.layers.getObjectByName(name)?.geometry.attributes.position.count;
+      const obj = (name) => window.studio.view.layers.getObjectByName(name);
+      const count = (name) => obj(name)?.geometry.drawRange.count;
+      const box = (name) => {
+        const o = obj(name);
+        const a = o.geometry.attributes.position.array;
+        const lo = [Infinity, Infinity, Infinity];
+        const hi = [-Infinity, -Infinity, -Infinity];
+        for (let i = 0; i < o.geometry.drawRange.count; i += 1) {
+          for (let c = 0; c < 3; c += 1) {
+            lo[c] = Math.min(lo[c], a[3 * i + c] + o.position.getComponent(c));
+            hi[c] = Math.max(hi[c], a[3 * i + c] + o.position.getComponent(c));
+          }
+        }
+        return { lo, hi };
+      };
       return {
         input: count('input'), starts: count('section-starts'), ends: count('section-ends'),
         optimized: count('optimized'), keyframes: count('keyframes'), reproduced: count('reproduced'),
-        tangents: count('tangents'), state: window.studio.layers,
+        tangents: count('tangents'), state: window.studio.layers, reproducedBox: box('reproduced'),
+        sentOptimized: window.studio.result.optimized.t.length, sentReproduced: window.studio.result.reproduced.t.length,
       };
     });
-    const reproducedRows = readCsv(path.join(take, 'reproduced.csv')).length;
-    check(layers.input === base.input_points, `input points ${layers.input} = report input_points ${base.input_points}`);
+    const reproducedCsv = readCsv(path.join(take, 'reproduced.csv'));
+    const reproducedRows = reproducedCsv.length;
+    check(layers.input === base.input_points && layers.state.input === base.input_points,
+      `input points ${layers.input} = report input_points ${base.input_points}`);
     check(layers.starts === base.sections_fitted.length && layers.ends === base.sections_fitted.length,
       `section marks ${layers.starts}+${layers.ends} = 2 x ${base.sections_fitted.length} sections`);
-    check(layers.optimized === base.kept_points, `optimised points ${layers.optimized} = report kept_points ${base.kept_points}`);
+    check(layers.state.optimized === base.kept_points, `optimised layer of ${layers.state.optimized} samples = report kept_points ${base.kept_points}`);
+    check(layers.optimized === layers.sentOptimized && layers.optimized < base.kept_points / 4,
+      `optimised points drawn decimated: ${layers.optimized} of ${base.kept_points}`);
     check(layers.keyframes === base.keyframes, `keyframes ${layers.keyframes} = report keyframes ${base.keyframes}`);
     check(layers.tangents === 4 * base.keyframes, `tangent handles drawn for every keyframe (${layers.tangents / 4})`);
-    check(layers.reproduced === reproducedRows, `reproduced curve ${layers.reproduced} points = reproduced.csv ${reproducedRows} rows`);
+    check(layers.state.reproduced === reproducedRows, `reproduced layer of ${layers.state.reproduced} samples = reproduced.csv ${reproducedRows} rows`);
+    check(layers.reproduced === layers.sentReproduced && layers.reproduced < reproducedRows / 4,
+      `reproduced curve drawn decimated: ${layers.reproduced} points of ${reproducedRows}`);
+    const span = ['x', 'y', 'z'].map((c, a) => {
+      const v = reproducedCsv.map((r) => r[c]);
+      return Math.max(Math.abs(Math.min(...v) - layers.reproducedBox.lo[a]), Math.abs(Math.max(...v) - layers.reproducedBox.hi[a]));
+    });
+    check(Math.max(...span) < 1e-3, `the drawn curve keeps the extremes of reproduced.csv (within ${Math.max(...span).toExponential(1)} mm)`);
     check(layers.state.keyframes === base.keyframes, 'window.studio.layers agrees');
 
     // 2. Move the R_K bar (mouse on the slider): the keyframe count equals
     //    `wandrec process` with the same parameters; time slider-to-redraw.
     const timings = [];
-    const pipelineMs = [];
     for (const frac of [0.2, 0.35, 0.6]) {
       const box = await (await page.$('#p-rk')).boundingBox();
       const before = await page.evaluate(() => window.studio.redraws);
@@ -151,10 +179,12 @@ async function main() {
       const r = await waitRedraw(page, before);
       const want = processWith(path.join(take, 'samples.csv'), path.join(tmp, `rk-${frac}`), r.params);
       check(r.keyframes === want.keyframes, `R_K ${r.rk}: page ${r.keyframes} keyframes = wandrec process ${want.keyframes}`);
-      const ghost = await page.evaluate(() => window.studio.view.ghost.children.length);
-      check(ghost === 2, 'the previous result is shown as a ghost');
-      timings.push(r.redraw.ms);
-      pipelineMs.push(r.redraw.pipeline_ms);
+      const ghost = await page.evaluate(() => {
+        const g = window.studio.view.ghost;
+        return g.visible && g.children.every((o) => o.geometry.drawRange.count > 0);
+      });
+      check(ghost, 'the previous result is shown as a ghost');
+      timings.push(r.redraw);
     }
     const figures = await page.evaluate(() => document.querySelector('#fig-keyframes').textContent);
     check(/→/.test(figures), `before/after keyframe counts shown ("${figures}")`);
@@ -203,8 +233,11 @@ async function main() {
     await page.screenshot({ path: path.join(ARTIFACTS, 'studio.png'), clip: { x: 0, y: 0, width: 1400, height: 1050, scale: 0.7 } });
     check(outside.length === 0, `no request outside the server (${outside.join(', ') || 'none'})`);
     check(consoleErrors.length === 0, `no console error (${consoleErrors.join(' | ') || 'none'})`);
-    console.log(`slider-to-redraw: ${timings.map((t) => t.toFixed(0)).join(', ')} ms (median ${median(timings).toFixed(0)} ms); ` +
-      `pipeline ${pipelineMs.map((t) => t.toFixed(0)).join(', ')} ms; ${base.input_points} samples`);
+    const list = (key) => timings.map((t) => t[key].toFixed(0)).join(', ');
+    console.log(`slider-to-redraw: ${list('ms')} ms (median ${median(timings.map((t) => t.ms)).toFixed(0)} ms); ` +
+      `pipeline ${list('pipeline_ms')} ms; answer (pipeline, encoding, transfer, parse) ${list('answer_ms')} ms, ` +
+      `of which parse ${list('parse_ms')} ms; drawing ${list('draw_ms')} ms; two frames ${list('frames_ms')} ms; ` +
+      `${base.input_points} samples; load average ${os.loadavg().map((l) => l.toFixed(2)).join(' ')}`);
     console.log(`screenshot: ${path.join(ARTIFACTS, 'studio.png')}`);
   } finally {
     await browser.close();
