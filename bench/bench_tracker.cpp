@@ -11,9 +11,17 @@
 // CubeTracker and for a straightforward baseline: AprilTag detection with
 // the same settings, then one solvePnP over the corners of every detected
 // tag of the cube. The counters are the table of docs/tracking.md.
+//
+// BM_RegionCost (--benchmark_filter=RegionCost) tracks the same tumbling
+// take with the region search (DetectorSettings::roi, the default) and
+// with every whole frame searched, and runs bare apriltag_detector_detect
+// on every frame, all in one run: CPU time per frame of each (this
+// thread's clock, so other load on the machine does not count), the ratios
+// and the accuracy of both trackers against the truth.
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <benchmark/benchmark.h>
+#include <time.h>
 
 #include <cmath>
 #include <map>
@@ -70,6 +78,7 @@ void BM_CubeTracker(benchmark::State& state) {
   const int res = static_cast<int>(state.range(0));
   DetectorSettings s;
   s.threads = static_cast<int>(state.range(1));
+  s.roi = false;  // every whole frame: the cost of the tracker over the detector's
   const auto& fs = frames(res);
   CubeTracker tr(default_cube_model(), camera(res), s);
   std::size_t i = 0;
@@ -210,6 +219,98 @@ void BM_Accuracy(benchmark::State& state) {
   state.counters["rot_max_deg"] = aworst;
   if (ours) state.counters["tags_per_pose"] = tags / posed;
 }
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct TakeRun {
+  double cpu_s = 0.0;
+  double pos_rms = 0.0, rot_rms = 0.0;
+  int posed = 0;
+  TrackerStats stats;
+};
+
+TakeRun track_take(const Take& tk, int res, bool roi) {
+  DetectorSettings s;
+  s.roi = roi;
+  CubeTracker tr(default_cube_model(), camera(res), s);
+  TakeRun r;
+  double sq = 0.0, asq = 0.0;
+  for (std::size_t i = 0; i < tk.frames.size(); ++i) {
+    const double t0 = thread_cpu_seconds();
+    auto p = tr.track(view(tk.frames[i]), static_cast<double>(i) / 30.0);
+    r.cpu_s += thread_cpu_seconds() - t0;
+    if (!p) continue;
+    ++r.posed;
+    const Eigen::Isometry3d T = wandrec::tracker::testing::pose(p->sample.p, p->sample.q);
+    const double e = (T.translation() - tk.truth[i].translation()).norm();
+    const double a =
+        Eigen::AngleAxisd(T.linear().transpose() * tk.truth[i].linear()).angle() * 180.0 / M_PI;
+    sq += e * e;
+    asq += a * a;
+  }
+  r.pos_rms = std::sqrt(sq / std::max(r.posed, 1));
+  r.rot_rms = std::sqrt(asq / std::max(r.posed, 1));
+  r.stats = tr.stats();
+  return r;
+}
+
+double bare_detect_take(const Take& tk) {
+  const DetectorSettings s;
+  apriltag_family_t* fam = tag36h11_create();
+  apriltag_detector_t* td = apriltag_detector_create();
+  apriltag_detector_add_family_bits(td, fam, s.max_hamming);
+  td->quad_decimate = static_cast<float>(s.decimate);
+  td->quad_sigma = static_cast<float>(s.blur);
+  td->nthreads = 1;
+  td->refine_edges = s.refine_edges;
+  td->decode_sharpening = s.decode_sharpening;
+  double cpu = 0.0;
+  for (const cv::Mat& m : tk.frames) {
+    image_u8_t im{m.cols, m.rows, static_cast<int>(m.step[0]), m.data};
+    const double t0 = thread_cpu_seconds();
+    zarray_t* d = apriltag_detector_detect(td, &im);
+    cpu += thread_cpu_seconds() - t0;
+    apriltag_detections_destroy(d);
+  }
+  apriltag_detector_destroy(td);
+  tag36h11_destroy(fam);
+  return cpu;
+}
+
+// Arg: resolution (0 = 640x480, 1 = 1280x720). One iteration tracks the
+// take three ways; the counters are from the last iteration.
+void BM_RegionCost(benchmark::State& state) {
+  const int res = static_cast<int>(state.range(0));
+  const Take& tk = take(res);
+  const double n = static_cast<double>(tk.frames.size());
+  TakeRun roi, full;
+  double bare = 0.0;
+  for (auto _ : state) {
+    roi = track_take(tk, res, true);
+    full = track_take(tk, res, false);
+    bare = bare_detect_take(tk);
+  }
+  state.counters["roi_ms"] = 1e3 * roi.cpu_s / n;
+  state.counters["full_ms"] = 1e3 * full.cpu_s / n;
+  state.counters["bare_detect_ms"] = 1e3 * bare / n;
+  state.counters["roi_over_full"] = roi.cpu_s / full.cpu_s;
+  state.counters["roi_over_bare"] = roi.cpu_s / bare;
+  state.counters["roi_detect_ms"] = 1e3 * roi.stats.detect_seconds / n;
+  state.counters["roi_frames"] = static_cast<double>(roi.stats.roi_frames);
+  state.counters["roi_fallbacks"] = static_cast<double>(roi.stats.roi_fallbacks);
+  state.counters["posed_roi"] = roi.posed;
+  state.counters["posed_full"] = full.posed;
+  state.counters["pos_rms_roi"] = roi.pos_rms;
+  state.counters["pos_rms_full"] = full.pos_rms;
+  state.counters["rot_rms_roi"] = roi.rot_rms;
+  state.counters["rot_rms_full"] = full.rot_rms;
+}
+
+BENCHMARK(BM_RegionCost)->Arg(0)->Arg(1)->Iterations(3)->Unit(benchmark::kMillisecond);
 
 BENCHMARK(BM_Accuracy)
     ->ArgsProduct({{0, 1}, {0, 1, 2}})

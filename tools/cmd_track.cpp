@@ -25,6 +25,8 @@ struct TrackCmd {
   std::string frames, cube, camera, out, config;
   std::optional<double> decimate;
   std::optional<int> threads;
+  bool full_frame = false;
+  bool stats = false;
 };
 
 void run(const TrackCmd& o) {
@@ -38,6 +40,7 @@ void run(const TrackCmd& o) {
   }
   if (o.decimate) settings.decimate = *o.decimate;
   if (o.threads) settings.threads = *o.threads;
+  if (o.full_frame) settings.roi = false;
   const std::vector<drivers::FrameEntry> frames = drivers::read_frame_list(o.frames);
   tracker::CubeTracker tr(cube, camera, settings);
   drivers::BufferPool pool;
@@ -85,6 +88,14 @@ void run(const TrackCmd& o) {
     std::cout << std::setprecision(3) << "    t " << g.t_first << " .. " << g.t_last << " s ("
               << g.frames << " frames)\n";
   }
+  if (o.stats && st.frames > 0) {
+    const double per = 1e3 / static_cast<double>(st.frames);
+    std::cout << std::setprecision(2) << "  ms per frame: detect " << st.detect_seconds * per
+              << ", pose " << st.pose_seconds * per << ", total " << st.total_seconds * per << "\n";
+    std::cout << "  searched: " << st.roi_frames << " frames in the cube's region, "
+              << st.full_frames << " whole (" << st.roi_fallbacks
+              << " fell back from the region)\n";
+  }
   if (out.empty())
     throw CommandError("track: no pose in any of the " + std::to_string(frames.size()) + " frames",
                        3);
@@ -105,6 +116,10 @@ const bool registered = register_command("track", [](CLI::App& app) {
       ->check(CLI::Range(1.0, 8.0));
   sub->add_option("--threads", o->threads, "Detector threads (overrides --config)")
       ->check(CLI::Range(1, 64));
+  sub->add_flag("--full-frame", o->full_frame,
+                "Search every whole frame for tags, not the cube's predicted region");
+  sub->add_flag("--stats", o->stats,
+                "Print ms per frame (detect, pose, total) and the frames searched whole");
   sub->callback([o] { run(*o); });
 });
 

@@ -2,6 +2,8 @@
 #include "tracker/cube_tracker.hpp"
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -31,6 +33,18 @@ constexpr double kDetectorCornerSigma = 0.5;
 // A refined tag whose mean squared normalised residual (per coordinate)
 // exceeds this is not trusted: its corners are 5 standard deviations off.
 constexpr double kInconsistentChi2 = 25.0;
+// The predicted region of the cube grows by this many pixels, this part of
+// its size and this part of the predicted motion since the last pose on
+// every side (the error of a constant-velocity prediction of a hand).
+constexpr double kRegionMarginPx = 12.0;
+constexpr double kRegionMarginOfSize = 0.25;
+constexpr double kRegionMarginOfMotion = 0.5;
+// A region covering more of the frame than this is not worth cropping.
+constexpr double kRegionMaxAreaShare = 0.6;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 Eigen::Isometry3d mean_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
@@ -464,6 +478,7 @@ CubeTracker::~CubeTracker() = default;
 
 void CubeTracker::reset() {
   previous_.reset();
+  before_previous_.reset();
 }
 
 std::vector<TrackGap> CubeTracker::gaps() const {
@@ -487,6 +502,93 @@ std::optional<TrackedPose> CubeTracker::reject(double t, std::size_t& counter) {
   return std::nullopt;
 }
 
+struct CubeTracker::Attempt {
+  enum class Result { pose, no_tags, ambiguous, reprojection };
+  Result result = Result::no_tags;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  double err = 0.0;
+  int tags = 0;
+  std::size_t foreign = 0;
+};
+
+// The pose from one set of detections (no statistics touched).
+CubeTracker::Attempt CubeTracker::solve(const std::vector<TagObservation>& seen,
+                                        const GrayImage& image, const Eigen::Isometry3d* previous) {
+  Attempt a;
+  Problem p = observe(seen, image, cube_, camera_, refine_cells_, a.foreign);
+  if (p.faces.empty()) return a;
+  a.result = Attempt::Result::reprojection;
+  if (!keep_agreeing_tags(p, cube_, previous)) return a;
+  drop_duplicate_ids(p);
+  Choice c = best_candidate(p, cube_, camera_, previous);
+  if (p.faces.size() == 1) resolve_single_tag(p, cube_, camera_, settings_, previous, c);
+  if (c.ambiguous) {
+    a.result = Attempt::Result::ambiguous;
+    return a;
+  }
+  if (!std::isfinite(c.err)) return a;
+  a.pose = refine_choice(p, cube_, camera_, c, a.err);
+  if (!(a.err <= settings_.max_reprojection_px)) return a;
+  a.result = Attempt::Result::pose;
+  a.tags = static_cast<int>(p.faces.size());
+  return a;
+}
+
+std::optional<CubeTracker::Region> CubeTracker::predict_region(double t) const {
+  if (!previous_) return std::nullopt;
+  // Constant velocity from the last two poses (when they are recent and
+  // close in time); otherwise the last pose stands still.
+  Eigen::Isometry3d predicted = *previous_;
+  if (before_previous_) {
+    const double dt = previous_t_ - before_previous_t_;
+    if (dt > 0.0 && dt <= kPreviousMaxAge) {
+      const double a = (t - previous_t_) / dt;
+      predicted.translation() += a * (previous_->translation() - before_previous_->translation());
+      const Eigen::AngleAxisd turn(previous_->linear() * before_previous_->linear().transpose());
+      predicted.linear() =
+          Eigen::AngleAxisd(a * turn.angle(), turn.axis()).toRotationMatrix() * previous_->linear();
+    }
+  }
+  const double h = cube_.edge_mm / 2.0;
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  const std::array<const Eigen::Isometry3d*, 2> ends{&*previous_, &predicted};
+  for (const Eigen::Isometry3d* T : ends) {
+    for (int v = 0; v < 8; ++v) {
+      const Eigen::Vector3d corner((v & 1) != 0 ? h : -h, (v & 2) != 0 ? h : -h,
+                                   (v & 4) != 0 ? h : -h);
+      const Eigen::Vector3d pc = *T * corner;
+      if (pc.z() < 0.5 * cube_.edge_mm) return std::nullopt;  // at or behind the camera
+      const Eigen::Vector2d uv = camera_.project(pc);
+      if (!uv.allFinite()) return std::nullopt;
+      x0 = std::min(x0, uv.x());
+      x1 = std::max(x1, uv.x());
+      y0 = std::min(y0, uv.y());
+      y1 = std::max(y1, uv.y());
+    }
+  }
+  const Eigen::Vector2d moved =
+      camera_.project(predicted.translation()) - camera_.project(previous_->translation());
+  const double margin = kRegionMarginPx + kRegionMarginOfSize * std::max(x1 - x0, y1 - y0) +
+                        kRegionMarginOfMotion * moved.norm();
+  const double w = camera_.width, hgt = camera_.height;
+  x0 = std::clamp(std::floor(x0 - margin), 0.0, w);
+  y0 = std::clamp(std::floor(y0 - margin), 0.0, hgt);
+  x1 = std::clamp(std::ceil(x1 + margin) + 1.0, 0.0, w);
+  y1 = std::clamp(std::ceil(y1 + margin) + 1.0, 0.0, hgt);
+  if ((x1 - x0) * (y1 - y0) > kRegionMaxAreaShare * w * hgt) return std::nullopt;
+  Region r;
+  r.x = static_cast<int>(x0);
+  r.y = static_cast<int>(y0);
+  r.w = static_cast<int>(x1 - x0);
+  r.h = static_cast<int>(y1 - y0);
+  if (r.w <= 0 || r.h <= 0) return std::nullopt;  // predicted wholly outside the frame
+  // A tag's black square, frontal, at the predicted distance.
+  const double tag_px =
+      std::min(camera_.fx, camera_.fy) * cube_.tag_size_mm / predicted.translation().z();
+  r.decimate = std::clamp(std::floor(tag_px / settings_.roi_tag_px), 1.0, 8.0);
+  return r;
+}
+
 std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) {
   if (image.width != camera_.width || image.height != camera_.height) {
     throw std::invalid_argument("frame is " + std::to_string(image.width) + "x" +
@@ -494,28 +596,58 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
                                 std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height));
   }
+  const auto start = std::chrono::steady_clock::now();
   ++stats_.frames;
-  Problem p =
-      observe(detector_.detect(image), image, cube_, camera_, refine_cells_, stats_.foreign_tags);
-  if (p.faces.empty()) return reject(t, stats_.frames_without_tags);
-
   const bool have_previous = previous_ && std::abs(t - previous_t_) <= kPreviousMaxAge;
   const Eigen::Isometry3d* previous = have_previous ? &*previous_ : nullptr;
-  if (!keep_agreeing_tags(p, cube_, previous)) return reject(t, stats_.rejected_reprojection);
-  drop_duplicate_ids(p);
-  Choice c = best_candidate(p, cube_, camera_, previous);
-  if (p.faces.size() == 1) resolve_single_tag(p, cube_, camera_, settings_, previous, c);
-  if (c.ambiguous) return reject(t, stats_.rejected_ambiguous);
-  if (!std::isfinite(c.err)) return reject(t, stats_.rejected_reprojection);
 
-  double err = 0.0;
-  const Eigen::Isometry3d refined = refine_choice(p, cube_, camera_, c, err);
-  if (!(err <= settings_.max_reprojection_px)) return reject(t, stats_.rejected_reprojection);
-  return accept(refined, err, static_cast<int>(p.faces.size()), t);
+  double detect_s = 0.0;
+  auto attempt = [&](const std::optional<Region>& r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<TagObservation> seen =
+        r ? detector_.detect_region(image, r->x, r->y, r->w, r->h, r->decimate)
+          : detector_.detect(image);
+    detect_s += seconds_since(t0);
+    return solve(seen, image, previous);
+  };
+  std::optional<Region> region;
+  if (settings_.roi && have_previous && frames_since_full_ + 1 < settings_.roi_full_frame_every) {
+    region = predict_region(t);
+  }
+  Attempt a;
+  if (region) {
+    a = attempt(region);
+    if (a.result == Attempt::Result::pose) {
+      ++stats_.roi_frames;
+      ++frames_since_full_;
+    } else {
+      ++stats_.roi_fallbacks;
+    }
+  }
+  if (!region || a.result != Attempt::Result::pose) {
+    a = attempt(std::nullopt);
+    ++stats_.full_frames;
+    frames_since_full_ = 0;
+  }
+  stats_.foreign_tags += a.foreign;
+  const double total_s = seconds_since(start);
+  stats_.detect_seconds += detect_s;
+  stats_.pose_seconds += total_s - detect_s;
+  stats_.total_seconds += total_s;
+
+  switch (a.result) {
+    case Attempt::Result::no_tags: return reject(t, stats_.frames_without_tags);
+    case Attempt::Result::ambiguous: return reject(t, stats_.rejected_ambiguous);
+    case Attempt::Result::reprojection: return reject(t, stats_.rejected_reprojection);
+    case Attempt::Result::pose: break;
+  }
+  return accept(a.pose, a.err, a.tags, t);
 }
 
 TrackedPose CubeTracker::accept(const Eigen::Isometry3d& camera_from_cube, double err, int tags,
                                 double t) {
+  before_previous_ = previous_;
+  before_previous_t_ = previous_t_;
   previous_ = camera_from_cube;
   previous_t_ = t;
   end_gap();

@@ -54,6 +54,18 @@ struct TrackerStats {
   std::size_t rejected_reprojection = 0;  // RMS error above max_reprojection_px
   std::size_t foreign_tags = 0;           // detections with ids not on the cube
   std::size_t gaps = 0;                   // runs of frames without a pose
+  // Where the tags were searched (DetectorSettings::roi): frames searched
+  // in the predicted region only, and frames whose whole image was searched
+  // - without a recent pose to predict from, for the periodic full search,
+  // or after the region gave no pose (`roi_fallbacks`, counted in both).
+  std::size_t roi_frames = 0;
+  std::size_t full_frames = 0;
+  std::size_t roi_fallbacks = 0;
+  // Time spent in track() (steady clock, summed over frames): in the tag
+  // detector, in the rest (corner refinement and pose), and in all.
+  double detect_seconds = 0.0;
+  double pose_seconds = 0.0;
+  double total_seconds = 0.0;
   double last_reprojection_px = 0.0;
   double mean_reprojection_px = 0.0;  // over all poses
   double max_reprojection_px = 0.0;
@@ -81,6 +93,17 @@ class CubeTracker {
   const CameraModel& camera() const { return camera_; }
 
  private:
+  struct Attempt;
+  struct Region {
+    int x = 0, y = 0, w = 0, h = 0;
+    double decimate = 1.0;
+  };
+  // The cube's image region at time t predicted from the last two poses
+  // (constant velocity), or nullopt when it cannot be predicted or would
+  // cover most of the frame.
+  std::optional<Region> predict_region(double t) const;
+  Attempt solve(const std::vector<TagObservation>& seen, const GrayImage& image,
+                const Eigen::Isometry3d* previous);
   std::optional<TrackedPose> reject(double t, std::size_t& counter);
   // Records an accepted pose (previous pose, statistics) and returns it as
   // a sample in the output frame.
@@ -98,6 +121,9 @@ class CubeTracker {
   bool in_gap_ = false;
   std::optional<Eigen::Isometry3d> previous_;  // camera_from_cube of the last pose
   double previous_t_ = 0.0;
+  std::optional<Eigen::Isometry3d> before_previous_;  // the pose before it
+  double before_previous_t_ = 0.0;
+  int frames_since_full_ = 0;  // frames since the whole image was last searched
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();  // sign continuity of outputs
 };
 

@@ -25,6 +25,13 @@ DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r) {
   s.ambiguity_ratio = r.get("ambiguity_ratio", s.ambiguity_ratio);
   if (!(s.ambiguity_ratio >= 1.0)) r.fail("ambiguity_ratio", "must be >= 1");
   s.refine_corners = r.get("refine_corners", s.refine_corners);
+  s.roi = r.get("roi", s.roi);
+  s.roi_full_frame_every = r.get("roi_full_frame_every", s.roi_full_frame_every);
+  if (s.roi_full_frame_every < 1 || s.roi_full_frame_every > 100000) {
+    r.fail("roi_full_frame_every", "must be 1..100000 frames");
+  }
+  s.roi_tag_px = r.get("roi_tag_px", s.roi_tag_px);
+  if (!(s.roi_tag_px >= 8.0 && s.roi_tag_px <= 200.0)) r.fail("roi_tag_px", "must be 8..200 px");
   r.finish();
   return s;
 }

@@ -15,6 +15,9 @@
 //                               # (or a recent pose decides between them)
 //   refine_corners = true       # sub-pixel corners from the tag edges on the
 //                               # full-resolution image (tracker/corner_refine.hpp)
+//   roi = true                  # detect in the cube's predicted image region
+//   roi_full_frame_every = 30   # ... but search the whole frame at least every N frames
+//   roi_tag_px = 24.0           # the region is decimated so a tag is about this many px
 #include "common/toml_reader.hpp"
 
 namespace wandrec::tracker {
@@ -30,6 +33,15 @@ struct DetectorSettings {
   double max_reprojection_px = 3.0;
   double ambiguity_ratio = 2.0;
   bool refine_corners = true;
+  // Region-of-interest tracking (docs/tracking.md, Where the cube is): with
+  // a recent pose, detect only in the predicted image region of the cube,
+  // decimated so that a tag's black square is about roi_tag_px pixels
+  // across (never below 1); the whole frame (at `decimate`) is searched when
+  // there is no recent pose, when the region gave no pose, and at least
+  // every roi_full_frame_every frames (1 = always).
+  bool roi = true;
+  int roi_full_frame_every = 30;
+  double roi_tag_px = 24.0;
 };
 
 DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r);

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "tracker/tag_detector.hpp"
 
+#include <algorithm>
+#include <cstddef>
 #include <stdexcept>
 
 namespace wandrec::tracker {
@@ -21,13 +23,38 @@ TagDetector::~TagDetector() {
   if (detector_ != nullptr) apriltag_detector_destroy(detector_);
 }
 
-std::vector<TagObservation> TagDetector::detect(const GrayImage& image) {
+namespace {
+
+void check_geometry(const GrayImage& image) {
   if (image.data == nullptr || image.width <= 0 || image.height <= 0 ||
       image.stride < image.width) {
     throw std::invalid_argument("grey image: bad geometry (" + std::to_string(image.width) + "x" +
                                 std::to_string(image.height) + ", stride " +
                                 std::to_string(image.stride) + ")");
   }
+}
+
+}  // namespace
+
+std::vector<TagObservation> TagDetector::detect(const GrayImage& image) {
+  check_geometry(image);
+  detector_->quad_decimate = static_cast<float>(settings_.decimate);
+  return run(image, 0, 0);
+}
+
+std::vector<TagObservation> TagDetector::detect_region(const GrayImage& image, int x, int y, int w,
+                                                       int h, double decimate) {
+  check_geometry(image);
+  const int x0 = std::clamp(x, 0, image.width), y0 = std::clamp(y, 0, image.height);
+  const int x1 = std::clamp(x + w, x0, image.width), y1 = std::clamp(y + h, y0, image.height);
+  if (x1 - x0 < 8 || y1 - y0 < 8) return {};  // no tag fits
+  const GrayImage crop{image.data + static_cast<std::ptrdiff_t>(y0) * image.stride + x0, x1 - x0,
+                       y1 - y0, image.stride};
+  detector_->quad_decimate = static_cast<float>(std::clamp(decimate, 1.0, 8.0));
+  return run(crop, x0, y0);
+}
+
+std::vector<TagObservation> TagDetector::run(const GrayImage& image, int x0, int y0) {
   // Zero-copy view: the detector only reads the input image (decimation,
   // blur and thresholding write into images of its own).
   image_u8_t view{image.width, image.height, image.stride, const_cast<std::uint8_t*>(image.data)};
@@ -44,7 +71,7 @@ std::vector<TagObservation> TagDetector::detect(const GrayImage& image) {
     o.hamming = d->hamming;
     o.decision_margin = d->decision_margin;
     for (std::size_t k = 0; k < 4; ++k) {
-      o.corners[k] = {d->p[k][0] - 0.5, d->p[k][1] - 0.5};
+      o.corners[k] = {d->p[k][0] - 0.5 + x0, d->p[k][1] - 0.5 + y0};
     }
     out.push_back(o);
   }

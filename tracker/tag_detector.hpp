@@ -37,11 +37,18 @@ class TagDetector {
   // std::invalid_argument for an image with bad geometry (null data,
   // stride < width).
   std::vector<TagObservation> detect(const GrayImage& image);
+  // The same in the rectangle [x, x + w) x [y, y + h) of `image` (clipped
+  // to it), searched for quads at `decimate` instead of the settings' value;
+  // corners are in the coordinates of the whole image. Still no copy.
+  std::vector<TagObservation> detect_region(const GrayImage& image, int x, int y, int w, int h,
+                                            double decimate);
   const apriltag_family_t& family() const { return *family_; }
   apriltag_detector_t* raw() { return detector_; }
 
  private:
   TagFamilyPtr family_;
+  std::vector<TagObservation> run(const GrayImage& image, int x0, int y0);
+
   apriltag_detector_t* detector_ = nullptr;
   DetectorSettings settings_;
 };

@@ -203,6 +203,26 @@ TEST(DaemonConfig, MqttTableTurnsTheLiveStreamOnAndBadValuesNameTheKey) {
             std::string::npos);
 }
 
+TEST(DaemonConfig, TrackerRegionSearchDefaultsOnAndIsChecked) {
+  const auto c = parse_config(kMinimal, "w.toml", "/base");
+  EXPECT_TRUE(c.detector.roi);
+  EXPECT_EQ(c.detector.roi_full_frame_every, 30);
+  EXPECT_DOUBLE_EQ(c.detector.roi_tag_px, 24.0);
+  const auto off = parse_config(
+      kMinimal + "[tracker.detector]\nroi = false\nroi_full_frame_every = 1\nroi_tag_px = 40\n",
+      "w.toml", "/base");
+  EXPECT_FALSE(off.detector.roi);
+  EXPECT_EQ(off.detector.roi_full_frame_every, 1);
+  EXPECT_DOUBLE_EQ(off.detector.roi_tag_px, 40.0);
+  EXPECT_EQ(error_of(kMinimal + "[tracker.detector]\nroi_full_frame_every = 0\n"),
+            "w.toml:13:24: tracker.detector.roi_full_frame_every: must be 1..100000 frames");
+  EXPECT_EQ(error_of(kMinimal + "[tracker.detector]\nroi_tag_px = 4.0\n"),
+            "w.toml:13:14: tracker.detector.roi_tag_px: must be 8..200 px");
+  EXPECT_EQ(error_of(kMinimal + "[tracker.detector]\nroi = 1\n")
+                .rfind("w.toml:13:7: tracker.detector.roi", 0),
+            0u);
+}
+
 TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[extra]\n"), "w.toml:12:2: extra: unknown key");
   const std::string typo = std::string(kMinimal).insert(kMinimal.find("[tracker]"), "paec = 1\n");

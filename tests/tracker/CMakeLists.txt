@@ -2,7 +2,7 @@
 wandrec_add_test(NAME test_tracker
                  SOURCES test_cube_model.cpp test_camera_model.cpp test_renderer.cpp
                          test_cube_tracker.cpp test_corner_refine.cpp test_tracker_robustness.cpp
-                         test_calibration.cpp test_replay_data.cpp
+                         test_calibration.cpp test_replay_data.cpp test_roi_tracking.cpp
                  LIBS wandrec_tracker wandrec_replay wandrec_pipeline_io LABELS unit
                  # ~8 s per test here; the loaded 2-core CI machine under ASan needs headroom
                  TIMEOUT 300)

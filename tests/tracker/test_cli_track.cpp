@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <regex>
 #include <sstream>
 
 #include "common/number_format.hpp"
@@ -100,9 +101,30 @@ void render_track_compare(const fs::path& dir, const std::string& camera,
                                   q(kCube) + " --camera " + q(camera) + " --out " +
                                   q(dir / "frames") + " --noise 4 --blur 0.6 --supersample 2");
   ASSERT_EQ(render.status, 0) << render.out;
-  const auto track = wandrec_cli("track --frames " + q(dir / "frames") + " --cube " + q(kCube) +
-                                 " --camera " + q(camera) + " --out " + q(dir / "poses.csv"));
+  const std::string args = "track --frames " + q(dir / "frames") + " --cube " + q(kCube) +
+                           " --camera " + q(camera) + " --stats --out ";
+  const auto track = wandrec_cli(args + q(dir / "poses.csv"));
   ASSERT_EQ(track.status, 0) << track.out;
+  // --stats: the time per frame and where the tags were searched. In the
+  // cube's region but for the first frame (no pose to predict from yet),
+  // or the whole frame every time with --full-frame.
+  const std::regex searched(
+      R"(searched: (\d+) frames in the cube's region, (\d+) whole \((\d+) fell)");
+  const std::regex ms(R"(ms per frame: detect ([0-9.]+), pose ([0-9.]+), total ([0-9.]+))");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(track.out, m, searched)) << track.out;
+  const std::size_t frames = truth.size();
+  EXPECT_EQ(std::stoul(m[1]) + std::stoul(m[2]), frames) << track.out;
+  EXPECT_GE(std::stoul(m[1]), frames - 2) << track.out;
+  ASSERT_TRUE(std::regex_search(track.out, m, ms)) << track.out;
+  EXPECT_GT(std::stod(m[1]), 0.0);
+  EXPECT_GE(std::stod(m[3]), std::stod(m[1]));
+  const auto full = wandrec_cli(args + q(dir / "poses-full.csv") + " --full-frame");
+  ASSERT_EQ(full.status, 0) << full.out;
+  ASSERT_TRUE(std::regex_search(full.out, m, searched)) << full.out;
+  EXPECT_EQ(std::stoul(m[1]), 0u) << full.out;
+  EXPECT_EQ(std::stoul(m[2]), frames) << full.out;
+  EXPECT_EQ(pipeline::read_samples_csv(dir / "poses-full.csv").size(), frames);
   EXPECT_NE(track.out.find("track: " + std::to_string(truth.size()) + " frames, " +
                            std::to_string(truth.size()) + " poses"),
             std::string::npos)

@@ -177,11 +177,20 @@ TEST(TrackerRobustness, ForeignTagInView) {
     frames.push_back(add_noise(img, 2.0, 40 + static_cast<std::uint64_t>(i)));
     truth.push_back(T);
   }
-  CubeTracker tr(cube, cam, DetectorSettings{});
-  const Outcome o = run(tr, frames, truth, "foreign tags in view");
-  EXPECT_EQ(o.poses, 4);                   // the previous pose tells the cube's tag from the card's
-  EXPECT_LT(o.worst_mm, 3.0);              // mostly one tag of the cube in view
-  EXPECT_GE(tr.stats().foreign_tags, 4u);  // id 20 in every frame
+  // Searching the whole frame every time, both cards are seen in every
+  // frame; in the cube's region they are seen only when the whole frame is.
+  for (const bool roi : {false, true}) {
+    DetectorSettings s;
+    s.roi = roi;
+    CubeTracker tr(cube, cam, s);
+    const Outcome o =
+        run(tr, frames, truth, roi ? "foreign tags in view, region" : "foreign tags in view");
+    EXPECT_EQ(o.poses, 4);       // the previous pose tells the cube's tag from the card's
+    EXPECT_LT(o.worst_mm, 3.0);  // mostly one tag of the cube in view
+    if (!roi) {
+      EXPECT_GE(tr.stats().foreign_tags, 4u);  // id 20 in every frame
+    }
+  }
 }
 
 TEST(TrackerRobustness, CubeLeavesAndReentersTheFrame) {

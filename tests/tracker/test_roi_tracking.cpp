@@ -1,0 +1,220 @@
+// SPDX-License-Identifier: MIT
+// Tracking in the cube's predicted image region (DetectorSettings::roi)
+// against the renderer's truth: as accurate as searching the whole frame,
+// the whole frame searched when the cube leaves and comes back, fast and
+// abruptly changing motion followed without losing a frame.
+#include <gtest/gtest.h>
+
+#include <iostream>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/tracker/tracker_fixtures.hpp"
+#include "tracker/cube_tracker.hpp"
+
+namespace wandrec::tracker {
+namespace {
+
+using testing::angle_deg;
+using testing::pose;
+using testing::rot;
+using testing::view;
+
+struct Errors {
+  int poses = 0;
+  double pos_rms = 0.0, pos_max = 0.0, rot_rms = 0.0;
+};
+
+Errors track_all(CubeTracker& tr, const std::vector<cv::Mat>& frames,
+                 const std::vector<Eigen::Isometry3d>& truth, double fps) {
+  Errors e;
+  double sq = 0.0, asq = 0.0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto p = tr.track(view(frames[i]), static_cast<double>(i) / fps);
+    if (!p) continue;
+    ++e.poses;
+    const double d = (p->sample.p - truth[i].translation()).norm();
+    const double a = angle_deg(p->sample.q, Eigen::Quaterniond(truth[i].linear()));
+    sq += d * d;
+    asq += a * a;
+    e.pos_max = std::max(e.pos_max, d);
+  }
+  if (e.poses > 0) {
+    e.pos_rms = std::sqrt(sq / e.poses);
+    e.rot_rms = std::sqrt(asq / e.poses);
+  }
+  return e;
+}
+
+// Sensor noise sigma 2 and blur 0.5 px, 2x2 rays per pixel.
+RenderOptions noisy(std::uint64_t seed) {
+  RenderOptions o;
+  o.noise_sigma = 2.0;
+  o.blur_sigma = 0.5;
+  o.supersample = 2;
+  o.seed = seed;
+  return o;
+}
+
+DetectorSettings with_roi(bool roi) {
+  DetectorSettings s;
+  s.roi = roi;
+  return s;
+}
+
+// The tumbling take (1-3 faces, every view angle), 40 frames: the region
+// search finds what the whole-frame search finds, so the poses are as good.
+TEST(RegionTracking, AsAccurateAsTheWholeFrame) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  constexpr int kFrames = 40;
+  std::vector<cv::Mat> frames;
+  std::vector<Eigen::Isometry3d> truth;
+  for (int i = 0; i < kFrames; ++i) {
+    truth.push_back(testing::tumbling(i, kFrames));
+    frames.push_back(r.render(truth.back(), noisy(static_cast<std::uint64_t>(700 + i))));
+  }
+  CubeTracker full(cube, cam, with_roi(false));
+  CubeTracker roi(cube, cam, with_roi(true));
+  const Errors f = track_all(full, frames, truth, 30.0);
+  const Errors g = track_all(roi, frames, truth, 30.0);
+  std::cout << "[region vs whole frame] whole: " << f.poses << " poses, " << f.pos_rms << " mm, "
+            << f.rot_rms << " deg RMS; region: " << g.poses << " poses, " << g.pos_rms << " mm, "
+            << g.rot_rms << " deg RMS; " << roi.stats().roi_frames << " frames in the region, "
+            << roi.stats().full_frames << " whole\n";
+  EXPECT_EQ(f.poses, kFrames);
+  EXPECT_EQ(g.poses, kFrames);
+  EXPECT_LE(g.pos_rms, 1.05 * f.pos_rms);
+  EXPECT_LE(g.rot_rms, 1.05 * f.rot_rms);
+  EXPECT_LT(g.pos_max, 1.0);
+  // The region search did the work: only the first frame (no pose yet)
+  // and the periodic refresh search the whole frame, unless a region
+  // failed.
+  EXPECT_EQ(full.stats().full_frames, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(full.stats().roi_frames, 0u);
+  EXPECT_GE(roi.stats().roi_frames, static_cast<std::size_t>(kFrames - 4));
+  EXPECT_EQ(roi.stats().roi_frames + roi.stats().full_frames, static_cast<std::size_t>(kFrames));
+  EXPECT_GT(roi.stats().detect_seconds, 0.0);
+  EXPECT_GE(roi.stats().total_seconds,
+            roi.stats().detect_seconds + roi.stats().pose_seconds - 1e-9);
+}
+
+// The cube slides out of the view and back: frames without it in view are
+// searched whole (the region first, then the whole frame, on the frame it
+// left), and on its return it is found on the first frame it shows.
+TEST(RegionTracking, WholeFrameWhenTheCubeLeavesAndReturns) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  const std::vector<double> xs{0, 40, 80, 120, 400, 400, 400, -120, -80, -40};
+  std::vector<cv::Mat> frames;
+  std::vector<Eigen::Isometry3d> truth;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    truth.push_back(pose({xs[i], 10, 500}, rot(30, {0, 1, 0}) * rot(-20, {1, 0, 0})));
+    frames.push_back(r.render(truth.back(), noisy(static_cast<std::uint64_t>(80 + i))));
+  }
+  CubeTracker tr(cube, cam, with_roi(true));
+  std::vector<TrackerStats> after;
+  std::vector<bool> posed;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto p = tr.track(view(frames[i]), static_cast<double>(i) / 30.0);
+    posed.push_back(p.has_value());
+    after.push_back(tr.stats());
+    if (p) {
+      EXPECT_LT((p->sample.p - truth[i].translation()).norm(), 1.0) << "frame " << i;
+    }
+  }
+  for (std::size_t i : {0u, 1u, 2u, 3u, 7u, 8u, 9u}) EXPECT_TRUE(posed[i]) << "frame " << i;
+  for (std::size_t i : {4u, 5u, 6u}) EXPECT_FALSE(posed[i]) << "frame " << i;
+  // Frame 0: no pose yet, the whole frame. Frames 1-3: the region.
+  EXPECT_EQ(after[0].full_frames, 1u);
+  EXPECT_EQ(after[3].roi_frames, 3u);
+  EXPECT_EQ(after[3].full_frames, 1u);
+  // Frame 4: the region of the predicted cube is empty, then the whole
+  // frame is searched (a fall-back); frames 5 and 6 too, while the last
+  // pose is recent enough to predict from.
+  EXPECT_EQ(after[4].roi_fallbacks, 1u);
+  EXPECT_EQ(after[6].full_frames, 4u);
+  EXPECT_EQ(after[6].roi_frames, 3u);
+  // Frame 7, the cube back on the other side: found in the whole frame;
+  // from frame 8 on in the region again.
+  EXPECT_EQ(after[7].full_frames, 5u);
+  EXPECT_EQ(after[9].roi_frames, 5u);
+  EXPECT_EQ(after[9].full_frames, 5u);
+}
+
+// Fast motion with abrupt turns at 60 fps: 30 px per frame across the
+// view, then a reversal within one frame, a jump of 60 px, a rush towards
+// the camera, and a jump of 160 px. Constant velocity mispredicts the frame
+// after each change; the region's margin or, failing that (the last jump),
+// the whole-frame search on the same frame keeps every frame posed.
+TEST(RegionTracking, FastMotionIsNotLost) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  std::vector<Eigen::Vector3d> at;
+  for (int i = 0; i < 8; ++i) at.emplace_back(-120 + 25.0 * i, 0, 500);  // 30 px per frame
+  for (int i = 0; i < 6; ++i) at.emplace_back(at.back() + Eigen::Vector3d(-25, 8, 0));  // back
+  at.emplace_back(at.back() + Eigen::Vector3d(0, -50, 0));                              // jump
+  for (int i = 0; i < 5; ++i) at.emplace_back(at.back() + Eigen::Vector3d(5, 0, -25));  // closer
+  at.emplace_back(at.back() + Eigen::Vector3d(150, 60, 60));  // a jump of 160 px
+  at.emplace_back(at.back() + Eigen::Vector3d(10, 0, 0));
+  std::vector<cv::Mat> frames;
+  std::vector<Eigen::Isometry3d> truth;
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    truth.push_back(
+        pose(at[i], rot(40 + 2.0 * static_cast<double>(i), {0, 1, 0}) * rot(-35, {1, 0, 0})));
+    frames.push_back(r.render(truth.back(), noisy(static_cast<std::uint64_t>(300 + i))));
+  }
+  CubeTracker tr(cube, cam, with_roi(true));
+  const Errors e = track_all(tr, frames, truth, 60.0);
+  const TrackerStats s = tr.stats();
+  std::cout << "[fast motion] " << e.poses << "/" << frames.size() << " poses, worst " << e.pos_max
+            << " mm; " << s.roi_frames << " in the region, " << s.roi_fallbacks
+            << " fell back to the whole frame\n";
+  EXPECT_EQ(e.poses, static_cast<int>(frames.size()));
+  EXPECT_LT(e.pos_max, 2.0);
+  // Most frames, the changes of direction included, are found in the
+  // region: the prediction follows the motion.
+  EXPECT_GE(s.roi_frames, frames.size() - 4);
+  EXPECT_EQ(s.roi_fallbacks, 1u);  // the jump of 160 px
+  EXPECT_EQ(s.full_frames, 2u);    // the first frame and the jump
+}
+
+// With a region, a card with a foreign tag far from the cube is not even
+// searched except on whole-frame searches.
+TEST(RegionTracking, OnlyTheRegionIsSearched) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  TagFamilyPtr fam = make_tag_family(cube.family);
+  const TagBitmap b = tag_bitmap(*fam, 20);
+  cv::Mat cells(b.size, b.size, CV_8U);
+  for (int y = 0; y < b.size; ++y)
+    for (int x = 0; x < b.size; ++x) cells.at<std::uint8_t>(y, x) = b.at(x, y) ? 220 : 20;
+  cv::Mat card;
+  cv::resize(cells, card, cv::Size(60, 60), 0, 0, cv::INTER_NEAREST);
+  DetectorSettings s = with_roi(true);
+  s.roi_full_frame_every = 4;
+  CubeTracker tr(cube, cam, s);
+  constexpr int kFrames = 9;
+  for (int i = 0; i < kFrames; ++i) {
+    const auto T = pose({-60.0 + 5 * i, 0, 500}, rot(40, {0, 1, 0}) * rot(-35, {1, 0, 0}));
+    RenderOptions o;
+    o.blur_sigma = 0.5;
+    o.supersample = 2;
+    cv::Mat img = r.render(T, o);
+    card.copyTo(img(cv::Rect(520, 380, 60, 60)));
+    const auto p = tr.track(view(img), i / 30.0);
+    ASSERT_TRUE(p.has_value()) << "frame " << i;
+    EXPECT_LT((p->sample.p - T.translation()).norm(), 1.0) << "frame " << i;
+    EXPECT_GE(p->tags_used, 2) << "frame " << i;
+  }
+  // Whole frame at frames 0, 4 and 8 (every 4th), the region otherwise.
+  EXPECT_EQ(tr.stats().full_frames, 3u);
+  EXPECT_EQ(tr.stats().roi_frames, 6u);
+  EXPECT_EQ(tr.stats().foreign_tags, 3u);
+}
+
+}  // namespace
+}  // namespace wandrec::tracker
