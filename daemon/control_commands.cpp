@@ -12,6 +12,7 @@
 #include "daemon/recorder.hpp"
 #include "daemon/session_store.hpp"
 #include "daemon/work_progress.hpp"
+#include "drivers/frame.hpp"
 
 namespace wandrec::daemon {
 
@@ -32,13 +33,27 @@ std::string ControlCommands::status_line(const Activity& a) const {
   return line;
 }
 
+FrameCounts frame_counts(const LumaConverter& converter, const LatestFrameSlot& slot,
+                         const TrackerSink& tracker, const drivers::FrameSource* source) {
+  const TrackerStats t = tracker.stats();
+  FrameCounts f;
+  f.frames = converter.stats().frames;
+  f.tracked = t.tracked;
+  f.late = t.late;
+  f.dropped = slot.skipped() + (source != nullptr ? source->stats().dropped : 0);
+  return f;
+}
+
 nlohmann::json ControlCommands::camera_json() const {
   const ConverterStats c = d_.converter.stats();
   const TrackerStats t = d_.tracker.stats();
+  const FrameCounts f = frame_counts(d_.converter, d_.slot, d_.tracker, d_.camera_source);
   return {{"source", d_.camera},
           {"frames", c.frames},
           {"tracked", t.tracked},
           {"skipped", d_.slot.skipped()},
+          {"late", f.late},
+          {"dropped", f.dropped},
           {"bad_frames", c.bad_frames + t.bad_frames},
           {"ended", d_.inbox.frames_ended()}};
 }

@@ -12,6 +12,11 @@
 #include <string>
 
 #include "daemon/take_machine.hpp"
+#include "daemon/take_record.hpp"
+
+namespace wandrec::drivers {
+class FrameSource;
+}
 
 namespace wandrec::net {
 class Uploader;
@@ -43,8 +48,15 @@ struct DaemonParts {
   const RecorderInbox& inbox;
   std::string camera;  // the sources' describe()
   std::string buttons;
-  const net::LivePublisher* live = nullptr;  // null without [mqtt]
+  const net::LivePublisher* live = nullptr;             // null without [mqtt]
+  const drivers::FrameSource* camera_source = nullptr;  // its driver's drops; may be null
 };
+
+// The frame counters since start (status "camera", a take's "frames"):
+// frames in, tracked, late, dropped = overwritten in the slot before the
+// tracker took them + lost by the camera driver (sequence gaps).
+FrameCounts frame_counts(const LumaConverter& converter, const LatestFrameSlot& slot,
+                         const TrackerSink& tracker, const drivers::FrameSource* source);
 
 // What the recorder is doing, from one look at the worker queue and the
 // outbox (a directory scan).

@@ -142,9 +142,11 @@ struct Daemon::Impl {
             p->offer(live_pose(ts, s, session));
           });
     }
-    commands = std::make_unique<ControlCommands>(
-        DaemonParts{*recorder, store, *worker, outbox_view.get(), uploader, progress, *converter,
-                    *slot, *tracker, *inbox, camera->describe(), buttons->describe(), live.get()});
+    commands = std::make_unique<ControlCommands>(DaemonParts{
+        *recorder, store, *worker, outbox_view.get(), uploader, progress, *converter, *slot,
+        *tracker, *inbox, camera->describe(), buttons->describe(), live.get(), camera});
+    recorder->set_frame_counts(
+        [this] { return frame_counts(*converter, *slot, *tracker, camera); });
     control = std::make_unique<ControlServer>(
         io, config.control_socket, config.control_group,
         [this](const nlohmann::json& req) { return commands->handle(req); });

@@ -87,6 +87,7 @@ void Recorder::begin(std::int64_t ts) {
   unwritten_ = 0;
   marks_ = 0;
   start_ns_ = ts;
+  if (counts_) counts_at_start_ = counts_();
   try {
     session_ = store_.create(ts);
     journal_ = std::make_unique<JournalWriter>(store_.dir(session_) / "journal.wjl", session_, ts);
@@ -114,7 +115,8 @@ void Recorder::end(std::int64_t ts, bool cancelled, const std::string& reason) {
   journal_.reset();
   const double duration = static_cast<double>(ts - start_ns_) * 1e-9;
   try {
-    const TakeEnd how{reason, ts, samples_, marks_, unwritten_};
+    TakeEnd how{reason, ts, samples_, marks_, unwritten_, std::nullopt};
+    if (counts_) how.frames = counts_() - counts_at_start_;
     if (cancelled) {
       store_.cancelled(id, how);
     } else {

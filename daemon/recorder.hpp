@@ -46,6 +46,9 @@ class Recorder {
   bool take_open() const { return machine_.take_open(); }
   const std::string& session() const { return session_; }
   std::size_t samples() const { return samples_; }
+  // The camera's frame counters (frames, tracked, late, dropped) since the
+  // daemon started; a take records how far they moved while it was open.
+  void set_frame_counts(std::function<FrameCounts()> counts) { counts_ = std::move(counts); }
   // Last error of the journal (disk full, ...), "" when healthy.
   const std::string& error() const { return error_; }
 
@@ -66,6 +69,8 @@ class Recorder {
   std::size_t unwritten_ = 0;  // samples the journal refused
   std::size_t marks_ = 0;
   std::int64_t start_ns_ = 0;
+  std::function<FrameCounts()> counts_;
+  FrameCounts counts_at_start_;
   std::int64_t last_ts_ = 0;
   std::string error_;
 };

@@ -163,7 +163,9 @@ class TakeProcessing {
     step(2, "pipeline");
     const auto t_pipe = Clock::now();
     const pipeline::Result r = pipeline::process(samples_, params);
-    pipeline::write_outputs(r, params, dir_);
+    nlohmann::json extra = nlohmann::json::object();
+    if (record_.frames) extra["frames"] = to_json(*record_.frames);
+    pipeline::write_outputs(r, params, dir_, extra);
     done_.warnings.insert(done_.warnings.end(), r.warnings.begin(), r.warnings.end());
     step(3, "emitting scripts");
     files_ = emit_scripts(r, config_, id_, dir_);

@@ -124,6 +124,7 @@ void note_end(TakeRecord& r, const TakeEnd& end) {
   r.samples_recorded = end.samples;
   r.marks = end.marks;
   if (end.unwritten) r.samples_unwritten = end.unwritten;
+  if (end.frames) r.frames = end.frames;
   r.recorded_utc = utc_now_iso();
   r.timings.take_end_ns = end.end_ns;
   r.timings.take_duration_s = static_cast<double>(end.end_ns - r.timings.take_start_ns) * 1e-9;

@@ -33,7 +33,8 @@ struct TakeEnd {
   std::int64_t end_ns = 0;
   std::size_t samples = 0;
   std::size_t marks = 0;
-  std::size_t unwritten = 0;  // samples the journal refused (disk full)
+  std::size_t unwritten = 0;                         // samples the journal refused (disk full)
+  std::optional<FrameCounts> frames = std::nullopt;  // during the take
 };
 
 // What processing found and made.

@@ -173,6 +173,16 @@ std::optional<TakeStatus> next_status(TakeStatus from, TakeMove m) {
   return std::nullopt;
 }
 
+FrameCounts operator-(const FrameCounts& a, const FrameCounts& b) {
+  auto d = [](std::uint64_t x, std::uint64_t y) { return x > y ? x - y : 0; };
+  return {d(a.frames, b.frames), d(a.tracked, b.tracked), d(a.late, b.late),
+          d(a.dropped, b.dropped)};
+}
+
+nlohmann::json to_json(const FrameCounts& c) {
+  return {{"frames", c.frames}, {"tracked", c.tracked}, {"late", c.late}, {"dropped", c.dropped}};
+}
+
 nlohmann::json to_json(const TakeRecord& r) {
   nlohmann::json j;
   j["id"] = r.id;
@@ -184,6 +194,7 @@ nlohmann::json to_json(const TakeRecord& r) {
   write_key(j, "samples_recorded", r.samples_recorded);
   write_key(j, "samples_unwritten", r.samples_unwritten);
   write_key(j, "marks", r.marks);
+  if (r.frames) j["frames"] = to_json(*r.frames);
   write_key(j, "recorded_utc", r.recorded_utc);
   if (r.journal) {
     j["journal"] = {{"records_bytes", r.journal->records_bytes},
@@ -230,6 +241,16 @@ TakeRecord take_record_from_json(const nlohmann::json& j) {
   read_key(j, "samples_recorded", r.samples_recorded);
   read_key(j, "samples_unwritten", r.samples_unwritten);
   read_key(j, "marks", r.marks);
+  if (j.contains("frames")) {
+    const nlohmann::json& f = j["frames"];
+    if (!f.is_object()) throw std::invalid_argument("session.json: frames: not an object");
+    FrameCounts c;
+    read_key(f, "frames", c.frames);
+    read_key(f, "tracked", c.tracked);
+    read_key(f, "late", c.late);
+    read_key(f, "dropped", c.dropped);
+    r.frames = c;
+  }
   read_key(j, "recorded_utc", r.recorded_utc);
   if (j.contains("journal")) r.journal = journal_from(j["journal"]);
   read_key(j, "samples", r.samples);

@@ -116,6 +116,21 @@ struct SectionRecord {
   int degree = 0;
 };
 
+// The camera frames of a take (or of the daemon's run): every frame that
+// came in, those given a pose, those whose tracking finished after the next
+// frame was due (late), and those never tracked (dropped: overwritten in
+// the hand-off to the tracker because it was busy, or lost by the camera
+// driver).
+struct FrameCounts {
+  std::uint64_t frames = 0;
+  std::uint64_t tracked = 0;
+  std::uint64_t late = 0;
+  std::uint64_t dropped = 0;
+};
+
+FrameCounts operator-(const FrameCounts& a, const FrameCounts& b);
+nlohmann::json to_json(const FrameCounts& c);
+
 struct TakeRecord {
   std::string id;
   TakeStatus status = TakeStatus::Recording;
@@ -127,6 +142,7 @@ struct TakeRecord {
   std::optional<std::size_t> samples_recorded;
   std::optional<std::size_t> samples_unwritten;  // the journal refused them (disk full)
   std::optional<std::size_t> marks;
+  std::optional<FrameCounts> frames;  // during the take
   std::string recorded_utc;
   // Set by processing.
   std::optional<JournalSummary> journal;

@@ -48,7 +48,8 @@ void print_status(const nlohmann::json& r) {
   if (r.contains("camera")) {
     const auto& c = r["camera"];
     std::cout << "camera: " << str(c, "source") << ", " << c.value("frames", 0) << " frames, "
-              << c.value("tracked", 0) << " tracked, " << c.value("skipped", 0) << " skipped\n";
+              << c.value("tracked", 0) << " tracked, " << c.value("late", 0) << " late, "
+              << c.value("dropped", 0) << " dropped\n";
   }
   if (r.contains("buttons")) std::cout << "buttons: " << str(r["buttons"], "source") << "\n";
   if (!str(r, "error").empty()) std::cout << "error: " << str(r, "error") << "\n";

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/graph/tracker_sink.hpp"
 
+#include <time.h>
+
 #include <stdexcept>
 
 namespace wandrec::daemon {
@@ -31,7 +33,21 @@ void TrackerSink::push_frame(const drivers::Frame& frame) {
   } catch (const std::exception& e) {
     error = e.what();
   }
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  const std::int64_t done_ns = static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+  bool late = false;
+  if (have_last_ && frame.sequence > last_sequence_ && frame.timestamp_ns > last_ts_) {
+    const std::int64_t period = (frame.timestamp_ns - last_ts_) /
+                                static_cast<std::int64_t>(frame.sequence - last_sequence_);
+    late = done_ns > frame.timestamp_ns + period;
+  }
+  have_last_ = true;
+  last_ts_ = frame.timestamp_ns;
+  last_sequence_ = frame.sequence;
   std::lock_guard lock(mu_);
+  ++stats_.frames;
+  if (late) ++stats_.late;
   if (pose) ++stats_.tracked;
   if (!error.empty()) {
     ++stats_.bad_frames;

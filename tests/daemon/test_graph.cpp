@@ -3,6 +3,7 @@
 // conversion, the latest-frame slot holding frames by their keepalive
 // (latest wins live, every frame in order when lossless).
 #include <gtest/gtest.h>
+#include <time.h>
 
 #include <atomic>
 #include <condition_variable>
@@ -10,9 +11,12 @@
 #include <thread>
 #include <vector>
 
+#include "daemon/control_commands.hpp"
 #include "daemon/graph/graph.hpp"
 #include "daemon/graph/latest_frame_slot.hpp"
 #include "daemon/graph/luma_converter.hpp"
+#include "daemon/graph/tracker_sink.hpp"
+#include "drivers/frame.hpp"
 
 using namespace wandrec::daemon;
 using wandrec::drivers::Frame;
@@ -238,4 +242,109 @@ TEST(LatestFrameSlot, StopReleasesACaptureThreadWaitingLossless) {
   out.release();  // let the detection thread leave its push so stop() can join it
   capture.join();
   stopper.join();
+}
+
+namespace {
+// Poses as the tracker passes them on.
+struct PoseCount final : PoseSink {
+  std::atomic<int> poses{0};
+  std::atomic<bool> ended{false};
+  void push_pose(std::int64_t, const wandrec::tracker::TrackedPose&) override { ++poses; }
+  void end_of_poses(const std::string&) override { ended = true; }
+};
+
+std::unique_ptr<wandrec::tracker::CubeTracker> blank_tracker() {
+  return std::make_unique<wandrec::tracker::CubeTracker>(wandrec::tracker::default_cube_model(),
+                                                         wandrec::tracker::CameraModel{},
+                                                         wandrec::tracker::DetectorSettings{});
+}
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// A blank 640x480 frame (no cube) of the camera's sequence `seq` at `ts_ns`.
+Frame blank_frame(std::uint64_t seq, std::int64_t ts_ns) {
+  auto px = std::make_shared<std::vector<std::uint8_t>>(640u * 480u, 128);
+  Frame f;
+  f.width = 640;
+  f.height = 480;
+  f.stride = 640;
+  f.data = *px;
+  f.sequence = seq;
+  f.timestamp_ns = ts_ns;
+  f.keepalive = px;
+  return f;
+}
+
+// A camera whose driver reports lost frames.
+struct LossySource final : wandrec::drivers::FrameSource {
+  void start(wandrec::drivers::FrameSink&) override {}
+  void stop() override {}
+  wandrec::drivers::SourceStats stats() const override { return {0, 7, 0}; }
+  std::string describe() const override { return "lossy"; }
+};
+}  // namespace
+
+// Late: tracking finished after the next frame was due (capture time plus
+// the frame period). Frames captured 10 s ago at 30 fps are all late but
+// the first (no period known yet); frames due 100 s from now never are; a
+// gap in the sequence (a skipped frame) does not stretch the period.
+TEST(TrackerSink, CountsFramesFinishedAfterTheNextWasDue) {
+  constexpr std::int64_t kPeriod = 33'333'333;
+  PoseCount poses;
+  TrackerSink past(blank_tracker(), poses);
+  const std::int64_t t0 = monotonic_ns() - 10'000'000'000;
+  for (std::uint64_t s : {1u, 2u, 3u, 5u, 6u}) {
+    past.push_frame(blank_frame(s, t0 + static_cast<std::int64_t>(s) * kPeriod));
+  }
+  EXPECT_EQ(past.stats().frames, 5u);
+  EXPECT_EQ(past.stats().late, 4u);
+  EXPECT_EQ(past.stats().tracked, 0u);  // no cube in a blank frame
+
+  TrackerSink future(blank_tracker(), poses);
+  const std::int64_t t1 = monotonic_ns() + 100'000'000'000;
+  for (std::uint64_t s = 1; s <= 5; ++s) {
+    future.push_frame(blank_frame(s, t1 + static_cast<std::int64_t>(s) * kPeriod));
+  }
+  EXPECT_EQ(future.stats().frames, 5u);
+  EXPECT_EQ(future.stats().late, 0u);
+
+  // The period is the time between two tracked frames over the sequence
+  // numbers between them: 0.9 s over 100 numbers is 9 ms, so a frame
+  // captured 100 ms ago is late (over 0.9 s it would not be).
+  TrackerSink gap(blank_tracker(), poses);
+  const std::int64_t now = monotonic_ns();
+  gap.push_frame(blank_frame(1, now - 1'000'000'000));
+  gap.push_frame(blank_frame(101, now - 100'000'000));
+  EXPECT_EQ(gap.stats().late, 1u);
+}
+
+// Dropped: the one-frame slot before a busy tracker overwrites frames (a
+// camera faster than tracking), and the driver's own losses add to them.
+// Every frame that came in is either tracked or dropped.
+TEST(TrackerSink, FramesOverwrittenBeforeTrackingAreDropped) {
+  PoseCount poses;
+  TrackerSink tracker(blank_tracker(), poses);
+  LatestFrameSlot slot(tracker, false);
+  LumaConverter conv(slot);
+  LossySource source;
+  const std::int64_t t0 = monotonic_ns();
+  constexpr std::uint64_t kFrames = 40;
+  for (std::uint64_t s = 1; s <= kFrames; ++s) {
+    conv.push_frame(blank_frame(s, t0 + static_cast<std::int64_t>(s) * 1'000'000));  // 1 kHz
+  }
+  slot.end_of_stream("end");  // passed on after the frame in the slot
+  for (int i = 0; i < 1000 && !poses.ended; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(poses.ended);
+  slot.stop();
+  const FrameCounts c = frame_counts(conv, slot, tracker, &source);
+  EXPECT_EQ(c.frames, kFrames);
+  EXPECT_EQ(tracker.stats().frames + slot.skipped(), kFrames);
+  EXPECT_GE(slot.skipped(), 1u);  // pushes take microseconds, a detection milliseconds
+  EXPECT_EQ(c.dropped, slot.skipped() + 7);
+  EXPECT_EQ(c.tracked, 0u);
 }

@@ -104,6 +104,7 @@ TEST(TakeRecordJson, RoundTripKeepsEveryField) {
   r.samples_recorded = 75;
   r.samples_unwritten = 3;
   r.marks = 2;
+  r.frames = FrameCounts{95, 80, 4, 11};
   r.recorded_utc = "2026-12-12T04:45:15.000Z";
   r.journal = JournalSummary{4096, 4100, "byte 4096: bad checksum", "none"};
   r.samples = 74;
@@ -128,6 +129,14 @@ TEST(TakeRecordJson, RoundTripKeepsEveryField) {
   EXPECT_TRUE(b.recovered);
   EXPECT_EQ(j["samples_unwritten"], 3);
   EXPECT_EQ(b.samples_lost, 4u);
+  EXPECT_EQ(j["frames"],
+            nlohmann::json({{"frames", 95}, {"tracked", 80}, {"late", 4}, {"dropped", 11}}));
+  ASSERT_TRUE(b.frames.has_value());
+  EXPECT_EQ(b.frames->dropped, 11u);
+  // The counts of a take: the difference of the counters at its end and start.
+  const FrameCounts d = FrameCounts{100, 90, 7, 12} - FrameCounts{60, 55, 2, 12};
+  EXPECT_EQ(to_json(d),
+            nlohmann::json({{"frames", 40}, {"tracked", 35}, {"late", 5}, {"dropped", 0}}));
 }
 
 TEST(TakeRecordJson, ReadsAFileWrittenBeforeTheRecordWasTyped) {

@@ -356,6 +356,15 @@ TEST_F(DaemonChain, FullReplayChainArrivesByteIdentical) {
   EXPECT_EQ(s[0].value("samples", 0u), kTakeFrames);
   EXPECT_GE(s[0].value("keyframes", 0u), 2u);
   expect_received(s[0]);
+  // The take's frames, in session.json and report.json: fast replay hands
+  // every frame to the tracker (none dropped), each tracked one gave a pose.
+  const nlohmann::json report = nlohmann::json::parse(
+      read_file(dir / "spool/sessions" / s[0].at("id").get<std::string>() / "report.json"));
+  ASSERT_TRUE(report.contains("frames")) << report.dump(2);
+  EXPECT_EQ(report["frames"], s[0].at("frames"));
+  EXPECT_EQ(report["frames"].value("dropped", -1), 0);
+  EXPECT_GE(report["frames"].value("tracked", 0u), kTakeFrames / 2);
+  EXPECT_LE(report["frames"].value("tracked", 0u), report["frames"].value("frames", 0u));
   // The raw samples match the rendered ground truth (frame 6 is sample 0).
   const auto samples = wandrec::pipeline::read_samples_csv(
       dir / "spool/sessions" / s[0].at("id").get<std::string>() / "samples.csv");
@@ -549,6 +558,8 @@ TEST_F(DaemonChain, ControlSocketStartsAndStopsATake) {
       << d->log_text();
   auto [rc3, out3] = cli("status", "status1.log");
   EXPECT_NE(out3.find("state: recording"), std::string::npos) << out3;
+  EXPECT_NE(out3.find(" late, "), std::string::npos) << out3;
+  EXPECT_NE(out3.find(" dropped"), std::string::npos) << out3;
   auto [rc4, out4] = cli("stop", "stop.log");
   EXPECT_EQ(rc4, 0) << out4;
   auto [rc5, out5] = cli("stop", "stop2.log");
