@@ -44,7 +44,9 @@ function spread(result, rows, field) {
   return out;
 }
 
-// The previous curve of one chart, dashed grey, on its own times.
+// The previous curve of one chart, dashed grey, on its own times: per
+// pixel column the first, lowest, highest and last value, as uPlot draws
+// its own series.
 function drawPrevious(u, prev, fields) {
   if (!prev) return;
   const ctx = u.ctx;
@@ -56,20 +58,44 @@ function drawPrevious(u, prev, fields) {
   ctx.lineWidth = devicePixelRatio;
   ctx.setLineDash([4 * devicePixelRatio, 4 * devicePixelRatio]);
   const t = prev.t;
-  const [lo, hi] = [u.scales.x.min, u.scales.x.max];
+  const lo = u.scales.x.min;
+  const hi = u.scales.x.max;
+  let i0 = 0;
+  while (i0 + 1 < t.length && t[i0 + 1] < lo) i0 += 1;
   ctx.beginPath();
   for (const f of fields) {
     const v = prev[f];
-    let first = true;
-    for (let i = 0; i < t.length; i += 1) {
-      if (t[i] < lo && i + 1 < t.length && t[i + 1] < lo) continue;
-      const x = u.valToPos(t[i], 'x', true);
+    let col = null;
+    let first;
+    let min;
+    let max;
+    let last;
+    const flush = (start) => {
+      if (start) ctx.moveTo(col, first);
+      else ctx.lineTo(col, first);
+      if (min !== first) ctx.lineTo(col, min);
+      if (max !== min) ctx.lineTo(col, max);
+      if (last !== max) ctx.lineTo(col, last);
+    };
+    let started = false;
+    for (let i = i0; i < t.length; i += 1) {
+      const x = Math.round(u.valToPos(t[i], 'x', true));
       const y = u.valToPos(v[i], 'y', true);
-      if (first) ctx.moveTo(x, y);
-      else ctx.lineTo(x, y);
-      first = false;
+      if (x !== col) {
+        if (col !== null) {
+          flush(!started);
+          started = true;
+        }
+        col = x;
+        first = min = max = last = y;
+      } else {
+        if (y < min) min = y;
+        if (y > max) max = y;
+        last = y;
+      }
       if (t[i] > hi) break;
     }
+    if (col !== null) flush(!started);
   }
   ctx.stroke();
   ctx.restore();
@@ -157,6 +183,23 @@ function drawKeyframes(u, times) {
   ctx.restore();
 }
 
+// Makes the charts with 2-D canvases that the CPU draws (the canvas
+// attribute willReadFrequently, which uPlot does not pass itself). Charts of
+// thousands of points are quick to draw that way, and a browser whose WebGL
+// is software (SwiftShader, as in the headless test) would otherwise draw
+// their paths through that emulated GPU, seconds per update.
+function withCpuCanvas(make) {
+  const getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function cpu(type, attributes) {
+    return getContext.call(this, type, type === '2d' ? { ...attributes, willReadFrequently: true } : attributes);
+  };
+  try {
+    return make();
+  } finally {
+    HTMLCanvasElement.prototype.getContext = getContext;
+  }
+}
+
 export class Plots {
   constructor(container, onSeek) {
     this.container = container;
@@ -179,7 +222,7 @@ export class Plots {
       div.className = 'plot';
       div.dataset.kind = kind.id;
       this.container.appendChild(div);
-      const chart = new uPlot({
+      const chart = withCpuCanvas(() => new uPlot({
         title: kind.title,
         width,
         height: 170,
@@ -194,7 +237,7 @@ export class Plots {
             drawKeyframes(u, this.keyframeTimes);
           }],
         },
-      }, [[0], [null], [null], [null], [null], [null], [null]], div);
+      }, [[0], [null], [null], [null], [null], [null], [null]], div));
       chart.over.addEventListener('dblclick', (e) => {
         this.onSeek(chart.posToVal(e.offsetX, 'x'));
       });
@@ -227,7 +270,7 @@ export class Plots {
     for (const { chart, head } of this.playheads) {
       const x = chart.valToPos(time, 'x');
       head.style.transform = `translateX(${x}px)`;
-      head.style.display = Number.isFinite(x) && x >= 0 && x <= chart.over.clientWidth ? 'block' : 'none';
+      head.style.display = Number.isFinite(x) && x >= 0 && x <= chart.bbox.width / devicePixelRatio ? 'block' : 'none';
     }
   }
 

@@ -281,6 +281,7 @@ async function main() {
   studio.view = view;
   studio.cube = view.cube;
   plots = new Plots($('#plots'), (t) => studio.seek(t));
+  studio.plots = plots;
   timeline = new Timeline($('#timeline'), {
     onSeek: (t) => studio.seek(t),
     onSections: (sections) => {

@@ -12,6 +12,7 @@ export class Timeline {
     this.onSeek = onSeek;
     this.onSections = onSections;
     this.duration = 1;
+    this.width = 0;
     this.sections = [];
     this.auto = false;
     this.selected = -1;
@@ -38,8 +39,10 @@ export class Timeline {
     return Math.min(this.duration, Math.max(0, ((clientX - r.left) / r.width) * this.duration));
   }
 
+  // The track's width is read once per draw (reading it after each style
+  // change would lay the page out again for every section).
   xOf(t) {
-    return (t / this.duration) * this.track.clientWidth;
+    return (t / this.duration) * this.width;
   }
 
   // sections: [{start, end, degree}]; auto: they come from section_length
@@ -92,10 +95,11 @@ export class Timeline {
   draw() {
     const w = this.track.clientWidth;
     const h = this.track.clientHeight;
+    this.width = w;
     if (w === 0) return;
     this.ticks.width = w * devicePixelRatio;
     this.ticks.height = h * devicePixelRatio;
-    const ctx = this.ticks.getContext('2d');
+    const ctx = this.ticks.getContext('2d', { willReadFrequently: true });  // drawn by the CPU, see plots.js
     ctx.clearRect(0, 0, this.ticks.width, this.ticks.height);
     ctx.strokeStyle = '#e01b24';
     ctx.beginPath();

@@ -92,7 +92,7 @@ function cubeMesh(edge) {
 export class View3D {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ antialias: true });
     this.renderer.setPixelRatio(window.devicePixelRatio);
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
@@ -235,7 +235,14 @@ export class View3D {
     this.render();
   }
 
+  // Renders once after the current task, however many changes it made
+  // (a new result and the cube moved to the playhead are one render).
   render() {
-    this.renderer.render(this.scene, this.camera);
+    if (this.renderQueued) return;
+    this.renderQueued = true;
+    queueMicrotask(() => {
+      this.renderQueued = false;
+      this.renderer.render(this.scene, this.camera);
+    });
   }
 }
