@@ -113,9 +113,9 @@ function placeCube(t) {
   plots.setPlayhead(t);
 }
 
-// Buckets of the decimated dense layers: about one per pixel column of the
+// Buckets of the decimated dense layers: one per two pixel columns of the
 // plots (docs/studio.md).
-const buckets = () => Math.min(2000, Math.max(500, Math.round($('#plots').clientWidth)));
+const buckets = () => Math.min(1000, Math.max(250, Math.round($('#plots').clientWidth / 2)));
 
 // Runs the pipeline with studio.params and redraws; the result it replaces
 // becomes the ghost (not on the first run of a take). lastRedraw splits the
