@@ -7,7 +7,8 @@ if(NOT TARGET benchmark::benchmark)
   message(FATAL_ERROR "Google Benchmark not found: apt-get install libbenchmark-dev (or run scripts/bootstrap)")
 endif()
 file(GLOB _wandrec_benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
-list(REMOVE_ITEM _wandrec_benches ${CMAKE_CURRENT_SOURCE_DIR}/bench_mqtt_broker.cpp)
+list(REMOVE_ITEM _wandrec_benches ${CMAKE_CURRENT_SOURCE_DIR}/bench_mqtt_broker.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/bench_realtime.cpp)
 foreach(src ${_wandrec_benches})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -20,3 +21,7 @@ if(TARGET wandrec_mqtt)
   add_executable(bench_mqtt_broker bench_mqtt_broker.cpp)
   target_link_libraries(bench_mqtt_broker PRIVATE benchmark::benchmark wandrec_mqtt wandrec_asio PkgConfig::MOSQUITTO)
 endif()
+# bench_realtime: the daemon's capture chain (slot and tracker sink) fed
+# a rendered take at camera rate (docs/tracking.md, Budget).
+add_executable(bench_realtime bench_realtime.cpp)
+target_link_libraries(bench_realtime PRIVATE benchmark::benchmark_main wandrec_daemon)

@@ -611,15 +611,22 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
     return solve(seen, image, previous);
   };
   std::optional<Region> region;
-  if (settings_.roi && have_previous && frames_since_full_ + 1 < settings_.roi_full_frame_every) {
-    region = predict_region(t);
-  }
+  if (settings_.roi && have_previous) region = predict_region(t);
+  // The periodic whole-frame search: at the region's decimation (the tags'
+  // size is known from the pose), so it costs less than one at `decimate`.
+  const bool whole = region && frames_since_full_ + 1 >= settings_.roi_full_frame_every;
+  if (whole) *region = Region{0, 0, image.width, image.height, region->decimate};
   Attempt a;
   if (region) {
     a = attempt(region);
     if (a.result == Attempt::Result::pose) {
-      ++stats_.roi_frames;
-      ++frames_since_full_;
+      if (whole) {
+        ++stats_.full_frames;
+        frames_since_full_ = 0;
+      } else {
+        ++stats_.roi_frames;
+        ++frames_since_full_;
+      }
     } else {
       ++stats_.roi_fallbacks;
     }

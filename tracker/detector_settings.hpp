@@ -36,9 +36,10 @@ struct DetectorSettings {
   // Region-of-interest tracking (docs/tracking.md, Where the cube is): with
   // a recent pose, detect only in the predicted image region of the cube,
   // decimated so that a tag's black square is about roi_tag_px pixels
-  // across (never below 1); the whole frame (at `decimate`) is searched when
-  // there is no recent pose, when the region gave no pose, and at least
-  // every roi_full_frame_every frames (1 = always).
+  // across (never below 1); the whole frame is searched (at `decimate`)
+  // when there is no recent pose and when the region gave no pose, and (at
+  // the region's decimation) at least every roi_full_frame_every frames
+  // (1 = always).
   bool roi = true;
   int roi_full_frame_every = 30;
   double roi_tag_px = 24.0;
