@@ -313,6 +313,9 @@ struct Server::Impl {
 
   void routes() {
     http.set_payload_max_length(1 << 20);
+    // Answers go out at once: without it, a reply written in two pieces
+    // waits for the client's delayed acknowledgement (tens of ms).
+    http.set_tcp_nodelay(true);
     http.Get("/api/takes", [this](const httplib::Request& req, httplib::Response& res) {
       answer(req, res, [&] { return get_takes(); });
     });
