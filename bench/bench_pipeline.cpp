@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The whole motion pipeline (process(): outliers, joined smoothing sections,
 // keyframes, error bound, reproduction, metrics) on a synthetic hand-held
-// recording at 120 Hz: 1k, 10k, 72k (10 minutes) and 100k samples.
-// Expect linear growth (the Complexity line reports the fitted order).
+// recording at 120 Hz: with fixed sections on 1k, 10k, 72k (10 minutes) and
+// 100k samples, and with the defaults on 10k, 72k and 1M (2.3 hours).
+// Expect linear growth (the Complexity lines report the fitted order).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -26,15 +27,9 @@ wandrec::pipeline::Samples recording(std::size_t n) {
   }
   return s;
 }
-}  // namespace
 
-static void BM_Process(benchmark::State& state) {
+void run(benchmark::State& state, const wandrec::pipeline::Params& p) {
   const auto in = recording(static_cast<std::size_t>(state.range(0)));
-  wandrec::pipeline::Params p;
-  p.rd_mm_s = 5000;
-  p.section_length_s = 2.0;
-  p.section_degree = 5;
-  p.tolerance_mm = 1.0;
   std::size_t keyframes = 0;
   for (auto _ : state) {
     const auto r = wandrec::pipeline::process(in, p);
@@ -44,10 +39,33 @@ static void BM_Process(benchmark::State& state) {
   state.counters["keyframes"] = static_cast<double>(keyframes);
   state.SetComplexityN(state.range(0));
 }
+}  // namespace
+
+// Fixed sections of 2 s, degree 5, error bound 1 mm.
+static void BM_Process(benchmark::State& state) {
+  wandrec::pipeline::Params p;
+  p.rd_mm_s = 5000;
+  p.section_length_s = 2.0;
+  p.section_degree = 5;
+  p.tolerance_mm = 1.0;
+  run(state, p);
+}
 BENCHMARK(BM_Process)
     ->Arg(1000)
     ->Arg(10000)
     ->Arg(72000)
     ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+
+// The defaults of wandrec process and wandrecd: section length chosen by
+// cross-validation, error bounds 0.5 mm and 0.5 deg, breaks on.
+static void BM_ProcessDefaults(benchmark::State& state) {
+  run(state, wandrec::pipeline::Params{});
+}
+BENCHMARK(BM_ProcessDefaults)
+    ->Arg(10000)
+    ->Arg(72000)
+    ->Arg(1000000)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oN);

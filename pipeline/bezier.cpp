@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
@@ -22,35 +23,50 @@ const char* to_string(KeyframeReason r) {
   return "unknown";
 }
 
-namespace {
-
-CurvePoint segment(const Sample& k0, const Sample& k1, const Eigen::Vector3d& v1, double t) {
-  const double T = k1.t - k0.t;
-  if (!(T > 0.0)) {
-    return {k0.p, k0.v, k0.q};
+SegmentCurve::SegmentCurve(const Sample& k0, const Sample& k1, const Eigen::Vector3d& v1)
+    : t0_(k0.t),
+      T_(k1.t - k0.t),
+      p0_(k0.p),
+      p1_(k0.p + k0.v * (T_ / 3.0)),
+      p2_(k1.p - v1 * (T_ / 3.0)),
+      p3_(k1.p),
+      v0_(k0.v),
+      q0_(k0.q.coeffs()),
+      q1_(k1.q.coeffs()) {
+  // As Eigen's slerp, along the shorter arc.
+  const double d = q0_.dot(q1_);
+  if (d < 0.0) q1_ = -q1_;
+  const double abs_d = std::abs(d);
+  near_ = abs_d >= 1.0 - std::numeric_limits<double>::epsilon();
+  if (!near_) {
+    theta_ = std::acos(abs_d);
+    inv_sin_ = 1.0 / std::sin(theta_);
   }
-  const double u = std::clamp((t - k0.t) / T, 0.0, 1.0);
-  const Eigen::Vector3d p0 = k0.p;
-  const Eigen::Vector3d p1 = k0.p + k0.v * (T / 3.0);
-  const Eigen::Vector3d p2 = k1.p - v1 * (T / 3.0);
-  const Eigen::Vector3d p3 = k1.p;
+}
+
+SegmentCurve::SegmentCurve(const Keyframe& k0, const Keyframe& k1)
+    : SegmentCurve(k0.s, k1.s, incoming_velocity(k1)) {}
+
+CurvePoint SegmentCurve::at(double t) const {
+  if (!(T_ > 0.0)) return {p0_, v0_, Eigen::Quaterniond(q0_)};
+  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
   const double a = 1.0 - u;
   CurvePoint out;
-  out.p = a * a * a * p0 + 3.0 * a * a * u * p1 + 3.0 * a * u * u * p2 + u * u * u * p3;
+  out.p = a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
   // dB/du / T
-  out.v = (3.0 * a * a * (p1 - p0) + 6.0 * a * u * (p2 - p1) + 3.0 * u * u * (p3 - p2)) / T;
-  out.q = k0.q.slerp(u, k1.q).normalized();  // Eigen's slerp takes the shorter arc
+  out.v = (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
+  const double w0 = near_ ? a : std::sin(a * theta_) * inv_sin_;
+  const double w1 = near_ ? u : std::sin(u * theta_) * inv_sin_;
+  out.q = Eigen::Quaterniond(w0 * q0_ + w1 * q1_).normalized();
   return out;
 }
 
-}  // namespace
-
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {
-  return segment(k0, k1, k1.v, t);
+  return SegmentCurve(k0, k1, k1.v).at(t);
 }
 
 CurvePoint evaluate_segment(const Keyframe& k0, const Keyframe& k1, double t) {
-  return segment(k0.s, k1.s, incoming_velocity(k1), t);
+  return SegmentCurve(k0, k1).at(t);
 }
 
 CurvePoint evaluate(std::span<const Keyframe> keyframes, double t) {

@@ -20,6 +20,24 @@ struct CurvePoint {
   Eigen::Quaterniond q;
 };
 
+// One segment from k0 to k1 (k0.v leaving k0, v1 arriving at k1) with its
+// constants (control points, the arc between the orientations) computed
+// once, for evaluating it at many times. at(t) clamps t to [k0.t, k1.t].
+class SegmentCurve {
+ public:
+  SegmentCurve(const Sample& k0, const Sample& k1, const Eigen::Vector3d& v1);
+  // k1's incoming velocity (incoming_velocity(k1)) arriving.
+  SegmentCurve(const Keyframe& k0, const Keyframe& k1);
+  CurvePoint at(double t) const;
+
+ private:
+  double t0_, T_;
+  Eigen::Vector3d p0_, p1_, p2_, p3_, v0_;
+  Eigen::Vector4d q0_, q1_;  // q1 taken with the sign of the shorter arc
+  double theta_ = 0.0, inv_sin_ = 0.0;
+  bool near_ = true;  // orientations (almost) equal: linear weights
+};
+
 // Evaluates one segment at time t (clamped to [k0.t, k1.t]) with k0.v
 // leaving k0 and k1.v arriving at k1.
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t);

@@ -250,15 +250,12 @@ SideFit side_fit(const Samples& s, std::size_t first, std::size_t last, double t
 // Drops ErrorBound keyframes whose neighbours alone keep every sample
 // between them within the bound (one pass, in time order).
 void prune(const Samples& s, Keyframes& k, const ErrorBound& bound) {
-  if (!(bound.position_mm > 0.0 || bound.angle_deg > 0.0) || k.size() < 3) return;
-  const double inv_a = bound.angle_deg > 0.0 ? 180.0 / (std::numbers::pi * bound.angle_deg) : 0.0;
-  const double inv_p = bound.position_mm > 0.0 ? 1.0 / bound.position_mm : 0.0;
+  const BoundError error(bound);
+  if (!error.active() || k.size() < 3) return;
   auto within = [&](const Keyframe& a, const Keyframe& b) {
+    const SegmentCurve curve(a, b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const CurvePoint c = evaluate_segment(a, b, s[i].t);
-      double e = (c.p - s[i].p).norm() * inv_p;
-      if (inv_a > 0.0) e = std::max(e, angle_between(c.q, s[i].q) * inv_a);
-      if (e > 1.0) return false;
+      if (error.at(curve.at(s[i].t), s[i], 1.0) > 1.0) return false;
     }
     return true;
   };

@@ -141,13 +141,24 @@ void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm) {
   refine_keyframes(s, k, ErrorBound{tolerance_mm, 0.0});
 }
 
+BoundError::BoundError(const ErrorBound& b)
+    : inv_p_(b.position_mm > 0.0 ? 1.0 / b.position_mm : 0.0),
+      inv_a_(b.angle_deg > 0.0 ? 180.0 / (std::numbers::pi * b.angle_deg) : 0.0) {}
+
+double BoundError::at(const CurvePoint& c, const Sample& s, double floor) const {
+  const double e = (c.p - s.p).norm() * inv_p_;
+  if (inv_a_ == 0.0) return e;
+  // angle = 2 acos(|a.b|) <= pi sqrt(1 - |a.b|) for unit quaternions (the
+  // small term covers their rounding).
+  const double d = std::min(1.0, std::abs(c.q.coeffs().dot(s.q.coeffs())));
+  const double most = std::numbers::pi * std::sqrt(1.0 - d + 1e-12) * inv_a_;
+  if (most <= std::max(e, floor)) return e;
+  return std::max(e, angle_between(c.q, s.q) * inv_a_);
+}
+
 void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
-  const bool pos = bound.position_mm > 0.0;
-  const bool ang = bound.angle_deg > 0.0;
-  if (!(pos || ang) || k.size() < 2) return;
-  // Each error as a fraction of its bound; a sample is over when > 1.
-  const double inv_p = pos ? 1.0 / bound.position_mm : 0.0;
-  const double inv_a = ang ? 180.0 / (std::numbers::pi * bound.angle_deg) : 0.0;
+  const BoundError error(bound);
+  if (!error.active() || k.size() < 2) return;
   Keyframes out;
   out.reserve(k.size());
   // Depth-first split of each segment at its worst sample.
@@ -160,12 +171,11 @@ void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
     while (!stack.empty()) {
       const Span sp = stack.back();
       stack.pop_back();
-      double worst = 1.0;
+      const SegmentCurve curve(sp.a.s, sp.b.s, sp.b.s.v);
+      double worst = 1.0;  // each error as a fraction of its bound; over when > 1
       std::size_t at = 0;
       for (std::size_t i = sp.a.index + 1; i < sp.b.index; ++i) {
-        const CurvePoint c = evaluate_segment(sp.a.s, sp.b.s, s[i].t);
-        double e = (c.p - s[i].p).norm() * inv_p;
-        if (ang) e = std::max(e, angle_between(c.q, s[i].q) * inv_a);
+        const double e = error.at(curve.at(s[i].t), s[i], worst);
         if (e > worst) {
           worst = e;
           at = i;

@@ -27,6 +27,7 @@
 //    `angle_tolerance_deg` of every optimised sample.
 #include <vector>
 
+#include "pipeline/bezier.hpp"
 #include "pipeline/params.hpp"
 #include "pipeline/sample.hpp"
 
@@ -49,6 +50,21 @@ Keyframes extract_keyframes(const Samples& s, const Params& p);
 struct ErrorBound {
   double position_mm = 0.0;
   double angle_deg = 0.0;
+};
+
+// The error of the curve at a sample as a fraction of an ErrorBound (the
+// larger of position and angle; a bound of 0 is not checked).
+class BoundError {
+ public:
+  explicit BoundError(const ErrorBound& b);
+  bool active() const { return inv_p_ > 0.0 || inv_a_ > 0.0; }
+  // The error when it may exceed `floor`; otherwise some value <= floor (the
+  // exact angle is only worked out when its one-dot-product upper bound
+  // could exceed the floor).
+  double at(const CurvePoint& c, const Sample& s, double floor) const;
+
+ private:
+  double inv_p_ = 0.0, inv_a_ = 0.0;
 };
 
 // Adds ErrorBound keyframes, each at the sample worst relative to its bound,

@@ -29,16 +29,22 @@ struct Piece {
   std::vector<Eigen::Quaterniond> q;  // fitted orientation at window samples
 };
 
-double spread_from_middle(const Samples& s, std::size_t first, std::size_t count) {
+// Whether a sample of [first, first + count) lies further than `limit` from
+// the middle one.
+bool spreads_past(const Samples& s, std::size_t first, std::size_t count,
+                  const RotationLimit& limit) {
   const Eigen::Quaterniond& c = s[first + count / 2].q;
-  double m = 0.0;
-  for (std::size_t i = first; i < first + count; ++i) m = std::max(m, angle_between(c, s[i].q));
-  return m;
+  for (std::size_t i = first; i < first + count; ++i) {
+    if (limit.exceeded(c, s[i].q)) return true;
+  }
+  return false;
 }
 
 void split(const Samples& s, std::size_t first, std::size_t count, int degree,
            std::size_t span_count, std::size_t span, std::vector<Piece>& out) {
-  const bool wide = spread_from_middle(s, first, count) > kSplitDeg * kDeg;
+  static const RotationLimit split_limit(kSplitDeg * kDeg);
+  static const RotationLimit raw_limit(2.0 * kSplitDeg * kDeg);
+  const bool wide = spreads_past(s, first, count, split_limit);
   if (wide && count >= 2 * kMinPiece) {
     const std::size_t left = count / 2;
     split(s, first, left, degree, span_count, span, out);
@@ -49,7 +55,7 @@ void split(const Samples& s, std::size_t first, std::size_t count, int degree,
   p.first = first;
   p.count = count;
   p.span = span;
-  p.raw = wide && spread_from_middle(s, first, count) > 2.0 * kSplitDeg * kDeg;
+  p.raw = wide && spreads_past(s, first, count, raw_limit);
   // A split piece is a fraction of its section: give it the same share of the
   // section's degree (at least 2), so splitting does not loosen the fit.
   const double share = static_cast<double>(count) / static_cast<double>(span_count);
@@ -59,15 +65,18 @@ void split(const Samples& s, std::size_t first, std::size_t count, int degree,
   out.push_back(std::move(p));
 }
 
+// The chart centre: the normalised sum of the piece's orientations, each
+// taken with the sign nearer its middle one (the chordal mean; for samples
+// within kChartSpanDeg of each other it is within a fraction of a degree of
+// the geodesic mean, and any centre near them gives a faithful chart).
 Eigen::Quaterniond centre(const Samples& s, std::size_t first, std::size_t count) {
-  Eigen::Quaterniond c = s[first + count / 2].q.normalized();
-  for (int iter = 0; iter < 3; ++iter) {
-    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-    for (std::size_t i = first; i < first + count; ++i)
-      acc += quaternion_log(c.conjugate() * s[i].q);
-    c = (c * quaternion_exp(acc / static_cast<double>(count))).normalized();
+  const Eigen::Vector4d ref = s[first + count / 2].q.coeffs();
+  Eigen::Vector4d acc = Eigen::Vector4d::Zero();
+  for (std::size_t i = first; i < first + count; ++i) {
+    const Eigen::Vector4d c = s[i].q.coeffs().normalized();
+    acc += c.dot(ref) < 0.0 ? Eigen::Vector4d(-c) : c;
   }
-  return c;
+  return Eigen::Quaterniond(acc.normalized());
 }
 
 // Least-squares polynomial in the chart at the piece's centre over the
@@ -78,22 +87,35 @@ void fit(const Samples& s, Piece& p, std::size_t wlast, OrientationSmoothing& st
   const Eigen::Quaterniond c = centre(s, p.first, p.count);
   const double t0 = s[p.wfirst].t, t1 = s[wlast - 1].t;
   const double mid = 0.5 * (t0 + t1), half = std::max(0.5 * (t1 - t0), 1e-12);
-  Eigen::MatrixXd A(n, d + 1), B(n, 3);
-  std::vector<double> basis(static_cast<std::size_t>(d + 1));
+  std::vector<double> x(static_cast<std::size_t>(n));
+  Eigen::MatrixX3d B(n, 3);
   for (Eigen::Index r = 0; r < n; ++r) {
-    const Sample& x = s[p.wfirst + static_cast<std::size_t>(r)];
-    legendre_basis((x.t - mid) / half, d, 0, basis.data());
-    for (int k = 0; k <= d; ++k) A(r, k) = basis[static_cast<std::size_t>(k)];
-    const Eigen::Vector3d w = quaternion_log(c.conjugate() * x.q);
+    const Sample& v = s[p.wfirst + static_cast<std::size_t>(r)];
+    x[static_cast<std::size_t>(r)] = (v.t - mid) / half;
+    const Eigen::Vector3d w = quaternion_log(c.conjugate() * v.q);
     stats.max_chart_deg = std::max(stats.max_chart_deg, w.norm() / kDeg);
     B.row(r) = w.transpose();
   }
-  const Eigen::MatrixXd coef = A.householderQr().solve(B);
-  const Eigen::MatrixXd w = A * coef;
+  const LegendreFit f = reduce_legendre(x, B, d);
+  const Eigen::MatrixXd coef = f.R.triangularView<Eigen::Upper>().solve(f.y);
+  std::vector<double> basis(static_cast<std::size_t>(d + 1));
   p.q.resize(static_cast<std::size_t>(n));
   for (Eigen::Index r = 0; r < n; ++r) {
-    p.q[static_cast<std::size_t>(r)] = (c * quaternion_exp(w.row(r).transpose())).normalized();
+    legendre_basis(x[static_cast<std::size_t>(r)], d, 0, basis.data());
+    Eigen::Vector3d w = Eigen::Vector3d::Zero();
+    for (int k = 0; k <= d; ++k) {
+      w += basis[static_cast<std::size_t>(k)] * Eigen::Vector3d(coef(k, 0), coef(k, 1), coef(k, 2));
+    }
+    p.q[static_cast<std::size_t>(r)] = (c * quaternion_exp(w)).normalized();
   }
+}
+
+// Normalised linear interpolation from a (w = 0) to b (w = 1) along the
+// shorter arc. The two fits blended here differ by far less than a degree,
+// where it follows slerp's path to rounding at a fraction of the cost.
+Eigen::Quaterniond blend(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double w) {
+  const double wb = a.coeffs().dot(b.coeffs()) < 0.0 ? -w : w;
+  return Eigen::Quaterniond((1.0 - w) * a.coeffs() + wb * b.coeffs()).normalized();
 }
 
 double smoothstep(double x) {
@@ -152,10 +174,10 @@ void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_
       auto at = [&](const Piece& x) { return x.q[i - x.wfirst]; };
       Eigen::Quaterniond q = at(p);
       if (j + 1 < pieces.size() && t > p.hi - h[j]) {
-        q = q.slerp(smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])), at(pieces[j + 1]));
+        q = blend(q, at(pieces[j + 1]), smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])));
       } else if (j > 0 && t < p.lo + h[j - 1]) {
         const double w = smoothstep((t - (p.lo - h[j - 1])) / (2.0 * h[j - 1]));
-        q = at(pieces[j - 1]).slerp(w, q);
+        q = blend(at(pieces[j - 1]), q, w);
       }
       s[i].q = q.normalized();
     }

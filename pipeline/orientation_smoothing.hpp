@@ -11,7 +11,9 @@
 // squares in its own chart (Legendre basis, Householder QR, as the position
 // fit), and neighbouring pieces of a chain overlap: over a quarter of the
 // shorter piece on each side of their joint both fits are evaluated and
-// blended by slerp with a C2 weight (6x^5 - 15x^4 + 10x^3). The result is
+// blended with a C2 weight (6x^5 - 15x^4 + 10x^3), by normalised linear
+// interpolation along the shorter arc (the two fits agree to well under a
+// degree there, where it follows slerp's path). The result is
 // smooth wherever the fits are, unit by construction, and right whatever
 // the total turn. A piece that cannot be halved any more (fewer than 8
 // samples) and still turns more than 120 degrees from its middle sample (40

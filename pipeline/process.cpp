@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
@@ -133,6 +134,28 @@ void warn_about_fits(const std::vector<SectionFit>& fits, double noise_mm,
   }
 }
 
+// The curve at every input time (sorted), as evaluate() gives it, walking
+// the segments instead of searching each time.
+void reproduce(const Keyframes& k, const Samples& input, Samples& out) {
+  out.reserve(input.size());
+  std::size_t seg = 0;  // segment k[seg] -> k[seg + 1]
+  std::optional<SegmentCurve> curve;
+  for (const Sample& s : input) {
+    if (k.size() == 1 || s.t <= k.front().s.t || s.t >= k.back().s.t) {
+      const CurvePoint c = evaluate(k, s.t);
+      out.push_back({s.t, c.p, c.q, c.v});
+      continue;
+    }
+    while (k[seg + 1].s.t <= s.t) {
+      ++seg;
+      curve.reset();
+    }
+    if (!curve) curve.emplace(k[seg], k[seg + 1]);
+    const CurvePoint c = curve->at(s.t);
+    out.push_back({s.t, c.p, c.q, c.v});
+  }
+}
+
 }  // namespace
 
 Result process(const Recording& in, const Params& params) {
@@ -218,11 +241,7 @@ Result process(const Samples& in, const Params& params) {
   r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
                                  : keyframes_between_breaks(r.optimized, r.breaks, params);
 
-  r.reproduced.reserve(r.input.size());
-  for (const Sample& s : r.input) {
-    const CurvePoint c = evaluate(r.keyframes, s.t);
-    r.reproduced.push_back({s.t, c.p, c.q, c.v});
-  }
+  reproduce(r.keyframes, r.input, r.reproduced);
 
   Metrics& m = r.metrics;
   m.input_points = r.input.size();

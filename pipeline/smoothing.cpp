@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "pipeline/smoothing.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
-#include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -35,100 +35,97 @@ struct Piece {
 
 constexpr int kChannels = 3;  // positions only (see fit_chain)
 
-// The least-squares problem of one section reduced by QR to R c = y.
+// The least-squares problem of one section reduced to R c = y.
 void reduce_piece(const Samples& s, Piece& pc) {
-  const int n = pc.sec.degree + 1;
-  Eigen::MatrixXd A(static_cast<Eigen::Index>(pc.count), n);
-  Eigen::MatrixXd B(static_cast<Eigen::Index>(pc.count), kChannels);
-  std::vector<double> basis(static_cast<std::size_t>(n));
+  std::vector<double> x(pc.count);
+  Eigen::MatrixX3d B(static_cast<Eigen::Index>(pc.count), 3);
   for (std::size_t r = 0; r < pc.count; ++r) {
-    const Sample& x = s[pc.first + r];
-    legendre_basis(pc.x_of(x.t), pc.sec.degree, 0, basis.data());
-    const auto row = static_cast<Eigen::Index>(r);
-    for (int c = 0; c < n; ++c) A(row, c) = basis[static_cast<std::size_t>(c)];
-    B.block(row, 0, 1, 3) = x.p.transpose();
+    const Sample& v = s[pc.first + r];
+    x[r] = pc.x_of(v.t);
+    B.row(static_cast<Eigen::Index>(r)) = v.p.transpose();
   }
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-  pc.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
-  pc.y = (qr.householderQ().transpose() * B).topRows(n);
-  const double diag_min = pc.R.diagonal().cwiseAbs().minCoeff();
-  const double diag_max = pc.R.diagonal().cwiseAbs().maxCoeff();
-  if (!(diag_min > 1e-10 * diag_max)) {
+  LegendreFit fit = reduce_legendre(x, B, pc.sec.degree);
+  if (!fit.full_rank) {
     throw std::runtime_error("smoothing: section " + name(pc.sec) +
                              " is rank deficient (samples too clustered for degree " +
                              std::to_string(pc.sec.degree) + ")");
   }
+  pc.R = std::move(fit.R);
+  pc.y = std::move(fit.y);
 }
 
-// The coefficients of joined pieces: the reduced problems of every piece
-// with the continuity constraints at each joint, one sparse KKT system.
+// The coefficients of joined pieces: each piece's reduced problem
+// min |R_j c_j - y_j|^2 under the continuity constraints E_j c_j = F_j c_{j+1}
+// at each joint. With the multipliers l_j of the joints,
+//   c_j = cbar_j - R_j^-1 R_j^-T (E_j^T l_j - F_{j-1}^T l_{j-1}),  cbar_j = R_j^-1 y_j,
+// and the constraints become a block-tridiagonal symmetric positive definite
+// system in the l_j (blocks of at most 4x4), solved by block Cholesky in one
+// sweep: linear in the number of pieces.
 void solve_joined(std::vector<Piece>& chain) {
-  // Offsets of each piece's coefficients; constraint count.
-  std::vector<Eigen::Index> off(chain.size());
-  Eigen::Index N = 0, M = 0;
-  for (std::size_t j = 0; j < chain.size(); ++j) {
-    off[j] = N;
-    N += chain[j].sec.degree + 1;
-    if (j + 1 < chain.size()) M += chain[j].k_next + 1;
-  }
-  // Unknowns: [r (N) ; c (N) ; lambda (M)].
-  std::vector<Eigen::Triplet<double>> trip;
-  for (Eigen::Index i = 0; i < N; ++i) trip.emplace_back(i, i, 1.0);
-  for (std::size_t j = 0; j < chain.size(); ++j) {
-    const Piece& pc = chain[j];
-    const Eigen::Index n = pc.sec.degree + 1;
-    for (Eigen::Index a = 0; a < n; ++a) {
-      for (Eigen::Index b = a; b < n; ++b) {
-        const double v = pc.R(a, b);
-        if (v == 0.0) continue;
-        trip.emplace_back(off[j] + a, N + off[j] + b, v);  // R
-        trip.emplace_back(N + off[j] + b, off[j] + a, v);  // R^T
-      }
-    }
-  }
-  Eigen::Index row = 2 * N;
+  using Mat = Eigen::MatrixXd;
+  const std::size_t J = chain.size() - 1;  // joints
+  // E_j R_j^-1 (left side of joint j) and F_j R_{j+1}^-1 (its right side).
+  std::vector<Mat> E(J), F(J), P(J), Q(J);
   std::vector<double> bl, br;
-  for (std::size_t j = 0; j + 1 < chain.size(); ++j) {
+  for (std::size_t j = 0; j < J; ++j) {
     const Piece& L = chain[j];
     const Piece& Rp = chain[j + 1];
     const double tau = L.sec.end;
+    const int rows = L.k_next + 1;
+    E[j].resize(rows, L.sec.degree + 1);
+    F[j].resize(rows, Rp.sec.degree + 1);
     bl.resize(static_cast<std::size_t>(L.sec.degree + 1));
     br.resize(static_cast<std::size_t>(Rp.sec.degree + 1));
-    for (int o = 0; o <= L.k_next; ++o) {
+    for (int o = 0; o < rows; ++o) {
       // d^o/dt^o = (1/half)^o d^o/dx^o; rows scaled by L.half^o.
       legendre_basis(L.x_of(tau), L.sec.degree, o, bl.data());
       legendre_basis(Rp.x_of(tau), Rp.sec.degree, o, br.data());
       const double scale_r = std::pow(L.half / Rp.half, o);
-      for (std::size_t a = 0; a < bl.size(); ++a) {
-        const Eigen::Index col = N + off[j] + static_cast<Eigen::Index>(a);
-        trip.emplace_back(row, col, bl[a]);
-        trip.emplace_back(col, row, bl[a]);
+      for (std::size_t c = 0; c < bl.size(); ++c) E[j](o, static_cast<Eigen::Index>(c)) = bl[c];
+      for (std::size_t c = 0; c < br.size(); ++c) {
+        F[j](o, static_cast<Eigen::Index>(c)) = br[c] * scale_r;
       }
-      for (std::size_t a = 0; a < br.size(); ++a) {
-        const Eigen::Index col = N + off[j + 1] + static_cast<Eigen::Index>(a);
-        trip.emplace_back(row, col, -br[a] * scale_r);
-        trip.emplace_back(col, row, -br[a] * scale_r);
-      }
-      ++row;
     }
+    // X R^-1 = (R^-T X^T)^T
+    P[j] = L.R.triangularView<Eigen::Upper>().transpose().solve(E[j].transpose()).transpose();
+    Q[j] = Rp.R.triangularView<Eigen::Upper>().transpose().solve(F[j].transpose()).transpose();
   }
-  const Eigen::Index dim = 2 * N + M;
-  Eigen::SparseMatrix<double> K(dim, dim);
-  K.setFromTriplets(trip.begin(), trip.end());
-  K.makeCompressed();
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(dim, kChannels);
-  for (std::size_t j = 0; j < chain.size(); ++j) {
-    rhs.middleRows(off[j], chain[j].sec.degree + 1) = chain[j].y;
+  // Unconstrained solutions and the right-hand sides E_j cbar_j - F_j cbar_{j+1}.
+  for (Piece& pc : chain) pc.coef = pc.R.triangularView<Eigen::Upper>().solve(pc.y);
+  // Forward sweep: D_j = P_j P_j^T + Q_j Q_j^T, below-diagonal -P_j Q_{j-1}^T.
+  std::vector<Eigen::LLT<Mat>> diag(J);
+  std::vector<Mat> lower(J), z(J);  // L_{j,j-1} and the forward-solved right-hand side
+  for (std::size_t j = 0; j < J; ++j) {
+    Mat D = P[j] * P[j].transpose() + Q[j] * Q[j].transpose();
+    Mat rhs = E[j] * chain[j].coef - F[j] * chain[j + 1].coef;
+    if (j > 0) {
+      // L_{j,j-1} = B_j L_{j-1}^-T with B_j = -P_j Q_{j-1}^T.
+      const Mat B = -(P[j] * Q[j - 1].transpose());
+      lower[j] = diag[j - 1].matrixL().solve(B.transpose()).transpose();
+      D -= lower[j] * lower[j].transpose();
+      rhs -= lower[j] * z[j - 1];
+    }
+    diag[j].compute(D);
+    if (diag[j].info() != Eigen::Success) {
+      throw std::runtime_error("smoothing: joined sections from " + name(chain.front().sec) +
+                               " to " + name(chain.back().sec) + " give a singular system");
+    }
+    z[j] = diag[j].matrixL().solve(rhs);
   }
-  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
-  lu.compute(K);
-  if (lu.info() != Eigen::Success) {
-    throw std::runtime_error("smoothing: joined sections from " + name(chain.front().sec) + " to " +
-                             name(chain.back().sec) + " give a singular system");
+  // Back substitution for the multipliers.
+  std::vector<Mat> lambda(J);
+  for (std::size_t j = J; j-- > 0;) {
+    Mat r = z[j];
+    if (j + 1 < J) r -= lower[j + 1].transpose() * lambda[j + 1];
+    lambda[j] = diag[j].matrixU().solve(r);
   }
-  const Eigen::MatrixXd sol = lu.solve(rhs);
-  for (std::size_t j = 0; j < chain.size(); ++j) {
-    chain[j].coef = sol.middleRows(N + off[j], chain[j].sec.degree + 1);
+  // c_j = cbar_j - R_j^-1 (P_j^T l_j - Q_{j-1}^T l_{j-1}).
+  for (std::size_t j = 0; j <= J; ++j) {
+    Piece& pc = chain[j];
+    Mat g = Mat::Zero(pc.sec.degree + 1, kChannels);
+    if (j < J) g += P[j].transpose() * lambda[j];
+    if (j > 0) g -= Q[j - 1].transpose() * lambda[j - 1];
+    pc.coef -= pc.R.triangularView<Eigen::Upper>().solve(g);
   }
 }
 
@@ -142,16 +139,19 @@ SectionFit evaluate_piece(Samples& s, const Piece& pc) {
     Sample& x = s[pc.first + r];
     const double xx = pc.x_of(x.t);
     legendre_basis(xx, pc.sec.degree, 0, b0.data());
-    legendre_basis(xx, pc.sec.degree, 1, b1.data());
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(kChannels), df = Eigen::VectorXd::Zero(kChannels);
+    // D P_{n+1} = D P_{n-1} + (2n+1) P_n
+    b1[0] = 0.0;
+    if (n > 1) b1[1] = 1.0;
+    for (std::size_t k = 1; k + 1 < n; ++k) b1[k + 1] = b1[k - 1] + (2.0 * k + 1.0) * b0[k];
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), dp = Eigen::Vector3d::Zero();
     for (std::size_t a = 0; a < n; ++a) {
-      f += b0[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
-      df += b1[a] * pc.coef.row(static_cast<Eigen::Index>(a)).transpose();
+      const auto row = static_cast<Eigen::Index>(a);
+      p += b0[a] * Eigen::Vector3d(pc.coef(row, 0), pc.coef(row, 1), pc.coef(row, 2));
+      dp += b1[a] * Eigen::Vector3d(pc.coef(row, 0), pc.coef(row, 1), pc.coef(row, 2));
     }
-    const Eigen::Vector3d p = f.head<3>();
     sq += (p - x.p).squaredNorm();
     x.p = p;
-    x.v = df.head<3>() / pc.half;
+    x.v = dp / pc.half;
   }
   SectionFit fit;
   fit.section = pc.sec;
@@ -178,26 +178,104 @@ void fit_chain(Samples& s, std::vector<Piece>& chain, std::vector<SectionFit>& r
 }  // namespace
 
 void legendre_basis(double x, int degree, int order, double* out) {
-  // D^o P_{n+1} = D^o P_{n-1} + (2n+1) D^{o-1} P_n for o >= 1, with P_{-1} = 0.
-  std::vector<double> prev(static_cast<std::size_t>(degree + 1));
-  std::vector<double> cur(static_cast<std::size_t>(degree + 1));
-  // order 0
-  cur[0] = 1.0;
-  if (degree >= 1) cur[1] = x;
-  for (int n = 1; n < degree; ++n) {
-    const auto un = static_cast<std::size_t>(n);
-    cur[un + 1] = ((2.0 * n + 1.0) * x * cur[un] - n * cur[un - 1]) / (n + 1.0);
+  if (degree < 0 || degree > kMaxDegree) {
+    throw std::invalid_argument("legendre_basis: degree " + std::to_string(degree) +
+                                " outside 0.." + std::to_string(kMaxDegree));
   }
-  for (int o = 1; o <= order; ++o) {
-    prev.swap(cur);
-    cur[0] = 0.0;
-    if (degree >= 1) cur[1] = (o == 1) ? 1.0 : 0.0;
-    for (int n = 1; n < degree; ++n) {
-      const auto un = static_cast<std::size_t>(n);
-      cur[un + 1] = cur[un - 1] + (2.0 * n + 1.0) * prev[un];
+  // (n+1) P_{n+1} = (2n+1) x P_n - n P_{n-1}, with the factors from a table.
+  static const auto factor = [] {
+    std::array<std::array<double, 2>, kMaxDegree + 1> f{};
+    for (std::size_t n = 1; n <= kMaxDegree; ++n) {
+      const auto d = static_cast<double>(n);
+      f[n] = {(2.0 * d + 1.0) / (d + 1.0), d / (d + 1.0)};
     }
+    return f;
+  }();
+  out[0] = 1.0;
+  if (degree >= 1) out[1] = x;
+  for (int n = 1; n < degree; ++n) {
+    const auto& f = factor[static_cast<std::size_t>(n)];
+    out[n + 1] = f[0] * x * out[n] - f[1] * out[n - 1];
   }
-  std::copy(cur.begin(), cur.end(), out);
+  if (order == 0) return;
+  // D^o P_{n+1} = D^o P_{n-1} + (2n+1) D^{o-1} P_n for o >= 1, with P_{-1} = 0;
+  // each order is built in `out` from the previous one.
+  // Written before it is read: not zeroed, this runs once per sample.
+  std::array<double, kMaxDegree + 1> prev;  // NOLINT(cppcoreguidelines-pro-type-member-init)
+  for (int o = 1; o <= order; ++o) {
+    std::copy(out, out + degree + 1, prev.begin());
+    out[0] = 0.0;
+    if (degree >= 1) out[1] = (o == 1) ? 1.0 : 0.0;
+    for (int n = 1; n < degree; ++n) out[n + 1] = out[n - 1] + (2.0 * n + 1.0) * prev[n];
+  }
+}
+
+namespace {
+
+// G = A^T A and AtB = A^T B for A(r, k) = P_k(x_r), with N = degree + 1
+// known at compile time (unrolled, vectorised) or not (Eigen::Dynamic).
+template <int N>
+void gram_n(std::span<const double> x, const Eigen::MatrixX3d& B, int degree, Eigen::MatrixXd& G,
+            Eigen::MatrixXd& AtB) {
+  const int n = degree + 1;
+  Eigen::Matrix<double, N, N> g = Eigen::Matrix<double, N, N>::Zero(n, n);
+  Eigen::Matrix<double, N, 3> atb = Eigen::Matrix<double, N, 3>::Zero(n, 3);
+  Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? kMaxDegree + 1 : N), 1> b(n);
+  for (std::size_t r = 0; r < x.size(); ++r) {
+    legendre_basis(x[r], degree, 0, b.data());
+    g.noalias() += b * b.transpose();
+    atb.noalias() += b * B.row(static_cast<Eigen::Index>(r));
+  }
+  G = g;
+  AtB = atb;
+}
+
+void gram(std::span<const double> x, const Eigen::MatrixX3d& B, int degree, Eigen::MatrixXd& G,
+          Eigen::MatrixXd& AtB) {
+  switch (degree) {
+    case 1: return gram_n<2>(x, B, degree, G, AtB);
+    case 2: return gram_n<3>(x, B, degree, G, AtB);
+    case 3: return gram_n<4>(x, B, degree, G, AtB);
+    case 4: return gram_n<5>(x, B, degree, G, AtB);
+    case 5: return gram_n<6>(x, B, degree, G, AtB);
+    case 6: return gram_n<7>(x, B, degree, G, AtB);
+    case 7: return gram_n<8>(x, B, degree, G, AtB);
+    default: return gram_n<Eigen::Dynamic>(x, B, degree, G, AtB);
+  }
+}
+
+}  // namespace
+
+LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B, int degree) {
+  const int n = degree + 1;
+  const auto m = static_cast<Eigen::Index>(x.size());
+  LegendreFit out;
+  // Normal equations first: the Legendre basis keeps A^T A well conditioned
+  // on samples spread over [-1, 1], and building it costs one pass.
+  Eigen::MatrixXd G, AtB;
+  gram(x, B, degree, G, AtB);
+  std::vector<double> basis(static_cast<std::size_t>(n));
+  const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(G);
+  // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
+  // the coefficients then agree with the QR solution to about 1e-10.
+  if (llt.info() == Eigen::Success && llt.rcond() > 1e-6) {
+    out.R = llt.matrixU();
+    out.y = llt.matrixL().solve(AtB);
+    return out;
+  }
+  // Clustered samples: Householder QR of A itself.
+  Eigen::MatrixXd A(m, n);
+  for (Eigen::Index r = 0; r < m; ++r) {
+    legendre_basis(x[static_cast<std::size_t>(r)], degree, 0, basis.data());
+    for (int c = 0; c < n; ++c) A(r, c) = basis[static_cast<std::size_t>(c)];
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  out.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+  out.y = (qr.householderQ().transpose() * B).topRows(n);
+  const double diag_min = out.R.diagonal().cwiseAbs().minCoeff();
+  const double diag_max = out.R.diagonal().cwiseAbs().maxCoeff();
+  out.full_rank = diag_min > 1e-10 * diag_max;
+  return out;
 }
 
 std::vector<Section> auto_sections(const Samples& s, double length, int degree) {

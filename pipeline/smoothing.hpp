@@ -20,6 +20,7 @@
 // pieces with a local chart and blended across joints, so any number of
 // turns is smoothed correctly (orientation_smoothing.hpp).
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -81,7 +82,18 @@ using WindowFit =
 SectionLengthChoice choose_section_length(const Samples& s, int degree, const WindowFit& fit);
 
 // Legendre polynomials P_0..P_degree and their `order`-th derivative with
-// respect to x at x (out has degree+1 entries).
+// respect to x at x (out has degree+1 entries; degree 0..kMaxDegree).
 void legendre_basis(double x, int degree, int order, double* out);
+
+// The least-squares fit min |A c - B| with A(r, k) = P_k(x_r) (x in [-1, 1],
+// B one row of three values per x) reduced to R c = y, R upper triangular
+// with R^T R = A^T A. Not full rank when the samples are too clustered
+// for the degree.
+struct LegendreFit {
+  Eigen::MatrixXd R;  // (degree+1)x(degree+1)
+  Eigen::MatrixXd y;  // (degree+1)x3
+  bool full_rank = true;
+};
+LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B, int degree);
 
 }  // namespace wandrec::pipeline
