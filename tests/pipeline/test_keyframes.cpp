@@ -268,3 +268,70 @@ TEST(KeyframePlacement, KeyframesSitOnTheInflectionAndAngleSamples) {
   for (const Keyframe& f : k) at.push_back(f.index);
   EXPECT_EQ(at, (Idx{0, 3, 8, 10}));
 }
+
+// The segment curve against its definition: cubic Hermite positions and
+// velocities, slerp orientations along the shorter arc (here the second
+// quaternion is given with the far sign, and one pair is nearly equal).
+TEST(SegmentCurve, IsHermiteAndShorterArcSlerp) {
+  Sample a, b;
+  a.t = 1.0;
+  b.t = 1.5;
+  a.p = {0, 0, 0};
+  b.p = {30, -10, 5};
+  a.v = {100, 0, 0};
+  b.v = {0, 50, -20};
+  a.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond far(Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()));
+  for (const Eigen::Quaterniond& qb :
+       {Eigen::Quaterniond(-far.coeffs()),
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.3 + 1e-9, Eigen::Vector3d::UnitX()))}) {
+    b.q = qb;
+    const SegmentCurve curve(a, b, b.v);
+    for (double u : {0.0, 0.2, 0.5, 0.9, 1.0}) {
+      const double t = a.t + 0.5 * u, T = 0.5;
+      const double h00 = 2 * u * u * u - 3 * u * u + 1, h10 = u * u * u - 2 * u * u + u;
+      const double h01 = -2 * u * u * u + 3 * u * u, h11 = u * u * u - u * u;
+      const Eigen::Vector3d p = h00 * a.p + h10 * T * a.v + h01 * b.p + h11 * T * b.v;
+      const CurvePoint c = curve.at(t);
+      EXPECT_LT((c.p - p).norm(), 1e-12) << u;
+      if (u == 0.0) {
+        EXPECT_LT((c.v - a.v).norm(), 1e-9);
+      }
+      if (u == 1.0) {
+        EXPECT_LT((c.v - b.v).norm(), 1e-9);
+      }
+      // slerp by its angle: the rotation from a travels u of the way to b.
+      const double total = angle_between(a.q, b.q);
+      EXPECT_NEAR(angle_between(a.q, c.q), u * total, 1e-9) << u;
+      EXPECT_NEAR(angle_between(c.q, b.q), (1 - u) * total, 1e-9) << u;
+      EXPECT_NEAR(c.q.norm(), 1.0, 1e-15);
+    }
+  }
+}
+
+// The bound's shortcut never hides an error over the floor: for angles all
+// over [0, 180] degrees it reports either the exact error or at most the floor.
+TEST(BoundError, ReportsEveryErrorThatCanExceedTheFloor) {
+  const BoundError error(ErrorBound{0.5, 0.5});
+  Sample s;
+  s.p = {0, 0, 0};
+  s.q = Eigen::Quaterniond::Identity();
+  int exact = 0;
+  for (double deg = 0.0; deg <= 180.0; deg += 0.0137) {
+    CurvePoint c;
+    c.p = {0.1, 0, 0};  // 0.2 of the position bound
+    c.q = Eigen::Quaterniond(
+        Eigen::AngleAxisd(deg * pi / 180.0, Eigen::Vector3d(1, 1, 0).normalized()));
+    const double want = std::max(0.2, deg / 0.5);
+    for (double floor : {0.5, 1.0, 3.0}) {
+      const double got = error.at(c, s, floor);
+      if (want > floor) {
+        EXPECT_NEAR(got, want, 1e-6 * want) << deg << " " << floor;
+        ++exact;
+      } else {
+        EXPECT_LE(got, floor + 1e-12) << deg << " " << floor;
+      }
+    }
+  }
+  EXPECT_GT(exact, 30000);
+}

@@ -241,3 +241,80 @@ TEST(Smoothing, AutoSectionsCoverTheRecordingAndMergeSparseParts) {
   Samples gg = g;
   EXPECT_NO_THROW(smooth(gg, gs));
 }
+
+// The reduced fit solves the same least-squares problem as a QR of the
+// whole basis matrix, on uneven samples; samples on too few distinct times
+// for the degree are reported as not full rank.
+TEST(Smoothing, ReducedLegendreFitIsTheLeastSquaresSolution) {
+  std::vector<double> x;
+  for (int k = 0; k < 50; ++k) x.push_back(-1.0 + 2.0 * std::pow(k / 49.0, 1.7));
+  Eigen::MatrixX3d B(50, 3);
+  for (int k = 0; k < 50; ++k) {
+    B.row(k) << std::sin(3 * x[k]), std::exp(x[k]), 1.0 / (2.0 + x[k]);
+  }
+  for (int degree : {0, 3, 6, 12}) {
+    const LegendreFit f = reduce_legendre(x, B, degree);
+    ASSERT_TRUE(f.full_rank);
+    Eigen::MatrixXd A(50, degree + 1);
+    std::vector<double> row(static_cast<std::size_t>(degree + 1));
+    for (int k = 0; k < 50; ++k) {
+      legendre_basis(x[k], degree, 0, row.data());
+      for (int c = 0; c <= degree; ++c) A(k, c) = row[static_cast<std::size_t>(c)];
+    }
+    const Eigen::MatrixXd want = A.householderQr().solve(Eigen::MatrixXd(B));
+    const Eigen::MatrixXd got = f.R.triangularView<Eigen::Upper>().solve(f.y);
+    EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-10) << degree;
+    EXPECT_LT((f.R.transpose() * f.R - A.transpose() * A).cwiseAbs().maxCoeff(), 1e-10);
+  }
+  // Samples crowded into the last tenth of the interval: A's condition is over
+  // 1e6, where the normal equations would lose most digits; the fit is still
+  // the least-squares solution.
+  {
+    std::vector<double> near_end;
+    Eigen::MatrixX3d Bn(40, 3);
+    for (int k = 0; k < 40; ++k) {
+      near_end.push_back(0.9 + 0.1 * k / 39.0);
+      Bn.row(k) << std::sin(20 * near_end.back()), near_end.back(), 1.0;
+    }
+    const int degree = 5;
+    const LegendreFit f = reduce_legendre(near_end, Bn, degree);
+    ASSERT_TRUE(f.full_rank);
+    Eigen::MatrixXd A(40, degree + 1);
+    std::vector<double> row(degree + 1);
+    for (int k = 0; k < 40; ++k) {
+      legendre_basis(near_end[k], degree, 0, row.data());
+      for (int c = 0; c <= degree; ++c) A(k, c) = row[static_cast<std::size_t>(c)];
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A);
+    const auto sv = svd.singularValues();
+    ASSERT_GT(sv(0) / sv(sv.size() - 1), 1e6) << sv(0) / sv(sv.size() - 1);
+    const Eigen::MatrixXd want = A.householderQr().solve(Eigen::MatrixXd(Bn));
+    const Eigen::MatrixXd got = f.R.triangularView<Eigen::Upper>().solve(f.y);
+    EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-9 * want.cwiseAbs().maxCoeff());
+  }
+  // Three distinct times cannot carry degree 4.
+  const std::vector<double> clustered{-0.5, -0.5, 0.0, 0.0, 0.5, 0.5, 0.5};
+  EXPECT_FALSE(reduce_legendre(clustered, Eigen::MatrixX3d::Ones(7, 3), 4).full_rank);
+  EXPECT_TRUE(reduce_legendre(clustered, Eigen::MatrixX3d::Ones(7, 3), 2).full_rank);
+}
+
+// q and -q are the same orientation: recorded quaternions whose sign flips
+// from sample to sample smooth to the same orientations as unflipped ones.
+TEST(Smoothing, OrientationIgnoresTheSignOfEachQuaternion) {
+  Samples a(240);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double t = static_cast<double>(i) / 120.0;
+    a[i].t = t;
+    a[i].p = {100 * t, 0, 0};
+    a[i].q = Eigen::Quaterniond(Eigen::AngleAxisd(0.8 * t + 0.01 * std::sin(37.0 * t),
+                                                  Eigen::Vector3d(0.2, 1, 0.3).normalized()));
+  }
+  Samples b = a;
+  for (std::size_t i = 0; i < b.size(); i += 2) b[i].q.coeffs() = -b[i].q.coeffs();
+  const std::vector<Section> secs{{0.0, 1.0, 5}, {1.0, a.back().t, 5}};
+  smooth(a, secs, SmoothingOptions{2, true});
+  smooth(b, secs, SmoothingOptions{2, true});
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, angle_between(a[i].q, b[i].q));
+  EXPECT_LT(worst, 1e-9);
+}
