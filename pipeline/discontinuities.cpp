@@ -30,7 +30,8 @@ constexpr double kUniformTol = 0.05;
 // Least-squares weights of one window: coef = W * Y, with the variance
 // factor of every coefficient (diagonal of (X^T X)^-1).
 struct WindowFit {
-  Eigen::MatrixXd W;    // cols x (L + R + 1)
+  // cols x (L + R + 1), row-major: each coefficient's weights contiguous
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> W;
   Eigen::VectorXd var;  // cols
 };
 
@@ -105,11 +106,15 @@ class Windows {
 // Coefficient `row` of the window fit, W.row(row) * positions.
 Eigen::Vector3d coefficient(const WindowFit& f, Eigen::Index row, const Samples& s, std::size_t i,
                             std::size_t L, std::size_t R) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (std::size_t k = i - L; k <= i + R; ++k) {
-    c += f.W(row, static_cast<Eigen::Index>(k + L - i)) * s[k].p;
+  const double* w = f.W.row(row).data();
+  double x = 0.0, y = 0.0, z = 0.0;
+  for (std::size_t k = 0; k <= L + R; ++k) {
+    const Eigen::Vector3d& p = s[i - L + k].p;
+    x += w[k] * p.x();
+    y += w[k] * p.y();
+    z += w[k] * p.z();
   }
-  return c;
+  return {x, y, z};
 }
 
 struct Candidate {
