@@ -8,7 +8,7 @@
 // chart. Instead each smoothing section is cut into orientation pieces whose
 // samples all stay within `kChartSpanDeg` of the piece's own centre
 // orientation (halving a piece until they do), each piece is fitted by least
-// squares in its own chart (Legendre basis, Householder QR, as the position
+// squares in its own chart (the Legendre least squares of the position
 // fit), and neighbouring pieces of a chain overlap: over a quarter of the
 // shorter piece on each side of their joint both fits are evaluated and
 // blended with a C2 weight (6x^5 - 15x^4 + 10x^3), by normalised linear

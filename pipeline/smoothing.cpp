@@ -27,7 +27,7 @@ struct Piece {
   std::size_t first = 0, count = 0;
   double half = 1.0, mid = 0.0;  // x = (t - mid) / half
   Eigen::MatrixXd R;             // (d+1)x(d+1) upper triangular
-  Eigen::MatrixXd y;             // (d+1)xC  Q^T b
+  Eigen::MatrixXd y;             // (d+1)xC: the fit is R c = y
   Eigen::MatrixXd coef;          // (d+1)xC
   int k_next = -1;               // constraint order to the next piece
   double x_of(double t) const { return (t - mid) / half; }
