@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/graph/tracker_sink.hpp"
 
-#include <time.h>
-
 #include <stdexcept>
+
+#include "drivers/clock.hpp"
 
 namespace wandrec::daemon {
 
@@ -33,9 +33,7 @@ void TrackerSink::push_frame(const drivers::Frame& frame) {
   } catch (const std::exception& e) {
     error = e.what();
   }
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  const std::int64_t done_ns = static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+  const std::int64_t done_ns = drivers::monotonic_ns();
   bool late = false;
   if (have_last_ && frame.sequence > last_sequence_ && frame.timestamp_ns > last_ts_) {
     const std::int64_t period = (frame.timestamp_ns - last_ts_) /
