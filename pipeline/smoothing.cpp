@@ -254,7 +254,6 @@ LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B
   // on samples spread over [-1, 1], and building it costs one pass.
   Eigen::MatrixXd G, AtB;
   gram(x, B, degree, G, AtB);
-  std::vector<double> basis(static_cast<std::size_t>(n));
   const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(G);
   // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
   // the coefficients then agree with the QR solution to about 1e-10.
@@ -265,6 +264,7 @@ LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B
   }
   // Clustered samples: Householder QR of A itself.
   Eigen::MatrixXd A(m, n);
+  std::vector<double> basis(static_cast<std::size_t>(n));
   for (Eigen::Index r = 0; r < m; ++r) {
     legendre_basis(x[static_cast<std::size_t>(r)], degree, 0, basis.data());
     for (int c = 0; c < n; ++c) A(r, c) = basis[static_cast<std::size_t>(c)];
