@@ -36,6 +36,7 @@ wandrec_find_cmake(Threads Threads::Threads libc6-dev)
 wandrec_find_pkgconfig(APRILTAG apriltag libapriltag-dev)
 wandrec_find_pkgconfig(SYSTEMD libsystemd libsystemd-dev)
 wandrec_find_pkgconfig(LIBJPEG libjpeg libjpeg62-turbo-dev)
+wandrec_find_pkgconfig(LIBPNG libpng libpng-dev)
 wandrec_find_pkgconfig(MOSQUITTO libmosquitto libmosquitto-dev)
 wandrec_find_pkgconfig(HTTPLIB cpp-httplib libcpp-httplib-dev)
 

@@ -2,6 +2,7 @@
 // wandrecd: the recorder daemon (docs/daemon.md). Reads the config, then
 // records takes from the configured camera and buttons, processes them and
 // pushes the scripts to the MR server until SIGTERM.
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -15,6 +16,12 @@
 #include "wandrec/version.hpp"
 
 int main(int argc, char** argv) {
+  // glibc gives each thread that allocates its own arena (up to 8 per
+  // core), and each keeps the top of its peak: the camera, tracker and
+  // processing threads would hold about 2 MB more between them. The
+  // daemon's threads allocate at frame rate at most, so two arenas cost
+  // nothing measurable (docs/tracking.md: memory). Before any thread.
+  mallopt(M_ARENA_MAX, 2);
   CLI::App app{"wandrecd - records wand motion and pushes animation scripts to an MR server"};
   std::string config_path = "/etc/wandrec/wandrec.toml";
   bool check = false;

@@ -10,6 +10,7 @@ add_library(wandrec_drivers
   buffer_pool.cpp
   clock.cpp
   frame.cpp
+  jpeg.cpp
   luma.cpp
   stop_signal.cpp
 )

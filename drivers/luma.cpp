@@ -1,13 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "drivers/luma.hpp"
 
-#include <jpeglib.h>
-
 #include <algorithm>
-#include <csetjmp>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
+
+#include "drivers/jpeg.hpp"
 
 namespace wandrec::drivers {
 namespace {
@@ -73,74 +71,13 @@ Frame rgb_luma(const Frame& f, BufferPool& pool, int red, int blue) {
   return pooled_frame(f, f.width, f.height, std::move(buffer));
 }
 
-// libjpeg reports fatal errors through error_exit, which must not return:
-// jump back to the decode call. Only trivially destructible state lives
-// between setjmp and longjmp (the output vector is the caller's).
-struct JpegError {
-  jpeg_error_mgr mgr;
-  std::jmp_buf jump;
-  char message[JMSG_LENGTH_MAX];
-};
-
-void on_error_exit(j_common_ptr cinfo) {
-  auto* err = reinterpret_cast<JpegError*>(cinfo->err);
-  (*cinfo->err->format_message)(cinfo, err->message);
-  std::longjmp(err->jump, 1);
-}
-
-void on_message(j_common_ptr cinfo, int level) {
-  auto* err = reinterpret_cast<JpegError*>(cinfo->err);
-  if (level < 0 && err->mgr.num_warnings++ == 0) {
-    (*cinfo->err->format_message)(cinfo, err->message);
-  }
-}
-
-// Decodes to grayscale into `out` (resized to width*height). Returns an
-// empty string or what is wrong with the image.
-std::string decode_jpeg_gray(std::span<const std::uint8_t> jpeg, std::vector<std::uint8_t>& out,
-                             int& width, int& height) {
-  if (jpeg.size() < 4) return std::to_string(jpeg.size()) + " bytes is no JPEG";
-  jpeg_decompress_struct cinfo{};
-  JpegError err{};
-  cinfo.err = jpeg_std_error(&err.mgr);
-  err.mgr.error_exit = on_error_exit;
-  err.mgr.emit_message = on_message;
-  if (setjmp(err.jump)) {
-    jpeg_destroy_decompress(&cinfo);
-    return std::string("JPEG does not decode: ") + err.message;
-  }
-  jpeg_create_decompress(&cinfo);
-  jpeg_mem_src(&cinfo, jpeg.data(), static_cast<unsigned long>(jpeg.size()));
-  jpeg_read_header(&cinfo, TRUE);
-  if (cinfo.image_width == 0 || cinfo.image_height == 0 ||
-      cinfo.image_width > static_cast<unsigned>(kMaxJpegSide) ||
-      cinfo.image_height > static_cast<unsigned>(kMaxJpegSide)) {
-    std::snprintf(err.message, sizeof err.message, "JPEG size %ux%u out of range (1..%d)",
-                  cinfo.image_width, cinfo.image_height, kMaxJpegSide);
-    jpeg_destroy_decompress(&cinfo);
-    return err.message;
-  }
-  cinfo.out_color_space = JCS_GRAYSCALE;
-  jpeg_start_decompress(&cinfo);
-  width = static_cast<int>(cinfo.output_width);
-  height = static_cast<int>(cinfo.output_height);
-  out.resize(static_cast<std::size_t>(width) * height);
-  while (cinfo.output_scanline < cinfo.output_height) {
-    JSAMPROW row = out.data() + static_cast<std::size_t>(cinfo.output_scanline) * width;
-    jpeg_read_scanlines(&cinfo, &row, 1);
-  }
-  jpeg_finish_decompress(&cinfo);
-  const bool warned = err.mgr.num_warnings > 0;
-  jpeg_destroy_decompress(&cinfo);
-  if (warned) return std::string("JPEG damaged: ") + err.message;
-  return {};
-}
-
 Frame mjpeg_luma(const Frame& f, BufferPool& pool) {
   auto buffer = pool.take(0);
   int width = 0;
   int height = 0;
-  const std::string problem = decode_jpeg_gray(f.data, *buffer, width, height);
+  int channels = 0;
+  const std::string problem =
+      decode_jpeg(f.data, JpegPixels::Gray, *buffer, width, height, channels);
   if (!problem.empty()) reject(f.format, problem);
   return pooled_frame(f, width, height, std::move(buffer));
 }

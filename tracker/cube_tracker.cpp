@@ -22,6 +22,9 @@ constexpr double kPreviousMaxAge = 0.25;  // s
 constexpr double kSameRotationDeg = 8.0;
 // Two single-tag solutions at most this far apart may be averaged.
 constexpr double kMaxMeanableDeg = 20.0;
+// A predicted pose whose distances to two single-tag solutions differ by
+// less than this share of their separation lies between them.
+constexpr double kPriorTieShare = 0.3;
 constexpr std::size_t kMaxGaps = 256;
 // Two tags of one cube place its centre within this of each other (any of
 // their two single-tag solutions); the cube is 50 mm across.
@@ -414,10 +417,12 @@ Choice best_candidate(const Problem& p, const CubeModel& cube, const CameraModel
 }
 
 // Flip ambiguity of one square: both solutions fit when the view is
-// shallow or the tag small. The previous pose decides; without one, a
-// nearly frontal view takes the mean of the two mirror solutions (they
-// straddle the truth), and a view where they are far apart gives no pose
-// rather than a possibly mirrored orientation.
+// shallow or the tag small. The prior (the previous or the predicted pose)
+// decides; without one, a nearly frontal view takes the mean of the two
+// mirror solutions (they straddle the truth), and a view where they are
+// far apart gives no pose rather than a possibly mirrored orientation. A
+// predicted pose (motion prior) about as near to both as to either says
+// the truth lies between them: the same rule as without a prior.
 void resolve_single_tag(const Problem& p, const CubeModel& cube, const CameraModel& camera,
                         const DetectorSettings& settings, const Eigen::Isometry3d* previous,
                         Choice& c) {
@@ -429,7 +434,14 @@ void resolve_single_tag(const Problem& p, const CubeModel& cube, const CameraMod
   const double lo = std::min(err[0], err[1]);
   const double hi = std::max(err[0], err[1]);
   if (hi > settings.ambiguity_ratio * std::max(lo, 0.05)) return;  // one clearly fits better
-  if (previous == nullptr) {
+  double d0 = 0.0, d1 = 0.0;
+  if (previous != nullptr) {
+    d0 = rotation_deg(c.single[0].linear(), previous->linear());
+    d1 = rotation_deg(c.single[1].linear(), previous->linear());
+  }
+  const bool between = previous != nullptr && settings.motion_prior &&
+                       std::abs(d0 - d1) < kPriorTieShare * separation;
+  if (previous == nullptr || between) {
     if (separation > kMaxMeanableDeg) {
       c.ambiguous = true;
       return;
@@ -439,8 +451,6 @@ void resolve_single_tag(const Problem& p, const CubeModel& cube, const CameraMod
     c.mirror_mean = true;
     return;
   }
-  const double d0 = rotation_deg(c.single[0].linear(), previous->linear());
-  const double d1 = rotation_deg(c.single[1].linear(), previous->linear());
   c.pose = d0 <= d1 ? c.single[0] : c.single[1];
   c.err = d0 <= d1 ? err[0] : err[1];
 }
@@ -534,21 +544,22 @@ CubeTracker::Attempt CubeTracker::solve(const std::vector<TagObservation>& seen,
   return a;
 }
 
+Eigen::Isometry3d CubeTracker::predict_pose(double t) const {
+  Eigen::Isometry3d predicted = *previous_;
+  if (!before_previous_) return predicted;
+  const double dt = previous_t_ - before_previous_t_;
+  if (!(dt > 0.0 && dt <= kPreviousMaxAge)) return predicted;
+  const double a = (t - previous_t_) / dt;
+  predicted.translation() += a * (previous_->translation() - before_previous_->translation());
+  const Eigen::AngleAxisd turn(previous_->linear() * before_previous_->linear().transpose());
+  predicted.linear() =
+      Eigen::AngleAxisd(a * turn.angle(), turn.axis()).toRotationMatrix() * previous_->linear();
+  return predicted;
+}
+
 std::optional<CubeTracker::Region> CubeTracker::predict_region(double t) const {
   if (!previous_) return std::nullopt;
-  // Constant velocity from the last two poses (when they are recent and
-  // close in time); otherwise the last pose stands still.
-  Eigen::Isometry3d predicted = *previous_;
-  if (before_previous_) {
-    const double dt = previous_t_ - before_previous_t_;
-    if (dt > 0.0 && dt <= kPreviousMaxAge) {
-      const double a = (t - previous_t_) / dt;
-      predicted.translation() += a * (previous_->translation() - before_previous_->translation());
-      const Eigen::AngleAxisd turn(previous_->linear() * before_previous_->linear().transpose());
-      predicted.linear() =
-          Eigen::AngleAxisd(a * turn.angle(), turn.axis()).toRotationMatrix() * previous_->linear();
-    }
-  }
+  const Eigen::Isometry3d predicted = predict_pose(t);
   const double h = cube_.edge_mm / 2.0;
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
   const std::array<const Eigen::Isometry3d*, 2> ends{&*previous_, &predicted};
@@ -599,7 +610,13 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   const auto start = std::chrono::steady_clock::now();
   ++stats_.frames;
   const bool have_previous = previous_ && std::abs(t - previous_t_) <= kPreviousMaxAge;
-  const Eigen::Isometry3d* previous = have_previous ? &*previous_ : nullptr;
+  // What the detections are matched against: the pose predicted for t
+  // (motion prior) or the last pose. It only chooses between the
+  // measurement's own solutions and seeds the solve; the pose is the
+  // minimum of the corners' reprojection error alone.
+  std::optional<Eigen::Isometry3d> prior;
+  if (have_previous) prior = settings_.motion_prior ? predict_pose(t) : *previous_;
+  const Eigen::Isometry3d* previous = prior ? &*prior : nullptr;
 
   double detect_s = 0.0;
   auto attempt = [&](const std::optional<Region>& r) {

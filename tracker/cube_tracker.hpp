@@ -4,10 +4,13 @@
 // refined at full resolution with their covariance (corner_refine.hpp), then
 // one pose over every corner of every visible tag of the cube, each weighted
 // by its inverse covariance, seeded by the best of: both IPPE solutions of
-// every single tag and the previous pose.
+// every single tag and the prior (below).
 // A single-tag view whose two IPPE solutions explain the corners about
-// equally well (flip ambiguity) is resolved by the previous pose; without
-// one, two solutions less than 20 degrees apart (a nearly frontal tag) give
+// equally well (flip ambiguity) is resolved by the prior: the pose
+// predicted from the last two at constant velocity (motion_prior, the
+// default) or the last pose; the prior also seeds the solve and decides
+// between groups of tags that disagree, but never enters the solved pose.
+// Without a recent pose, two solutions less than 20 degrees apart (a nearly frontal tag) give
 // their mean, and solutions further apart give no pose (it could be a flip). Frames without an
 // accepted pose yield no sample; the run of such frames is recorded as a gap.
 //
@@ -98,8 +101,12 @@ class CubeTracker {
     int x = 0, y = 0, w = 0, h = 0;
     double decimate = 1.0;
   };
+  // The pose at time t predicted from the last two poses at constant
+  // velocity (translation and rotation), or the last pose when the one
+  // before it is missing or more than 0.25 s older. Needs previous_.
+  Eigen::Isometry3d predict_pose(double t) const;
   // The cube's image region at time t predicted from the last two poses
-  // (constant velocity), or nullopt when it cannot be predicted or would
+  // (predict_pose), or nullopt when it cannot be predicted or would
   // cover most of the frame.
   std::optional<Region> predict_region(double t) const;
   Attempt solve(const std::vector<TagObservation>& seen, const GrayImage& image,

@@ -32,6 +32,7 @@ DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r) {
   }
   s.roi_tag_px = r.get("roi_tag_px", s.roi_tag_px);
   if (!(s.roi_tag_px >= 8.0 && s.roi_tag_px <= 200.0)) r.fail("roi_tag_px", "must be 8..200 px");
+  s.motion_prior = r.get("motion_prior", s.motion_prior);
   r.finish();
   return s;
 }

@@ -18,6 +18,8 @@
 //   roi = true                  # detect in the cube's predicted image region
 //   roi_full_frame_every = 30   # ... but search the whole frame at least every N frames
 //   roi_tag_px = 24.0           # the region is decimated so a tag is about this many px
+//   motion_prior = true         # match detections against the pose predicted at
+//                               # constant velocity, not the last pose
 #include "common/toml_reader.hpp"
 
 namespace wandrec::tracker {
@@ -43,6 +45,12 @@ struct DetectorSettings {
   bool roi = true;
   int roi_full_frame_every = 30;
   double roi_tag_px = 24.0;
+  // Motion prior (docs/tracking.md): with the last two poses recent, the
+  // flip of a single tag, the seed of the solve and the choice between tag
+  // groups that disagree go by the pose extrapolated to the frame's time at
+  // constant velocity; false: by the last pose. Either only chooses among
+  // the detections' own solutions, so neither adds lag.
+  bool motion_prior = true;
 };
 
 DetectorSettings detector_settings_from_toml(wandrec::TomlReader& r);

@@ -10,5 +10,8 @@ add_library(wandrec_replay
   replay_event_source.cpp
   replay_frame_source.cpp
 )
+# Images are decoded with libpng and (through wandrec_drivers) libjpeg-turbo,
+# not OpenCV's imgcodecs: the daemon links this library, and imgcodecs
+# would load GDAL and its chain into it (docs/dependencies.md).
 target_link_libraries(wandrec_replay PUBLIC wandrec_drivers wandrec_common_base
-                                     PRIVATE OpenCV::imgcodecs OpenCV::core)
+                                     PRIVATE PkgConfig::LIBPNG)

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #pragma once
 // ReplayFrameSource: plays a frame directory as a camera. The directory
-// holds frames.csv (frame_list.hpp) and the images (PNG, or anything OpenCV
-// imgcodecs reads), as written by `wandrec render`. Frames are pushed in
+// holds frames.csv (frame_list.hpp) and the images (PNG, JPEG or PGM/PPM,
+// frame_image.hpp), as written by `wandrec render`. Frames are pushed in
 // the file's own pixels (frame_image.hpp: Gray8 or Bgr24; the daemon's
 // converter makes them luma) with timestamp clock.origin + t on
 // CLOCK_MONOTONIC.

@@ -223,6 +223,17 @@ TEST(DaemonConfig, TrackerRegionSearchDefaultsOnAndIsChecked) {
             0u);
 }
 
+TEST(DaemonConfig, MotionPriorDefaultsOnAndIsABoolean) {
+  EXPECT_TRUE(parse_config(kMinimal, "w.toml", "/base").detector.motion_prior);
+  EXPECT_FALSE(
+      parse_config(kMinimal + "[tracker.detector]\nmotion_prior = false\n", "w.toml", "/base")
+          .detector.motion_prior);
+  EXPECT_EQ(error_of(kMinimal + "[tracker.detector]\nmotion_prior = \"yes\"\n")
+                .rfind("w.toml:13:16: tracker.detector.motion_prior", 0),
+            0u)
+      << error_of(kMinimal + "[tracker.detector]\nmotion_prior = \"yes\"\n");
+}
+
 TEST(DaemonConfig, UnknownKeysNameFileLineAndKey) {
   EXPECT_EQ(error_of(kMinimal + "[extra]\n"), "w.toml:12:2: extra: unknown key");
   const std::string typo = std::string(kMinimal).insert(kMinimal.find("[tracker]"), "paec = 1\n");

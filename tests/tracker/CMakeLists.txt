@@ -3,13 +3,14 @@ wandrec_add_test(NAME test_tracker
                  SOURCES test_cube_model.cpp test_camera_model.cpp test_renderer.cpp
                          test_cube_tracker.cpp test_corner_refine.cpp test_tracker_robustness.cpp
                          test_calibration.cpp test_replay_data.cpp test_roi_tracking.cpp
+                         test_motion_prior.cpp
                  LIBS wandrec_tracker wandrec_replay wandrec_pipeline_io LABELS unit
                  # ~8 s per test here; the loaded 2-core CI machine under ASan needs headroom
                  TIMEOUT 300)
 # `wandrec render`, `track` and `calibrate` as processes, against the
 # rendered truth (tests/tracker/test_cli_track.cpp).
 wandrec_add_test(NAME test_tracker_cli SOURCES test_cli_track.cpp
-                 LIBS wandrec_tracker wandrec_pipeline_io LABELS integration TIMEOUT 300)
+                 LIBS wandrec_tracker wandrec_frame_write wandrec_pipeline_io LABELS integration TIMEOUT 300)
 add_dependencies(test_tracker_cli wandrec)
 
 # The detector wrapper on AprilTag's upstream test photos
