@@ -46,3 +46,4 @@ wandrec_fuzz_target(config SOURCES config.cpp ${PROJECT_SOURCE_DIR}/daemon/confi
 wandrec_fuzz_target(wand_link SOURCES wand_link.cpp LIBS wandrec_serial)
 wandrec_fuzz_target(control SOURCES control.cpp ${PROJECT_SOURCE_DIR}/daemon/control_server.cpp
                     LIBS wandrec_asio spdlog::spdlog nlohmann_json::nlohmann_json)
+wandrec_fuzz_target(frame_image SOURCES frame_image.cpp LIBS wandrec_replay)
