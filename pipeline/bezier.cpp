@@ -52,13 +52,20 @@ CurvePoint SegmentCurve::at(double t) const {
   const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
   const double a = 1.0 - u;
   CurvePoint out;
-  out.p = a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+  out.p = position(t);
   // dB/du / T
   out.v = (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
   const double w0 = near_ ? a : std::sin(a * theta_) * inv_sin_;
   const double w1 = near_ ? u : std::sin(u * theta_) * inv_sin_;
   out.q = Eigen::Quaterniond(w0 * q0_ + w1 * q1_).normalized();
   return out;
+}
+
+Eigen::Vector3d SegmentCurve::position(double t) const {
+  if (!(T_ > 0.0)) return p0_;
+  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
+  const double a = 1.0 - u;
+  return a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
 }
 
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {

@@ -29,6 +29,8 @@ class SegmentCurve {
   // k1's incoming velocity (incoming_velocity(k1)) arriving.
   SegmentCurve(const Keyframe& k0, const Keyframe& k1);
   CurvePoint at(double t) const;
+  // The position alone (as at(t).p).
+  Eigen::Vector3d position(double t) const;
 
  private:
   double t0_, T_;

@@ -252,27 +252,6 @@ SideFit side_fit(const Samples& s, std::size_t first, std::size_t last, double t
   return out;
 }
 
-// Drops ErrorBound keyframes whose neighbours alone keep every sample
-// between them within the bound (one pass, in time order).
-void prune(const Samples& s, Keyframes& k, const ErrorBound& bound) {
-  const BoundError error(bound);
-  if (!error.active() || k.size() < 3) return;
-  auto within = [&](const Keyframe& a, const Keyframe& b) {
-    const SegmentCurve curve(a, b);
-    for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      if (error.at(curve.at(s[i].t), s[i], 1.0) > 1.0) return false;
-    }
-    return true;
-  };
-  Keyframes out{k.front()};
-  for (std::size_t j = 1; j + 1 < k.size(); ++j) {
-    if (k[j].reason == KeyframeReason::ErrorBound && within(out.back(), k[j + 1])) continue;
-    out.push_back(k[j]);
-  }
-  out.push_back(k.back());
-  k = std::move(out);
-}
-
 }  // namespace
 
 const char* to_string(BreakKind k) {
@@ -423,16 +402,17 @@ Keyframes keyframes_between_breaks(const Samples& s, const std::vector<Break>& b
     if (rest) {
       k.push_back({piece.front(), 0, KeyframeReason::First, std::nullopt});
       k.push_back({piece.back(), piece.size() - 1, KeyframeReason::Last, std::nullopt});
-      refine_keyframes(piece, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
+      const ErrorBound bound{p.tolerance_mm, p.angle_tolerance_deg};
+      refine_keyframes(piece, k, bound);
+      prune_keyframes(piece, k, bound);
     } else {
       k = extract_keyframes(piece, p);
     }
-    prune(piece, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
     for (Keyframe& x : k) x.index += a;
     if (j > 0) {
       k.front().reason = KeyframeReason::Break;
-      k.front().v_in = breaks[j - 1].v_in;
-      out.pop_back();  // the previous piece's last keyframe is this break
+      k.front().v_in = out.back().s.v;  // as the previous piece arrives
+      out.pop_back();                   // the previous piece's last keyframe is this break
     }
     out.insert(out.end(), k.begin(), k.end());
   }

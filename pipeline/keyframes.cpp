@@ -52,6 +52,23 @@ std::vector<std::size_t> flips(const std::vector<Eigen::Vector3d>& u,
   return out;
 }
 
+// For each sample strictly between keyframes a and b, the weights of a's
+// leaving and b's arriving velocity in the segment's cubic Hermite,
+// f(al, be, r), with r the sample minus the part the positions give.
+template <typename F>
+void hermite_terms(const Samples& s, const Keyframe& a, const Keyframe& b, F f) {
+  const double T = b.s.t - a.s.t;
+  for (std::size_t i = a.index + 1; i < b.index; ++i) {
+    const double u = (s[i].t - a.s.t) / T, u2 = u * u, u3 = u2 * u;
+    const double h01 = 3.0 * u2 - 2.0 * u3;
+    f((u3 - 2.0 * u2 + u) * T, (u3 - u2) * T, s[i].p - (1.0 - h01) * a.s.p - h01 * b.s.p);
+  }
+}
+
+Eigen::Vector3d& arriving(Keyframe& k) {
+  return k.v_in ? *k.v_in : k.s.v;
+}
+
 }  // namespace
 
 std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
@@ -133,7 +150,9 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
     k.push_back(make(s, s.size() - 2, KeyframeReason::Rotation));
   }
   k.push_back(make(s, s.size() - 1, KeyframeReason::Last));
-  refine_keyframes(s, k, ErrorBound{p.tolerance_mm, p.angle_tolerance_deg});
+  const ErrorBound bound{p.tolerance_mm, p.angle_tolerance_deg};
+  refine_keyframes(s, k, bound);
+  prune_keyframes(s, k, bound);
   return k;
 }
 
@@ -194,6 +213,123 @@ void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   }
   out.push_back(k.back());
   k = std::move(out);
+}
+
+void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
+  const BoundError error(bound);
+  if (!error.active() || k.size() < 3) return;
+  const double rms_cap = kMergeRmsFraction * bound.position_mm;
+  double sq = 0.0, n = 0.0;  // squared position errors of the segments checked
+  // Every error of the segment from a to b within the bound.
+  auto within = [&](const Keyframe& a, const Keyframe& b) {
+    const SegmentCurve curve(a, b);
+    for (std::size_t i = a.index + 1; i < b.index; ++i) {
+      const CurvePoint c = curve.at(s[i].t);
+      if (error.at(c, s[i], 1.0) > 1.0) return false;
+      sq += (c.p - s[i].p).squaredNorm();
+      n += 1.0;
+    }
+    return true;
+  };
+  // The same where only a velocity changed: the slerp, and so the angle, is
+  // the one already within the bound.
+  auto positions_within = [&](const Keyframe& a, const Keyframe& b) {
+    if (!(bound.position_mm > 0.0)) return true;
+    const SegmentCurve curve(a, b);
+    const double most = bound.position_mm * bound.position_mm;
+    for (std::size_t i = a.index + 1; i < b.index; ++i) {
+      const double e = (curve.position(s[i].t) - s[i].p).squaredNorm();
+      if (e > most) return false;
+      sq += e;
+      n += 1.0;
+    }
+    return true;
+  };
+  auto optional = [](KeyframeReason r) {
+    return r == KeyframeReason::ErrorBound || r == KeyframeReason::Inflection ||
+           r == KeyframeReason::Angle;
+  };
+  // Passes until one drops nothing (a keyframe kept for want of a refit
+  // further on may go once that one has been made), at most a few. A pass
+  // after the first tries only the keyframes within two of one whose
+  // velocity the previous pass changed: for the others nothing the test
+  // reads has changed.
+  std::vector<char> changed(k.size(), 1);  // by the previous pass, along k
+  for (int pass = 0; pass < 4 && k.size() > 2; ++pass) {
+    std::vector<char> now(k.size(), 0);  // by this pass, along k
+    Keyframes out{k.front()};
+    std::vector<char> out_changed{now.front()};  // by this pass, along out
+    auto worth_trying = [&](std::size_t j) {
+      for (std::size_t d = j >= 2 ? j - 2 : 0; d <= j + 2 && d < k.size(); ++d) {
+        if (changed[d] || now[d]) return true;
+      }
+      const std::size_t m = out_changed.size();
+      return out_changed[m - 1] || (m > 1 && out_changed[m - 2]);
+    };
+    for (std::size_t j = 1; j + 1 < k.size(); ++j) {
+      if (!optional(k[j].reason) || !worth_trying(j)) {
+        out.push_back(k[j]);
+        out_changed.push_back(now[j]);
+        continue;
+      }
+      // Without k[j]: a's leaving and b's arriving velocity refitted to the
+      // segments they then shape (a to b, and before a and after b where the
+      // velocity there is the same one, not split).
+      Keyframe a = out.back(), b = k[j + 1];
+      const Keyframe* before = out.size() > 1 && !a.v_in ? &out[out.size() - 2] : nullptr;
+      const Keyframe* after = j + 2 < k.size() && !b.v_in ? &k[j + 2] : nullptr;
+      double g00 = 0.0, g01 = 0.0, g11 = 0.0;
+      Eigen::Vector3d r0 = Eigen::Vector3d::Zero(), r1 = Eigen::Vector3d::Zero();
+      if (before) {
+        hermite_terms(s, *before, a, [&](double al, double be, const Eigen::Vector3d& r) {
+          g00 += be * be;
+          r0 += be * (r - al * before->s.v);
+        });
+      }
+      hermite_terms(s, a, b, [&](double al, double be, const Eigen::Vector3d& r) {
+        g00 += al * al;
+        g01 += al * be;
+        g11 += be * be;
+        r0 += al * r;
+        r1 += be * r;
+      });
+      if (after) {
+        hermite_terms(s, b, *after, [&](double al, double be, const Eigen::Vector3d& r) {
+          g11 += al * al;
+          r1 += al * (r - be * incoming_velocity(*after));
+        });
+      }
+      // A small pull towards the velocities they have keeps the 2x2 system
+      // regular (g00, g11 > 0: k[j]'s own sample lies between a and b).
+      const double w0 = 1e-6 * g00, w1 = 1e-6 * g11;
+      r0 += w0 * a.s.v;
+      r1 += w1 * incoming_velocity(b);
+      g00 += w0;
+      g11 += w1;
+      const double det = g00 * g11 - g01 * g01;
+      a.s.v = (g11 * r0 - g01 * r1) / det;
+      arriving(b) = (g00 * r1 - g01 * r0) / det;
+      sq = 0.0;
+      n = 0.0;
+      if (!a.s.v.allFinite() || !incoming_velocity(b).allFinite() || !within(a, b) ||
+          (before && !positions_within(*before, a)) || (after && !positions_within(b, *after)) ||
+          (rms_cap > 0.0 && sq > rms_cap * rms_cap * n)) {
+        out.push_back(k[j]);
+        out_changed.push_back(now[j]);
+        continue;
+      }
+      out.back() = a;
+      out_changed.back() = 1;
+      k[j + 1] = b;
+      now[j + 1] = 1;
+    }
+    out.push_back(k.back());
+    out_changed.push_back(now.back());
+    const bool dropped = out.size() < k.size();
+    k = std::move(out);
+    changed = std::move(out_changed);
+    if (!dropped) break;
+  }
 }
 
 }  // namespace wandrec::pipeline

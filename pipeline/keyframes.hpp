@@ -24,7 +24,10 @@
 //  - First and last samples always.
 //  - Optional error bound: keyframes are added (greedily, at the worst
 //    sample) until the Bezier reproduction is within `tolerance_mm` and
-//    `angle_tolerance_deg` of every optimised sample.
+//    `angle_tolerance_deg` of every optimised sample; then the inflection,
+//    angle and error-bound keyframes the bound does not need are dropped
+//    (prune_keyframes), so with the bound on the rules above only seed the
+//    search, and keyframe velocities are fitted, not the samples' own.
 #include <vector>
 
 #include "pipeline/bezier.hpp"
@@ -72,5 +75,20 @@ class BoundError {
 // parts are off). `k` must be sorted by index.
 void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound);
 void refine_keyframes(const Samples& s, Keyframes& k, double tolerance_mm);
+
+// With the bound on, drops the keyframes it does not need: in time order,
+// an inflection, angle or error-bound keyframe goes when, with the leaving
+// velocity of the keyframe before it and the arriving one of the keyframe
+// after it refitted by least squares to the samples of the segments they
+// then shape, every sample of those segments stays within the bound and
+// their RMS distance within kMergeRmsFraction of the position bound (passes
+// until one drops nothing). The first, the last, break and rotation
+// keyframes always stay. No-op with the bound off.
+void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound);
+
+// The RMS part of prune_keyframes: filled up to the bound everywhere, a
+// curve through noisy samples would add most of the bound to their distance
+// from the true path.
+inline constexpr double kMergeRmsFraction = 0.45;
 
 }  // namespace wandrec::pipeline

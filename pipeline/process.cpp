@@ -97,14 +97,6 @@ std::string three_digits(double v) {
   return std::string(buf.data(), res.ptr);
 }
 
-double median_period(const Samples& s) {
-  std::vector<double> dt(s.size() - 1);
-  for (std::size_t i = 1; i < s.size(); ++i) dt[i - 1] = s[i].t - s[i - 1].t;
-  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-  std::nth_element(dt.begin(), mid, dt.end());
-  return *mid;
-}
-
 // The bounds that depend on the take: automatic sections span at least 2
 // sample periods.
 void check_against_take(const Params& p, const Samples& s) {

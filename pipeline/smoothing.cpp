@@ -278,31 +278,61 @@ LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B
   return out;
 }
 
-std::vector<Section> auto_sections(const Samples& s, double length, int degree) {
-  std::vector<Section> out;
-  if (s.size() < 2 || !(length > 0.0)) return out;
-  const double t0 = s.front().t, t1 = s.back().t;
+double median_period(const Samples& s) {
+  std::vector<double> dt(s.size() - 1);
+  for (std::size_t i = 1; i < s.size(); ++i) dt[i - 1] = s[i].t - s[i - 1].t;
+  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  return *mid;
+}
+
+namespace {
+
+// Joined sections of about `length` over the samples [lo, hi) (one run
+// without a gap), appended to `out`; none when the run holds too few.
+void run_sections(Samples::const_iterator lo_it, Samples::const_iterator hi_it, double length,
+                  int degree, std::vector<Section>& out) {
+  if (hi_it - lo_it < 2) return;
+  const double t0 = lo_it->t, t1 = (hi_it - 1)->t;
   // At most one section per sample: a tiny length cannot make a huge loop.
   const auto n = std::clamp<long>(std::lround(std::min((t1 - t0) / length, 1e12)), 1,
-                                  static_cast<long>(s.size()));
+                                  static_cast<long>(hi_it - lo_it));
   const double step = (t1 - t0) / static_cast<double>(n);
   const auto need = static_cast<std::size_t>(degree + 1);
+  const std::size_t first = out.size();
   double start = t0;
   for (long k = 1; k <= n; ++k) {
     const double end = (k == n) ? t1 : t0 + step * static_cast<double>(k);
-    auto lo = std::lower_bound(s.begin(), s.end(), start,
-                               [](const Sample& a, double t) { return a.t < t; });
-    auto hi = std::lower_bound(s.begin(), s.end(), end,
-                               [](const Sample& a, double t) { return a.t < t; });
+    auto lo =
+        std::lower_bound(lo_it, hi_it, start, [](const Sample& a, double t) { return a.t < t; });
+    auto hi =
+        std::lower_bound(lo_it, hi_it, end, [](const Sample& a, double t) { return a.t < t; });
     if (static_cast<std::size_t>(hi - lo) < need && k != n) continue;  // merge into next
     if (static_cast<std::size_t>(hi - lo) < need) {
-      if (out.empty()) return out;  // too few samples for even one section
-      out.back().end = end;         // too short at the end: extend the previous one
+      if (out.size() == first) return;  // too few samples for even one section
+      out.back().end = end;             // too short at the end: extend the previous one
       break;
     }
     out.push_back({start, end, degree});
     start = end;
   }
+}
+
+}  // namespace
+
+std::vector<Section> auto_sections(const Samples& s, double length, int degree) {
+  std::vector<Section> out;
+  if (s.size() < 2 || !(length > 0.0)) return out;
+  // Runs between gaps: no section spans a stretch without samples, where a
+  // polynomial fitted to the samples on both sides would swing freely.
+  const double gap = kGapPeriods * median_period(s);
+  auto from = s.begin();
+  for (auto it = s.begin() + 1; it != s.end(); ++it) {
+    if (it->t - (it - 1)->t <= gap) continue;
+    run_sections(from, it, length, degree, out);
+    from = it;
+  }
+  run_sections(from, s.end(), length, degree, out);
   return out;
 }
 

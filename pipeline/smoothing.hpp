@@ -51,9 +51,16 @@ struct SectionFit {
 std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections,
                                const SmoothingOptions& opt = {});
 
+// The median time step between neighbouring samples; needs >= 2 samples.
+double median_period(const Samples& s);
+
 // Joined sections of about `length` seconds covering the samples' time
 // span, each holding at least degree+1 samples (short ones are merged).
+// A gap between samples longer than kGapPeriods median sample periods ends
+// one chain and starts the next at the samples on its two sides: no section
+// spans it (a run too short for the degree gets none and stays unsmoothed).
 std::vector<Section> auto_sections(const Samples& s, double length, int degree);
+inline constexpr double kGapPeriods = 10.0;
 
 // The section length chosen for `s` by generalised cross-validation: of a
 // geometric series of candidate lengths (from 8 sample periods to the whole

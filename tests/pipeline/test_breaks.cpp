@@ -228,8 +228,9 @@ OnOff on_and_off(const BreakCase& c) {
 TEST(Breaks, ReproductionOfTheBounceAgainstTruth) {
   const OnOff r = on_and_off(test::bouncing_ball());
   // Between bounces a parabola: degree-5 smoothing of 68 samples of noise
-  // 0.3 mm leaves about 0.3 sqrt(6/68) sqrt 3 = 0.15 mm (3-D).
-  EXPECT_LT(r.e_on.rms, 0.25);
+  // 0.3 mm leaves about 0.3 sqrt(6/68) sqrt 3 = 0.15 mm (3-D); the
+  // keyframes stay within the 0.5 mm bound of the smoothed samples.
+  EXPECT_LT(r.e_on.rms, 0.3);
   EXPECT_LT(r.e_on.max, 0.9);
   // Smoothing over the bounces rounds them off by centimetres.
   EXPECT_GT(r.e_off.max, 10.0);

@@ -66,8 +66,8 @@ TEST(CmdProcess, WritesOutputsAndPrintsASummary) {
   const fs::path in = write("circle.csv", circle_csv());
   const fs::path out = work / "out1";
   fs::remove_all(out);
-  const Outcome r =
-      run("--in " + in.string() + " --out " + out.string() + " --rd 500 --rk 45 --section 0:3.9:5");
+  const Outcome r = run("--in " + in.string() + " --out " + out.string() +
+                        " --rd 500 --rk 45 --section 0:3.9:5 --tolerance 0 --angle-tolerance 0");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("points 120, outliers removed 0, kept 120, keyframes"), std::string::npos)
       << r.out;
@@ -79,7 +79,8 @@ TEST(CmdProcess, WritesOutputsAndPrintsASummary) {
   EXPECT_EQ(j["parameters"]["rd"], 500.0);
   EXPECT_EQ(j["parameters"]["rk"], 45.0);
   EXPECT_EQ(j["parameters"]["sections"][0]["degree"], 5);
-  // 0.7 rad/s * 3.97 s = 159 degrees of turn, R_K = 45: 3 angle keyframes.
+  // 0.7 rad/s * 3.97 s = 159 degrees of turn, R_K = 45: 3 angle keyframes
+  // (with no error bound to drop those it does not need).
   EXPECT_EQ(j["keyframe_reasons"]["angle"], 3);
 }
 

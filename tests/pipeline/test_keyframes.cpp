@@ -127,6 +127,93 @@ TEST(Keyframes, ErrorBoundAddsKeyframesUntilWithinTolerance) {
   }
 }
 
+// With the bound on, the rules' keyframes are seeds: those the bound does
+// not need go. The sine at R_K = 20 gets an angle keyframe every few
+// samples; within a 1 mm bound far fewer are kept, and within 0.1 mm fewer
+// than the rules plus the bound's own, every sample still within it.
+TEST(Keyframes, BoundDropsTheRuleKeyframesItDoesNotNeed) {
+  const Samples s = sine(249);
+  Params p = paper_params();
+  p.rk_deg = 20;
+  const Keyframes rules = extract_keyframes(s, p);
+  std::size_t inflections = 0;
+  for (const Keyframe& x : rules) inflections += x.reason == KeyframeReason::Inflection;
+  ASSERT_EQ(inflections, 4u);
+  ASSERT_GT(rules.size(), 30u);
+  for (double tol : {1.0, 0.1}) {
+    Keyframes unpruned = rules;
+    refine_keyframes(s, unpruned, tol);
+    p.tolerance_mm = tol;
+    const Keyframes k = extract_keyframes(s, p);
+    double worst = 0;
+    for (const Sample& x : s) worst = std::max(worst, (evaluate(k, x.t).p - x.p).norm());
+    EXPECT_LE(worst, tol) << tol;
+    EXPECT_LT(k.size(), unpruned.size()) << tol;
+    if (tol == 1.0) {
+      EXPECT_LT(k.size(), rules.size() / 2);
+    }
+    EXPECT_EQ(k.front().index, 0u);
+    EXPECT_EQ(k.back().index, s.size() - 1);
+  }
+}
+
+// Dropping a keyframe refits the velocities of its two neighbours to the
+// samples of the segments they shape. Samples on one cubic in time (at
+// uneven times), with the first and last velocities wrong (zero) and bound
+// keyframes on every fourth sample: the refits recover the cubic, whose one
+// Hermite segment with the true end velocities is exact, so only the ends
+// stay; with a keyframe that must stay in the middle (a rotation keyframe),
+// it too gets the true velocity (all up to the small pull of the fit). One sample moved by twice
+// the bound keeps a keyframe near it although the RMS over the take would allow the merge.
+TEST(Keyframes, PruningRefitsTheNeighboursVelocities) {
+  auto p = [](double t) { return Eigen::Vector3d(40 * t * t * t - 30 * t, 5 * t * t, 12 * t); };
+  auto dp = [](double t) { return Eigen::Vector3d(120 * t * t - 30, 10 * t, 12); };
+  Samples s(61);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto x = static_cast<double>(i);
+    s[i].t = (x + (i % 3 == 1 ? 0.3 : 0.0)) / 30;
+    s[i].p = p(s[i].t);
+    s[i].v = dp(s[i].t);
+  }
+  s.front().v.setZero();
+  s.back().v.setZero();
+  enum Case { Alone, Middle, Bump };
+  for (const Case c : {Alone, Middle, Bump}) {
+    Samples x = s;
+    if (c == Bump) x[45].p.z() += 0.02;
+    Keyframes k;
+    for (std::size_t i = 0; i < x.size(); i += 4) {
+      k.push_back({x[i], i, i == 0 ? KeyframeReason::First : KeyframeReason::ErrorBound, {}});
+      if (c == Middle && i == 32) k.back().reason = KeyframeReason::Rotation;
+    }
+    k.back().reason = KeyframeReason::Last;
+    ASSERT_EQ(k.back().index, x.size() - 1);
+    refine_keyframes(x, k, 0.01);  // the bump's sample
+    prune_keyframes(x, k, ErrorBound{0.01, 0.0});
+    double worst = 0;
+    for (const Sample& y : x) worst = std::max(worst, (evaluate(k, y.t).p - y.p).norm());
+    EXPECT_LE(worst, 0.01) << c;
+    if (c == Bump) {
+      EXPECT_GT(k.size(), 2u);
+      continue;
+    }
+    ASSERT_EQ(k.size(), c == Middle ? 3u : 2u);
+    // Within the pull towards the wrong velocities (1e-6 of the fit's
+    // weight, about 30 mm/s off) of the truth.
+    EXPECT_LT((k.front().s.v - dp(x.front().t)).norm(), 5e-3);
+    EXPECT_LT((incoming_velocity(k.back()) - dp(x.back().t)).norm(), 5e-3);
+    if (c == Middle) {
+      EXPECT_EQ(k[1].index, 32u);
+      EXPECT_LT((k[1].s.v - dp(k[1].s.t)).norm(), 5e-3);
+    }
+    for (int j = 0; j <= 240; ++j) {
+      const double t = x.back().t * j / 240;
+      worst = std::max(worst, (evaluate(k, t).p - p(t)).norm());
+    }
+    EXPECT_LT(worst, 1e-3) << c;
+  }
+}
+
 // A wand carried along a straight line (no rule of the path fires) while it
 // turns 7 degrees per sample about a fixed axis, 693 degrees in all. The
 // rotation rule puts a keyframe every 12 samples (84 degrees): the 13th step
@@ -176,7 +263,8 @@ TEST(Keyframes, SingleAndTwoSamples) {
   two[1].p = {1, 0, 0};
   compute_velocities(two);
   const Keyframes k = extract_keyframes(two, {});
-  ASSERT_EQ(k.size(), 2u);
+  ASSERT_EQ(k.size(), 2u) << k[1].index << " " << k[1].s.v.transpose() << " / "
+                          << k[0].s.v.transpose();
   EXPECT_EQ(k[1].reason, KeyframeReason::Last);
 }
 
@@ -245,7 +333,7 @@ TEST(KeyframePlacement, EveryFlipOfAZigZagIsPlaced) {
 // angle rule measures from the latest keyframe: with 10 degree turns and
 // R_K = 45 it fires at the sample 50 degrees on, every fifth.
 TEST(KeyframePlacement, KeyframesSitOnTheInflectionAndAngleSamples) {
-  Params p;
+  Params p = paper_params();  // the rules alone, no error bound to drop what they place
   p.rk_deg = 179;
   const Samples zig = from_turns({10, 10, 0, 0, 0, -10, -10});
   Keyframes k = extract_keyframes(zig, p);

@@ -232,14 +232,44 @@ TEST(Smoothing, AutoSectionsCoverTheRecordingAndMergeSparseParts) {
   EXPECT_EQ(secs.front().start, 0.0);
   EXPECT_EQ(secs.back().end, s.back().t);
   for (std::size_t i = 0; i + 1 < secs.size(); ++i) EXPECT_EQ(secs[i].end, secs[i + 1].start);
-  // A recording with a gap: the empty piece is merged.
+}
+
+// A recording with a gap of 1.51 s (151 sample periods) in a circle at
+// 1 rev/s: no section spans it, the chains end and start at its two
+// samples, and the velocities there are the circle's (a polynomial across
+// the gap, fitted to both sides, would give them any size).
+TEST(Smoothing, AutoSectionsDoNotSpanAGap) {
+  auto f = [](double t) {
+    const double a = 2 * std::numbers::pi * t;
+    return Eigen::Vector3d(100 * std::cos(a), 100 * std::sin(a), 0);
+  };
   Samples g;
-  for (int i = 0; i < 100; ++i) g.push_back({0.01 * i, {double(i), 0, 0}});
-  for (int i = 0; i < 100; ++i) g.push_back({2.5 + 0.01 * i, {double(i), 0, 0}});
-  const auto gs = auto_sections(g, 1.0, 5);
-  for (const Section& x : gs) EXPECT_TRUE(x.end > x.start);
-  Samples gg = g;
-  EXPECT_NO_THROW(smooth(gg, gs));
+  for (int i = 0; i < 100; ++i) g.push_back({0.01 * i, f(0.01 * i)});
+  for (int i = 0; i < 100; ++i) g.push_back({2.5 + 0.01 * i, f(2.5 + 0.01 * i)});
+  for (const double length : {0.1, 0.3}) {
+    const auto gs = auto_sections(g, length, 5);
+    bool ends = false, starts = false;
+    for (const Section& x : gs) {
+      EXPECT_TRUE(x.end > x.start);
+      EXPECT_FALSE(x.start < 0.99 + 1e-9 && x.end > 2.5 - 1e-9) << x.start << ":" << x.end;
+      ends |= std::abs(x.end - 0.99) < 1e-12;
+      starts |= std::abs(x.start - 2.5) < 1e-12;
+    }
+    EXPECT_TRUE(ends && starts) << length;
+    Samples gg = g;
+    const std::vector<SectionFit> fits = smooth(gg, gs);
+    EXPECT_EQ(fits.size(), gs.size());
+    for (const std::size_t i : {std::size_t{99}, std::size_t{100}}) {
+      const double a = 2 * std::numbers::pi * gg[i].t;
+      const Eigen::Vector3d v(-200 * std::numbers::pi * std::sin(a),
+                              200 * std::numbers::pi * std::cos(a), 0);
+      EXPECT_LT((gg[i].v - v).norm(), 0.01 * v.norm()) << length << " " << i;
+    }
+  }
+  // Samples at even times: no gap, one chain as before.
+  const auto even = auto_sections(sample_curve(f, 301, 0.01), 1.0, 5);
+  ASSERT_EQ(even.size(), 3u);
+  for (std::size_t i = 0; i + 1 < even.size(); ++i) EXPECT_EQ(even[i].end, even[i + 1].start);
 }
 
 // The reduced fit solves the same least-squares problem as a QR of the

@@ -137,7 +137,7 @@ TEST(Tum, SettingsTable) {
       });
       ASSERT_NE(same, rows.end());
       ASSERT_GT(same->second.curve_max, c.tolerance);
-      EXPECT_GT(row.keyframes, same->second.keyframes);
+      EXPECT_LT(row.curve_rms, same->second.curve_rms / 4);
     }
     rows.emplace_back(c, row);
   }

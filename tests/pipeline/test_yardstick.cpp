@@ -74,11 +74,7 @@ TEST(Yardstick, FewerThanOneAndAFifthTheYardstickKeyframes) {
       EXPECT_LE(r.pipeline_max, bound) << c.name;
       EXPECT_LE(r.time_max, bound) << c.name;
       EXPECT_LE(r.geometric_max, bound) << c.name;
-      // The square's strokes (minimum jerk, a quintic in time) need more
-      // Hermite segments with the samples' own velocities than cubics whose
-      // tangent lengths are fitted (and may jump at each joint): 1.4x.
-      const double goal = c.name == "square" ? 1.5 : 1.2;
-      EXPECT_LE(static_cast<double>(r.pipeline), goal * static_cast<double>(r.time))
+      EXPECT_LE(static_cast<double>(r.pipeline), 1.2 * static_cast<double>(r.time))
           << c.name << " bound " << bound;
     }
   }
