@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -38,26 +37,56 @@ bool boolean(const json& j, const std::string& key) {
   return j.get<bool>();
 }
 
-// Appends `v` with `decimals` fixed decimals (-0 written as 0), or exactly
-// (shortest round-trip) when decimals < 0. Non-finite values become null.
+// Appends `v` rounded to `decimals` fixed decimals without trailing zeros
+// (-0 written as 0), or exactly (shortest round-trip) when decimals < 0.
+// Non-finite values become null.
 void append_number(std::string& out, double v, int decimals) {
   if (!std::isfinite(v)) {
     out += "null";
     return;
   }
   char buf[64];
+  static constexpr double kScale[] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+  if (decimals >= 0 && decimals <= 9 && std::abs(v) * kScale[decimals] < 9e15) {
+    // The digits as one integer: much faster than formatting the double.
+    const long long scaled = std::llround(v * kScale[decimals]);
+    const unsigned long long mag =
+        scaled < 0 ? 0ULL - static_cast<unsigned long long>(scaled) : scaled;
+    char* p = buf;
+    if (scaled < 0) *p++ = '-';
+    const auto scale = static_cast<unsigned long long>(kScale[decimals]);
+    p = std::to_chars(p, buf + sizeof buf, mag / scale).ptr;
+    unsigned long long frac = mag % scale;
+    if (frac != 0) {
+      int width = decimals;
+      while (frac % 10 == 0) {
+        frac /= 10;
+        --width;
+      }
+      *p++ = '.';
+      char* end = p + width;
+      for (char* q = end; q != p; frac /= 10) *--q = static_cast<char>('0' + frac % 10);
+      p = end;
+    }
+    out.append(buf, p);
+    return;
+  }
   const auto r = decimals < 0
                      ? std::to_chars(buf, buf + sizeof buf, v)
                      : std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
   std::string_view text(buf, static_cast<std::size_t>(r.ptr - buf));
+  if (decimals > 0) {  // no trailing zeros, as above
+    text.remove_suffix(text.size() - 1 - text.find_last_not_of('0'));
+    if (text.ends_with('.')) text.remove_suffix(1);
+  }
   if (text.starts_with('-') && text.find_first_not_of("-0.") == std::string_view::npos)
     text.remove_prefix(1);
   out += text;
 }
 
 // "name":[f(0),...,f(n-1)]
-void append_column(std::string& out, const char* name, std::size_t n, int decimals,
-                   const std::function<double(std::size_t)>& f) {
+template <class F>
+void append_column(std::string& out, const char* name, std::size_t n, int decimals, F&& f) {
   out += '"';
   out += name;
   out += "\":[";
@@ -304,11 +333,18 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
   head["warnings"] = r.warnings;
   head["parameters"] = pipeline::params_to_json(params);
   head["pipeline_ms"] = pipeline_ms;
-  std::string out = head.dump();
-  out.pop_back();  // the closing brace; the dense parts follow
-
+  const std::vector<Eigen::Vector3d> opt_euler = euler_deg(r.optimized);
+  const std::vector<Eigen::Vector3d> rep_euler = euler_deg(r.reproduced);
+  const std::optional<DisplayRows> rows = display_rows(r, rep_euler, opt_euler, buckets);
   const pipeline::Keyframes& k = r.keyframes;
   const std::size_t n = k.size();
+
+  std::string out = head.dump();
+  out.pop_back();  // the closing brace; the dense parts follow
+  // About 10 characters a dense number, 20 an exact one: one allocation.
+  const std::size_t dense_rows =
+      rows ? rows->input.size() + rows->kept.size() : r.optimized.size() + r.reproduced.size();
+  out.reserve(out.size() + 11 * 10 * dense_rows + 16 * 24 * n + 256);
   out += ",\"keyframes\":{";
   append_column(out, "t", n, kExact, [&](std::size_t i) { return k[i].s.t; });
   // v leaves the keyframe, vi arrives at it (they differ at a velocity break).
@@ -334,9 +370,6 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
   json reasons = json::array();
   for (const pipeline::Keyframe& kf : k) reasons.push_back(pipeline::to_string(kf.reason));
   out += ",\"reason\":" + reasons.dump() + "}";
-  const std::vector<Eigen::Vector3d> opt_euler = euler_deg(r.optimized);
-  const std::vector<Eigen::Vector3d> rep_euler = euler_deg(r.reproduced);
-  const std::optional<DisplayRows> rows = display_rows(r, rep_euler, opt_euler, buckets);
   out += ",\"optimized\":";
   append_dense(out, r.optimized, opt_euler, rows ? &rows->kept : nullptr);
   out += ",\"reproduced\":";

@@ -8,8 +8,9 @@
 // parameters can be sent back unchanged. Missing keys keep `base`.
 //
 // Dense arrays (samples, optimised, reproduced) are columns: one array per
-// field, positions in mm with 4 decimals, velocities in mm/s with 3,
-// angles in degrees with 4, times in s with 6. Keyframes, metrics and
+// field, positions in mm rounded to 4 decimals, velocities in mm/s to 3,
+// angles in degrees to 4, times in s to 6, quaternions to 7 (trailing zeros
+// left out, -0 written as 0). Keyframes, metrics and
 // section times are written exactly (shortest round-trip form).
 //
 // For display the optimised and reproduced layers can be decimated

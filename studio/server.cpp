@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -178,7 +179,12 @@ struct Server::Impl {
     return out + ",\"samples\":" + samples_json(s->samples) + "}";
   }
 
-  std::string post_process(const json& body) {
+  // The time of the last answer's parts (ms), for its Server-Timing header.
+  struct Timing {
+    double pipeline_ms = -1.0, encode_ms = -1.0;
+  };
+
+  std::string post_process(const json& body, Timing& timing) {
     const Take& t = takes.find(string_field(body, "take"));
     const pipeline::Params p = request_params(body);
     std::size_t buckets = 0;
@@ -189,7 +195,12 @@ struct Server::Impl {
       buckets = b.get<std::size_t>();
     }
     const Run run = process(t, p);
-    return result_json(run.result, p, run.ms, buckets);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string out = result_json(run.result, p, run.ms, buckets);
+    timing.pipeline_ms = run.ms;
+    timing.encode_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
   }
 
   std::string post_emit(const json& body) {
@@ -330,7 +341,18 @@ struct Server::Impl {
         answer(req, res, [&] { return (this->*handler)(parse_body(req)); });
       });
     };
-    post("/api/process", &Impl::post_process);
+    // The result with a Server-Timing header: the pipeline's time and the
+    // encoding's (read by the page, shown by the browser's developer tools).
+    http.Post("/api/process", [this](const httplib::Request& req, httplib::Response& res) {
+      Timing timing;
+      answer(req, res, [&] { return post_process(parse_body(req), timing); });
+      if (timing.encode_ms >= 0.0) {
+        char header[96];
+        std::snprintf(header, sizeof header, "pipeline;dur=%.1f, encode;dur=%.1f",
+                      timing.pipeline_ms, timing.encode_ms);
+        res.set_header("Server-Timing", header);
+      }
+    });
     post("/api/emit", &Impl::post_emit);
     post("/api/push", &Impl::post_push);
     http.Get(R"(/api/.*)", [this](const httplib::Request& req, httplib::Response& res) {

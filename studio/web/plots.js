@@ -213,9 +213,11 @@ export class Plots {
     this.container.replaceChildren();
     this.charts = KINDS.map((kind) => {
       const series = [{ label: 't [s]' }];
+      // Every line one pixel wide: the 2-D canvas draws such strokes as
+      // hairlines, several times faster than wider ones.
       kind.fields.forEach((f, a) => {
         series.push({ label: `${f} optimised`, stroke: AXES[a].color, width: 1, spanGaps: false, points: { show: false } });
-        series.push({ label: `${f} reproduced`, stroke: AXES[a].light, width: 2, points: { show: false } });
+        series.push({ label: `${f} reproduced`, stroke: AXES[a].light, width: 1, points: { show: false } });
       });
       const k = { ...kind, scale: 'y' };
       const div = document.createElement('div');
@@ -250,8 +252,7 @@ export class Plots {
   }
 
   show(result, previous) {
-    const width = this.container.clientWidth;
-    if (this.charts.length === 0) this.build(width);
+    if (this.charts.length === 0) this.build(this.container.clientWidth);
     this.keyframeTimes = result.keyframes.t;
     this.previous = previous ? previous.reproduced : null;
     const t = result.reproduced.t;
@@ -262,8 +263,20 @@ export class Plots {
         data.push(spread(result, rows, f));
         data.push(result.reproduced[f]);
       }
+      if (!previous && !this.warmedUp) this.warmUp(this.charts[c], data, result.reproduced);
       this.charts[c].setData(data);
     });
+    this.warmedUp ||= !previous;
+  }
+
+  // Draws a chart at once (uPlot's batch) with a previous curve before its
+  // first picture: the first drawing of each kind runs slower, and would
+  // otherwise fall on the first change.
+  warmUp(chart, data, previous) {
+    const kept = this.previous;
+    this.previous = previous;
+    chart.batch(() => chart.setData(data));
+    this.previous = kept;
   }
 
   setPlayhead(time) {

@@ -115,16 +115,20 @@ function placeCube(t) {
 
 // Buckets of the decimated dense layers: one per two pixel columns of the
 // plots (docs/studio.md).
-const buckets = () => Math.min(1000, Math.max(250, Math.round($('#plots').clientWidth / 2)));
+// The plots' width comes from their resize observer (reading it here would
+// lay the page out again when a control is released).
+let plotsWidth = 0;
+const buckets = () => Math.min(1000, Math.max(250, Math.round((plotsWidth || $('#plots').clientWidth) / 2)));
 
 // Runs the pipeline with studio.params and redraws; the result it replaces
 // becomes the ghost (not on the first run of a take). lastRedraw splits the
-// time: the answer (pipeline_ms of it on the server, the rest encoding,
+// time: the answer (pipeline_ms and encode_ms of it on the server, the rest
 // transfer and parse), drawing the layers, plots and timeline, and the two
 // animation frames that put it on screen.
 async function run(reason) {
   const mine = ++seq;
   const t0 = performance.now();
+  performance.mark(`studio redraw ${mine} start`);
   studio.pending += 1;
   $('#busy').hidden = false;
   try {
@@ -142,13 +146,16 @@ async function run(reason) {
     studio.drawn = { ...view.drawn };
     const t2 = performance.now();
     await nextFrame();
+    performance.mark(`studio redraw ${mine} frame`);  // the frame that paints the result
     await nextFrame();
     const t3 = performance.now();
     studio.lastRedraw = {
+      seq: mine,
       reason,
       ms: t3 - t0,
       pipeline_ms: result.pipeline_ms,
       answer_ms: t1 - t0,
+      encode_ms: api.lastServerTiming.encode ?? NaN,
       parse_ms: api.lastParseMs,
       draw_ms: t2 - t1,
       frames_ms: t3 - t2,
@@ -305,7 +312,10 @@ async function main() {
   $('#export').addEventListener('click', doExport);
   $('#push').addEventListener('click', doPush);
   $('#take').addEventListener('change', (e) => loadTake(e.target.value));
-  new ResizeObserver(() => plots.resize($('#plots').clientWidth)).observe($('#plots'));
+  new ResizeObserver(() => {
+    plotsWidth = $('#plots').clientWidth;  // laid out already when the observer runs
+    plots.resize(plotsWidth);
+  }).observe($('#plots'));
 
   const list = await api.takes();
   studio.takes = list.takes;

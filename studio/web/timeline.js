@@ -31,7 +31,13 @@ export class Timeline {
     window.addEventListener('keydown', (e) => {
       if (e.key === 'Delete' && this.selected >= 0 && document.activeElement === document.body) this.removeSelected();
     });
-    new ResizeObserver(() => this.draw()).observe(this.track);
+    // The track's size as the observer reports it: reading it in draw()
+    // would lay the page out again in the middle of a redraw.
+    this.size = null;
+    new ResizeObserver(() => {
+      this.size = { w: this.track.clientWidth, h: this.track.clientHeight };  // laid out already
+      this.draw();
+    }).observe(this.track);
   }
 
   timeAt(clientX) {
@@ -93,8 +99,7 @@ export class Timeline {
   }
 
   draw() {
-    const w = this.track.clientWidth;
-    const h = this.track.clientHeight;
+    const { w, h } = this.size ?? { w: this.track.clientWidth, h: this.track.clientHeight };
     this.width = w;
     if (w === 0) return;
     this.ticks.width = w * devicePixelRatio;

@@ -90,7 +90,8 @@ function cubeMesh(edge) {
 }
 
 // True when WebGL runs on a software renderer (SwiftShader, llvmpipe):
-// multisampling then costs most of a frame, so the view goes without it.
+// multisampling then costs most of a frame, so the view goes without it,
+// and the input points are drawn from a cache (InputCache).
 function softwareWebGL() {
   const gl = document.createElement('canvas').getContext('webgl2');
   if (!gl) return false;
@@ -100,10 +101,94 @@ function softwareWebGL() {
   return /swiftshader|llvmpipe|softpipe|software/i.test(name);
 }
 
+// The take's input points, rendered once per camera, size or input into a
+// texture with its depth; every other render copies both onto the screen
+// (one full-screen quad) and draws the rest of the scene over them. The
+// input does not change with the parameters, and on a software renderer its
+// tens of thousands of points cost most of a frame. The input object lives
+// on layer 1, which the scene's camera does not draw. The texture holds the
+// screen's (sRGB) values, so the copy converts nothing: the input's colour
+// and the background are given to it pre-encoded (encoded()).
+const INPUT_LAYER = 1;
+
+// The colour whose working-space (linear) components are the sRGB ones of c.
+function encoded(c) {
+  const rgb = c.getRGB({ r: 0, g: 0, b: 0 }, THREE.SRGBColorSpace);
+  return new THREE.Color().setRGB(rgb.r, rgb.g, rgb.b, THREE.LinearSRGBColorSpace);
+}
+
+class InputCache {
+  constructor() {
+    this.target = new THREE.WebGLRenderTarget(1, 1, {
+      minFilter: THREE.NearestFilter,
+      magFilter: THREE.NearestFilter,
+      depthTexture: new THREE.DepthTexture(1, 1),
+    });
+    const copy = new THREE.ShaderMaterial({
+      uniforms: { tColor: { value: this.target.texture }, tDepth: { value: this.target.depthTexture } },
+      vertexShader: 'varying vec2 vUv;\nvoid main() { vUv = uv; gl_Position = vec4(position.xy, 0.0, 1.0); }',
+      fragmentShader: [
+        'uniform sampler2D tColor;',
+        'uniform sampler2D tDepth;',
+        'varying vec2 vUv;',
+        'void main() {',
+        '  gl_FragColor = texture2D(tColor, vUv);',
+        '  gl_FragDepth = texture2D(tDepth, vUv).x;',
+        '}',
+      ].join('\n'),
+      depthFunc: THREE.AlwaysDepth,
+    });
+    const quad = new THREE.Mesh(new THREE.PlaneGeometry(2, 2), copy);
+    quad.frustumCulled = false;
+    this.scene = new THREE.Scene();
+    this.scene.add(quad);
+    this.camera = new THREE.OrthographicCamera(-1, 1, 1, -1, 0, 1);
+    this.size = new THREE.Vector2();
+    this.key = null;
+    this.version = 0;  // bumped when the input's points change
+  }
+
+  // What the cached picture depends on.
+  keyOf(renderer, camera, input) {
+    renderer.getDrawingBufferSize(this.size);
+    camera.updateMatrixWorld();
+    input.updateMatrixWorld();
+    return [this.size.x, this.size.y, this.version, ...camera.matrixWorld.elements,
+      ...camera.projectionMatrix.elements, ...input.matrixWorld.elements].join(',');
+  }
+
+  render(renderer, scene, camera, input) {
+    const key = this.keyOf(renderer, camera, input);
+    if (key !== this.key) {
+      if (this.target.width !== this.size.x || this.target.height !== this.size.y) {
+        this.target.setSize(this.size.x, this.size.y);
+      }
+      const { material } = input;
+      const [color, background] = [material.color.clone(), scene.background];
+      material.color.copy(encoded(color));
+      scene.background = encoded(background);
+      camera.layers.set(INPUT_LAYER);
+      renderer.setRenderTarget(this.target);
+      renderer.render(scene, camera);
+      renderer.setRenderTarget(null);
+      camera.layers.set(0);
+      material.color.copy(color);
+      scene.background = background;
+      this.key = key;
+    }
+    renderer.render(this.scene, this.camera);
+    renderer.autoClear = false;
+    renderer.render(scene, camera);
+    renderer.autoClear = true;
+  }
+}
+
 export class View3D {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: !softwareWebGL() });
+    const software = softwareWebGL();
+    this.renderer = new THREE.WebGLRenderer({ antialias: !software });
+    this.inputCache = software ? new InputCache() : null;
     this.renderer.setPixelRatio(window.devicePixelRatio);
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
@@ -144,6 +229,7 @@ export class View3D {
     this.ghost.add(L.ghostReproduced, L.ghostKeyframes);
     this.ghost.visible = false;
     this.objects = L;
+    if (this.inputCache) L.input.layers.set(INPUT_LAYER);
     this.inputCount = 0;
     this.shown = null;
     this.cube = cubeMesh(50);
@@ -169,6 +255,7 @@ export class View3D {
     const n = samples.x.length;
     fill(this.objects.input, n, writeColumns(samples));
     this.inputCount = n;
+    if (this.inputCache) this.inputCache.version += 1;
   }
 
   // Draws `result` over the take's samples (setInput); `previous` (may be
@@ -222,7 +309,26 @@ export class View3D {
     };
     this.drawn = Object.fromEntries(Object.entries(L).map(([name, obj]) => [name, obj.geometry.drawRange.count]));
     if (!this.framed) this.frame(r);
+    if (!previous && !this.warmedUp) this.warmUp(result);
     this.render();
+  }
+
+  // Draws the ghost once, out of sight, with the first result: the renderer
+  // prepares a layer's shaders when it first draws it (over a hundred ms on
+  // a software renderer), which would otherwise fall on the first change.
+  warmUp(result) {
+    const L = this.objects;
+    fill(L.ghostReproduced, result.reproduced.t.length, writeColumns(result.reproduced));
+    fill(L.ghostKeyframes, result.keyframes.t.length, writeColumns(result.keyframes));
+    this.ghost.visible = true;
+    this.draw();
+    this.ghost.visible = false;
+    this.warmedUp = true;
+  }
+
+  draw() {
+    if (this.inputCache) this.inputCache.render(this.renderer, this.scene, this.camera, this.objects.input);
+    else this.renderer.render(this.scene, this.camera);
   }
 
   frame(c) {
@@ -253,7 +359,7 @@ export class View3D {
     this.renderQueued = true;
     queueMicrotask(() => {
       this.renderQueued = false;
-      this.renderer.render(this.scene, this.camera);
+      this.draw();
     });
   }
 }

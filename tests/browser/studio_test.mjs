@@ -91,6 +91,27 @@ async function waitRedraw(page, before) {
   }));
 }
 
+// From a Chrome trace: per redraw `seq`, the time from the page's mark
+// "studio redraw seq start" (the control released) to the end of the GPU
+// process's swap of the first compositor frame committed after the mark
+// "studio redraw seq frame" (the animation frame after the result was
+// drawn), in ms.
+function presentedMs(trace, seqs) {
+  const events = trace.traceEvents ?? trace;
+  const mark = (name) => events.find((e) => e.name === name && e.cat.includes('blink.user_timing'));
+  const commits = events.filter((e) => e.name === 'ProxyMain::BeginMainFrame::commit').map((e) => e.ts).sort((a, b) => a - b);
+  const swaps = events.filter((e) => e.name === 'SkiaOutputSurfaceImplOnGpu::SwapBuffers' && e.ph === 'X')
+    .sort((a, b) => a.ts - b.ts);
+  return seqs.map((seq) => {
+    const start = mark(`studio redraw ${seq} start`);
+    const frame = mark(`studio redraw ${seq} frame`);
+    if (!start || !frame) return NaN;
+    const commit = commits.find((ts) => ts > frame.ts);
+    const swap = commit === undefined ? undefined : swaps.find((e) => e.ts >= commit);
+    return swap ? (swap.ts + swap.dur - start.ts) / 1000 : NaN;
+  });
+}
+
 async function main() {
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'wandrec-browser-'));
   const take = path.join(tmp, 'take');
@@ -171,7 +192,10 @@ async function main() {
 
     // 2. Move the R_K bar (mouse on the slider): the keyframe count equals
     //    `wandrec process` with the same parameters; time slider-to-redraw.
+    // The three moves are traced (Chrome's compositor and GPU events) to
+    // find when the frame that paints each result was swapped on screen.
     const timings = [];
+    await page.tracing.start({ categories: ['blink.user_timing', 'cc', 'viz'] });
     for (const frac of [0.2, 0.35, 0.6]) {
       const box = await (await page.$('#p-rk')).boundingBox();
       const before = await page.evaluate(() => window.studio.redraws);
@@ -186,6 +210,11 @@ async function main() {
       check(ghost, 'the previous result is shown as a ghost');
       timings.push(r.redraw);
     }
+    await new Promise((resolve) => setTimeout(resolve, 1000));  // the last swap
+    const presented = presentedMs(JSON.parse(Buffer.from(await page.tracing.stop()).toString()), timings.map((t) => t.seq));
+    check(presented.every(Number.isFinite) && presented.every((p, i) => p >= timings[i].answer_ms + timings[i].draw_ms),
+      `the frames of the three results found in the trace (${presented.map((p) => p.toFixed(0)).join(', ')} ms)`);
+    timings.forEach((t, i) => { t.presented_ms = presented[i]; });
     const figures = await page.evaluate(() => document.querySelector('#fig-keyframes').textContent);
     check(/→/.test(figures), `before/after keyframe counts shown ("${figures}")`);
 
@@ -236,7 +265,8 @@ async function main() {
     const list = (key) => timings.map((t) => t[key].toFixed(0)).join(', ');
     console.log(`slider-to-redraw: ${list('ms')} ms (median ${median(timings.map((t) => t.ms)).toFixed(0)} ms); ` +
       `pipeline ${list('pipeline_ms')} ms; answer (pipeline, encoding, transfer, parse) ${list('answer_ms')} ms, ` +
-      `of which parse ${list('parse_ms')} ms; drawing ${list('draw_ms')} ms; two frames ${list('frames_ms')} ms; ` +
+      `of which encoding ${list('encode_ms')} ms, parse ${list('parse_ms')} ms; drawing ${list('draw_ms')} ms; two frames ${list('frames_ms')} ms; ` +
+      `presented (trace) ${list('presented_ms')} ms (median ${median(timings.map((t) => t.presented_ms)).toFixed(0)} ms); ` +
       `${base.input_points} samples; load average ${os.loadavg().map((l) => l.toFixed(2)).join(' ')}`);
     console.log(`screenshot: ${path.join(ARTIFACTS, 'studio.png')}`);
   } finally {

@@ -297,6 +297,32 @@ TEST(StudioApi, ProcessGivesTheNumbersOfPipelineProcess) {
   EXPECT_GE(r["pipeline_ms"].get<double>(), 0.0);
 }
 
+// The dense columns' numbers: rounded to their decimals, without trailing
+// zeros, -0 as 0, large values too; the text parses back to the rounded value.
+TEST(StudioJson, DenseNumbersAreRoundedToTheirDecimals) {
+  const std::vector<double> x = {1.5, -2.25,       12345.678949, -3.99996, -0.00004, 0.0,     -0.0,
+                                 7.0, 1e13 + 0.25, -123.45674,   0.00016,  2.5e-5,   99.99996};
+  pipeline::Samples s(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    s[i].t = 0.1 * static_cast<double>(i) + 1e-7;
+    s[i].p = Eigen::Vector3d(x[i], -x[i], 0.0);
+    s[i].q = Eigen::Quaterniond(std::sqrt(0.5), 0.0, 0.0, -std::sqrt(0.5));
+  }
+  const std::string text = samples_json(s);
+  const std::string want_x =
+      "\"x\":[1.5,-2.25,12345.6789,-4,0,0,0,7,10000000000000.25,-123.4567,0.0002,0,100]";
+  EXPECT_NE(text.find(want_x), std::string::npos) << text;
+  EXPECT_NE(text.find("\"t\":[0,0.1,0.2,0.3,"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"qw\":[0.7071068,"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"qz\":[-0.7071068,"), std::string::npos) << text;
+  const json j = json::parse(text);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    EXPECT_NEAR(j["x"][i].get<double>(), x[i], 0.5e-4 + 1e-12) << i;
+    EXPECT_NEAR(j["y"][i].get<double>(), -x[i], 0.5e-4 + 1e-12) << i;
+    EXPECT_NEAR(j["t"][i].get<double>(), s[i].t, 0.5e-6 + 1e-12) << i;
+  }
+}
+
 // The display decimation against a brute-force reading of its contract.
 TEST(StudioDisplay, KeepsTheEndsEveryBucketsExtremesAndTheKeptSamples) {
   const std::size_t n = 10007, buckets = 100;
