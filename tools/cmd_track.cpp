@@ -93,8 +93,9 @@ void run(const TrackCmd& o) {
     std::cout << std::setprecision(2) << "  ms per frame: detect " << st.detect_seconds * per
               << ", pose " << st.pose_seconds * per << ", total " << st.total_seconds * per << "\n";
     std::cout << "  searched: " << st.roi_frames << " frames in the cube's region, "
-              << st.full_frames << " whole (" << st.roi_fallbacks
-              << " fell back from the region)\n";
+              << st.full_frames << " whole (" << st.roi_fallbacks << " fell back from the region), "
+              << std::setprecision(3) << st.searched_pixels / static_cast<double>(st.frames) / 1e3
+              << " kpx per frame after decimation\n";
   }
   if (out.empty())
     throw CommandError("track: no pose in any of the " + std::to_string(frames.size()) + " frames",

@@ -267,7 +267,7 @@ Problem observe(const std::vector<TagObservation>& seen, const GrayImage& image,
       p.detected.emplace_back(o.corners[k][0], o.corners[k][1]);
       if (r) {
         p.image.emplace_back(r->px[k].x(), r->px[k].y());
-        p.info.push_back(r->cov[k].inverse());
+        p.info.emplace_back(r->cov[k].inverse());
       } else {
         p.image.push_back(p.detected.back());
         p.info.push_back(detector_info());
@@ -624,35 +624,44 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
     const std::vector<TagObservation> seen =
         r ? detector_.detect_region(image, r->x, r->y, r->w, r->h, r->decimate)
           : detector_.detect(image);
+    const double d = r ? r->decimate : settings_.decimate;
+    stats_.searched_pixels +=
+        (r ? static_cast<double>(r->w) * r->h : static_cast<double>(image.width) * image.height) /
+        (d * d);
     detect_s += seconds_since(t0);
     return solve(seen, image, previous);
   };
   std::optional<Region> region;
   if (settings_.roi && have_previous) region = predict_region(t);
-  // The periodic whole-frame search: at the region's decimation (the tags'
-  // size is known from the pose), so it costs less than one at `decimate`.
-  const bool whole = region && frames_since_full_ + 1 >= settings_.roi_full_frame_every;
-  if (whole) *region = Region{0, 0, image.width, image.height, region->decimate};
+  // The periodic whole-frame search, at the region's decimation (the
+  // tags' size is known from the pose) but never finer than `decimate`:
+  // a far cube's fine region decimation over the whole frame would cost
+  // several frame periods. When it gives no pose, the region follows, and
+  // when that gives none, the whole frame at `decimate` unless done.
   Attempt a;
-  if (region) {
+  bool at_decimate = false;  // the whole frame was searched at `decimate`
+  const bool periodic = region && frames_since_full_ + 1 >= settings_.roi_full_frame_every;
+  if (periodic) {
+    const double d = std::max(region->decimate, settings_.decimate);
+    a = attempt(Region{0, 0, image.width, image.height, d});
+    at_decimate = d == settings_.decimate;
+    frames_since_full_ = 0;
+  }
+  bool from_region = false;
+  if (region && (!periodic || a.result != Attempt::Result::pose)) {
     a = attempt(region);
-    if (a.result == Attempt::Result::pose) {
-      if (whole) {
-        ++stats_.full_frames;
-        frames_since_full_ = 0;
-      } else {
-        ++stats_.roi_frames;
-        ++frames_since_full_;
-      }
+    from_region = a.result == Attempt::Result::pose;
+    if (from_region) {
+      ++frames_since_full_;
     } else {
       ++stats_.roi_fallbacks;
     }
   }
-  if (!region || a.result != Attempt::Result::pose) {
+  if (a.result != Attempt::Result::pose && !at_decimate) {
     a = attempt(std::nullopt);
-    ++stats_.full_frames;
     frames_since_full_ = 0;
   }
+  ++(from_region ? stats_.roi_frames : stats_.full_frames);
   stats_.foreign_tags += a.foreign;
   const double total_s = seconds_since(start);
   stats_.detect_seconds += detect_s;

@@ -61,9 +61,13 @@ struct TrackerStats {
   // in the predicted region only, and frames whose whole image was searched
   // - without a recent pose to predict from, for the periodic full search,
   // or after the region gave no pose (`roi_fallbacks`, counted in both).
+  // Each frame counts once: in roi_frames when its pose came from the region.
   std::size_t roi_frames = 0;
   std::size_t full_frames = 0;
   std::size_t roi_fallbacks = 0;
+  // The pixels the tag search ran over, after decimation (w x h / d^2 per
+  // search, summed): the search's cost whatever the clock says.
+  double searched_pixels = 0.0;
   // Time spent in track() (steady clock, summed over frames): in the tag
   // detector, in the rest (corner refinement and pose), and in all.
   double detect_seconds = 0.0;

@@ -40,8 +40,8 @@ struct DetectorSettings {
   // decimated so that a tag's black square is about roi_tag_px pixels
   // across (never below 1); the whole frame is searched (at `decimate`)
   // when there is no recent pose and when the region gave no pose, and (at
-  // the region's decimation) at least every roi_full_frame_every frames
-  // (1 = always).
+  // the region's decimation, never finer than `decimate`) at least every
+  // roi_full_frame_every frames (1 = always).
   bool roi = true;
   int roi_full_frame_every = 30;
   double roi_tag_px = 24.0;

@@ -111,11 +111,13 @@ void render_track_compare(const fs::path& dir, const std::string& camera,
   const std::regex searched(
       R"(searched: (\d+) frames in the cube's region, (\d+) whole \((\d+) fell)");
   const std::regex ms(R"(ms per frame: detect ([0-9.]+), pose ([0-9.]+), total ([0-9.]+))");
+  const std::regex kpx(R"(([0-9.]+) kpx per frame after decimation)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(track.out, m, searched)) << track.out;
   const std::size_t frames = truth.size();
   EXPECT_EQ(std::stoul(m[1]) + std::stoul(m[2]), frames) << track.out;
   EXPECT_GE(std::stoul(m[1]), frames - 2) << track.out;
+  const double whole_frames = std::stod(m[2]);
   ASSERT_TRUE(std::regex_search(track.out, m, ms)) << track.out;
   EXPECT_GT(std::stod(m[1]), 0.0);
   EXPECT_GE(std::stod(m[3]), std::stod(m[1]));
@@ -124,6 +126,15 @@ void render_track_compare(const fs::path& dir, const std::string& camera,
   ASSERT_TRUE(std::regex_search(full.out, m, searched)) << full.out;
   EXPECT_EQ(std::stoul(m[1]), 0u) << full.out;
   EXPECT_EQ(std::stoul(m[2]), frames) << full.out;
+  // A region search covers a fraction of the pixels of a whole frame's.
+  ASSERT_TRUE(std::regex_search(full.out, m, kpx)) << full.out;
+  const double whole_kpx = std::stod(m[1]);
+  ASSERT_TRUE(std::regex_search(track.out, m, kpx)) << track.out;
+  const double all = static_cast<double>(frames);
+  const double per_region =
+      (std::stod(m[1]) * all - whole_frames * whole_kpx) / (all - whole_frames);
+  EXPECT_GT(per_region, 0.0) << track.out << full.out;
+  EXPECT_LT(per_region, 0.5 * whole_kpx) << track.out << full.out;
   EXPECT_EQ(pipeline::read_samples_csv(dir / "poses-full.csv").size(), frames);
   EXPECT_NE(track.out.find("track: " + std::to_string(truth.size()) + " frames, " +
                            std::to_string(truth.size()) + " poses"),

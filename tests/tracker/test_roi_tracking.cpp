@@ -216,5 +216,66 @@ TEST(RegionTracking, OnlyTheRegionIsSearched) {
   EXPECT_EQ(tr.stats().foreign_tags, 3u);
 }
 
+// A far cube (40 mm tags about 44 px across at 0.55 m) is searched in its
+// region at decimation 1; the periodic whole-frame search stays at
+// `decimate` (2), a quarter of the pixels, instead of the whole frame at
+// full resolution, which costs several frame periods.
+TEST(RegionTracking, PeriodicWholeFrameSearchNoFinerThanDecimate) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  DetectorSettings s = with_roi(true);
+  s.roi_full_frame_every = 3;
+  CubeTracker tr(cube, cam, s);
+  const double whole_at_decimate = cam.width * cam.height / (s.decimate * s.decimate);
+  std::vector<double> searched;
+  for (int i = 0; i < 7; ++i) {
+    const auto T = pose({-20.0 + 4 * i, 10, 550}, rot(35, {0, 1, 0}) * rot(-30, {1, 0, 0}));
+    const double before = tr.stats().searched_pixels;
+    const auto p =
+        tr.track(view(r.render(T, noisy(static_cast<std::uint64_t>(900 + i)))), i / 60.0);
+    ASSERT_TRUE(p.has_value()) << "frame " << i;
+    EXPECT_LT((p->sample.p - T.translation()).norm(), 1.0) << "frame " << i;
+    searched.push_back(tr.stats().searched_pixels - before);
+  }
+  // Whole frame at frames 0, 3 and 6, each at `decimate`; the region, at
+  // decimation 1, in between.
+  EXPECT_EQ(tr.stats().full_frames, 3u);
+  EXPECT_EQ(tr.stats().roi_frames, 4u);
+  EXPECT_EQ(tr.stats().roi_fallbacks, 0u);
+  for (int i : {0, 3, 6})
+    EXPECT_DOUBLE_EQ(searched[static_cast<std::size_t>(i)], whole_at_decimate) << i;
+  for (int i : {1, 2, 4, 5}) {
+    EXPECT_GT(searched[static_cast<std::size_t>(i)], 0.0) << i;
+    EXPECT_LT(searched[static_cast<std::size_t>(i)], whole_at_decimate) << i;
+  }
+}
+
+// The cube moving away fast (0.45 to 1.2 m in a quarter second) with a
+// coarse `decimate` (3): by the periodic search its tags are too small for
+// the whole frame at 3, and the region, at decimation 1, still finds them
+// on the same frame.
+TEST(RegionTracking, RegionFollowsAPeriodicSearchThatFindsNothing) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam;
+  const Renderer r(cube, cam);
+  DetectorSettings s = with_roi(true);
+  s.roi_full_frame_every = 5;
+  s.decimate = 3.0;
+  s.roi_tag_px = 100.0;  // region decimation 1
+  CubeTracker tr(cube, cam, s);
+  for (int i = 0; i < 6; ++i) {
+    const auto T = pose({0, 10, 450 + 150.0 * i}, rot(35, {0, 1, 0}) * rot(-30, {1, 0, 0}));
+    const auto p =
+        tr.track(view(r.render(T, noisy(static_cast<std::uint64_t>(900 + i)))), i / 20.0);
+    ASSERT_TRUE(p.has_value()) << "frame " << i;
+    EXPECT_LT((p->sample.p - T.translation()).norm(), 5.0) << "frame " << i;  // depth at 1.2 m
+  }
+  // Frame 0 whole; frame 5's periodic search gave nothing, its region the pose.
+  EXPECT_EQ(tr.stats().full_frames, 1u);
+  EXPECT_EQ(tr.stats().roi_frames, 5u);
+  EXPECT_EQ(tr.stats().roi_fallbacks, 0u);
+}
+
 }  // namespace
 }  // namespace wandrec::tracker
