@@ -69,3 +69,20 @@ BENCHMARK(BM_ProcessDefaults)
     ->Arg(1000000)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oN);
+
+// The keyframe stage alone with the defaults (finish_take on a kept
+// smoothing stage, copied for every run): what the studio runs when only
+// R_K, the inflection test or the bounds change.
+static void BM_FinishTakeDefaults(benchmark::State& state) {
+  const auto in = recording(static_cast<std::size_t>(state.range(0)));
+  const wandrec::pipeline::Params p;
+  const wandrec::pipeline::SmoothedTake stage = wandrec::pipeline::smooth_take(in, p);
+  std::size_t keyframes = 0;
+  for (auto _ : state) {
+    const auto r = wandrec::pipeline::finish_take(stage, p);
+    keyframes = r.keyframes.size();
+    benchmark::DoNotOptimize(r.metrics.vs_input.position_mm.rms);
+  }
+  state.counters["keyframes"] = static_cast<double>(keyframes);
+}
+BENCHMARK(BM_FinishTakeDefaults)->Arg(36000)->Arg(72000)->Unit(benchmark::kMillisecond);

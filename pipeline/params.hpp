@@ -20,6 +20,7 @@ struct Section {
   double start = 0.0;
   double end = 0.0;
   int degree = 3;
+  friend bool operator==(const Section&, const Section&) = default;
 };
 
 // Which reading of eq. 3 decides an inflection (method.md, step 2).
@@ -71,6 +72,7 @@ struct Params {
   double break_jump_mm_s = 100.0;  // and this size, mm/s
   double break_stop_mm_s = 20.0;   // slower than this is at rest, mm/s
   double break_stop_s = 0.1;       // a rest this long (s) is a stop-and-go
+  friend bool operator==(const Params&, const Params&) = default;
 };
 
 // The defaults of a method: Auto is Params{}; Paper has rd = 50 mm/s, no

@@ -38,7 +38,7 @@ CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skip
       continue;
     }
     a.push_back(curve[i].p);
-    b.push_back(ref[j].p - offset);
+    b.emplace_back(ref[j].p - offset);
     const double e = angle_between(curve[i].q, ref[j].q) * 180.0 / std::numbers::pi;
     sq += e * e;
     angle.max = std::max(angle.max, e);
@@ -151,12 +151,34 @@ void reproduce(const Keyframes& k, const Samples& input, Samples& out) {
 }  // namespace
 
 Result process(const Recording& in, const Params& params) {
-  Result r = process(in.samples, params);
-  r.start_time_s = static_cast<double>(in.start_ns) / 1e9;
-  return r;
+  return finish_take(smooth_take(in, params), params);
 }
 
 Result process(const Samples& in, const Params& params) {
+  return finish_take(smooth_take(in, params), params);
+}
+
+bool same_smoothing(const Params& a, const Params& b) {
+  // The fields only keyframe selection and the error bound read.
+  const auto smoothing_part = [](Params p) {
+    const Params d;
+    p.rk_deg = d.rk_deg;
+    p.inflection = d.inflection;
+    p.inflection_tolerance_deg = d.inflection_tolerance_deg;
+    p.tolerance_mm = d.tolerance_mm;
+    p.angle_tolerance_deg = d.angle_tolerance_deg;
+    return p;
+  };
+  return smoothing_part(a) == smoothing_part(b);
+}
+
+SmoothedTake smooth_take(const Recording& in, const Params& params) {
+  SmoothedTake st = smooth_take(in.samples, params);
+  st.result.start_time_s = static_cast<double>(in.start_ns) / 1e9;
+  return st;
+}
+
+SmoothedTake smooth_take(const Samples& in, const Params& params) {
   validate(params);
   if (in.size() < 2) {
     throw std::invalid_argument("process: need at least 2 samples, got " +
@@ -229,7 +251,13 @@ Result process(const Samples& in, const Params& params) {
   if (r.relative) {
     for (Sample& s : r.optimized) s.p -= r.origin;
   }
+  return {std::move(r), std::move(kept)};
+}
 
+Result finish_take(SmoothedTake smoothed, const Params& params) {
+  validate(params);
+  Result r = std::move(smoothed.result);
+  const Samples& kept = smoothed.kept;
   r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
                                  : keyframes_between_breaks(r.optimized, r.breaks, params);
 

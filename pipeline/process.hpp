@@ -63,4 +63,22 @@ Result process(const Samples& input, const Params& params);
 // its start.
 Result process(const Recording& input, const Params& params);
 
+// process() in two stages, for a caller that runs a take again with only
+// the keyframe parameters changed (R_K, the inflection test, the position
+// and angle bounds), as the studio's sliders do: smooth_take runs the chain
+// up to the optimised samples (a Result without keyframes, reproduction or
+// metrics, and the kept samples before smoothing); finish_take adds those
+// (pass it a copy to keep the stage for the next run).
+// finish_take(smooth_take(in, a), b) == process(in, b) whenever
+// same_smoothing(a, b). Both throw as process() does.
+struct SmoothedTake {
+  Result result;
+  Samples kept;  // the samples outlier removal kept, before smoothing
+};
+SmoothedTake smooth_take(const Samples& input, const Params& params);
+SmoothedTake smooth_take(const Recording& input, const Params& params);
+Result finish_take(SmoothedTake smoothed, const Params& params);
+// a and b differ at most in the parameters finish_take alone reads.
+bool same_smoothing(const Params& a, const Params& b);
+
 }  // namespace wandrec::pipeline

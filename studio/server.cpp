@@ -136,12 +136,34 @@ struct Server::Impl {
     pipeline::Result result;
     double ms = 0.0;
   };
+  // The smoothing stage of the last run: a run of the same take whose
+  // parameters differ only in what keyframe selection reads (R_K, the
+  // inflection test, the bounds: the sliders moved most) starts from it.
+  struct Smoothed {
+    std::string take;
+    pipeline::Params params;
+    std::shared_ptr<const pipeline::SmoothedTake> stage;
+  };
+  std::mutex smoothed_mutex;
+  Smoothed smoothed;
+
   Run process(const Take& t, const pipeline::Params& p) {
     const auto input = samples(t);
     const auto t0 = std::chrono::steady_clock::now();
     Run run;
     try {
-      run.result = pipeline::process(*input, p);
+      std::shared_ptr<const pipeline::SmoothedTake> stage;
+      {
+        std::lock_guard lock(smoothed_mutex);
+        if (smoothed.stage && smoothed.take == t.id && pipeline::same_smoothing(smoothed.params, p))
+          stage = smoothed.stage;
+      }
+      if (!stage) {
+        stage = std::make_shared<const pipeline::SmoothedTake>(pipeline::smooth_take(*input, p));
+        std::lock_guard lock(smoothed_mutex);
+        smoothed = {t.id, p, stage};
+      }
+      run.result = pipeline::finish_take(*stage, p);
     } catch (const std::invalid_argument& e) {
       throw HttpError(422, t.id + ": " + e.what());
     }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `wandrec studio`: serves the authoring studio (studio/server.hpp) for a
 // take or a directory of takes until SIGINT/SIGTERM.
+#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -54,13 +55,22 @@ fs::path web_dir(const std::string& given) {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const fs::path installed = exe.parent_path().parent_path() / "share/wandrec/studio";
+    fs::path installed = exe.parent_path().parent_path() / "share/wandrec/studio";
     if (fs::is_regular_file(installed / "index.html", ec)) return installed;
   }
   return WANDREC_STUDIO_BUILD_WEB_DIR;
 }
 
 void run(const StudioOptions& o) {
+  // Every run allocates and frees the take's sample arrays (a few MB
+  // each). Kept in one heap (glibc would map arrays over its dynamic
+  // threshold afresh, give the freed top back, and give each of the
+  // server's threads an arena of its own) they are reused without page
+  // faults: the keyframe stage of a 5-minute take then runs in about 0.6
+  // of the time (docs/studio.md). What is kept is one run's peak.
+  mallopt(M_ARENA_MAX, 1);
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   studio::ServerOptions so;
   const auto [host, port] = host_port(o.listen, "--listen");
   so.host = host;
@@ -109,7 +119,8 @@ void run(const StudioOptions& o) {
   if (!so.token.empty()) std::cout << "studio: token " << so.token << "\n";
   std::cout << "studio: listening on " << url << std::endl;
   server.run();
-  pthread_kill(waiter.native_handle(), SIGTERM);
+  // Wakes the waiter's sigwait (SIGTERM is blocked in every thread), not a kill.
+  pthread_kill(waiter.native_handle(), SIGTERM);  // NOLINT(bugprone-bad-signal-to-kill-thread)
   waiter.join();
 }
 

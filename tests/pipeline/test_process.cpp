@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "common/number_format.hpp"
 #include "pipeline/io/csv.hpp"
@@ -242,4 +243,61 @@ TEST(Process, ASectionTooStiffForItsMotionWarns) {
   p.sections = {{0.0, 3.3, 9}, {3.3, 6.6, 9}};
   r = process(in, p);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+}
+
+// The studio reruns only the keyframe stage when R_K, the inflection test
+// or the bounds change: the smoothed stage of one set of parameters,
+// finished with another that smooths alike, is process() with the other.
+TEST(Process, FinishingASmoothedTakeWithOtherKeyframeParametersIsProcess) {
+  Samples in = helix();
+  test::add_noise(in, 0.3, 7);
+  Params a;
+  Params b = a;
+  b.rk_deg = 20;
+  b.inflection = InflectionTest::VelocityChange;
+  b.tolerance_mm = 0.2;
+  b.angle_tolerance_deg = 0.2;
+  ASSERT_TRUE(same_smoothing(a, b));
+  const SmoothedTake st = smooth_take(in, a);
+  EXPECT_TRUE(st.result.keyframes.empty());
+  const Result from_a = finish_take(st, a);
+  const Result from_b = finish_take(st, b);
+  const Result direct = process(in, b);
+  EXPECT_EQ(from_a.keyframes.size(), process(in, a).keyframes.size());
+  EXPECT_NE(from_b.keyframes.size(), from_a.keyframes.size());
+  ASSERT_EQ(from_b.keyframes.size(), direct.keyframes.size());
+  for (std::size_t i = 0; i < direct.keyframes.size(); ++i) {
+    EXPECT_EQ(from_b.keyframes[i].s.t, direct.keyframes[i].s.t) << i;
+    EXPECT_EQ(from_b.keyframes[i].s.p, direct.keyframes[i].s.p) << i;
+    EXPECT_EQ(from_b.keyframes[i].s.v, direct.keyframes[i].s.v) << i;
+  }
+  EXPECT_EQ(from_b.metrics.vs_input.position_mm.rms, direct.metrics.vs_input.position_mm.rms);
+  EXPECT_EQ(from_b.metrics.vs_optimized.orientation_deg.max,
+            direct.metrics.vs_optimized.orientation_deg.max);
+  EXPECT_EQ(from_b.reproduced.size(), in.size());
+
+  // Every other parameter changes the smoothing stage.
+  const std::vector<std::function<void(Params&)>> changes = {
+      [](Params& p) { p.method = Method::Paper; },
+      [](Params& p) { p.rd_mm_s = 1000; },
+      [](Params& p) {
+        p.sections = {Section{0, 3, 5}};
+      },
+      [](Params& p) { p.section_length_s = 1.0; },
+      [](Params& p) { p.auto_smoothing = false; },
+      [](Params& p) { p.section_degree = 3; },
+      [](Params& p) { p.joint_continuity = 1; },
+      [](Params& p) { p.smooth_orientation = false; },
+      [](Params& p) { p.world = true; },
+      [](Params& p) { p.breaks = false; },
+      [](Params& p) { p.break_sigma = 5; },
+      [](Params& p) { p.break_jump_mm_s = 50; },
+      [](Params& p) { p.break_stop_mm_s = 10; },
+      [](Params& p) { p.break_stop_s = 0.2; },
+  };
+  for (std::size_t i = 0; i < changes.size(); ++i) {
+    Params c = b;
+    changes[i](c);
+    EXPECT_FALSE(same_smoothing(a, c)) << "change " << i;
+  }
 }

@@ -454,20 +454,42 @@ TEST(StudioApi, ProcessForDisplaySendsTheRowsThatDrawTheLayers) {
   EXPECT_EQ(whole["reproduced"]["t"].size(), n);
 }
 
+// Runs in a row, as slider moves make them: R_K alone (the server starts
+// from the last run's smoothing), then the section length (smoothed
+// again), then both.
 TEST(StudioApi, ChangingOneParameterChangesTheResultLikeThePipeline) {
   Spool s;
   Running srv(s.root, {});
-  for (double rk : {10.0, 45.0, 120.0}) {
-    const json r = srv.post("/api/process",
-                            {{"take", "loose.csv"}, {"parameters", {{"rk", rk}, {"rd", 2000}}}});
+  const pipeline::Samples in = pipeline::read_samples_csv(s.root / "loose.csv");
+  std::set<std::pair<std::size_t, double>> seen;
+  for (const auto& [rk, length] : std::vector<std::pair<double, double>>{
+           {10, 0}, {45, 0}, {45, 0.4}, {120, 0.4}, {120, 0}, {10, 0.4}}) {
+    const json r = srv.post(
+        "/api/process", {{"take", "loose.csv"},
+                         {"parameters", {{"rk", rk}, {"rd", 2000}, {"section_length", length}}}});
     pipeline::Params q;
     q.rk_deg = rk;
     q.rd_mm_s = 2000;
-    EXPECT_EQ(
-        r["metrics"]["keyframes"].get<std::size_t>(),
-        pipeline::process(pipeline::read_samples_csv(s.root / "loose.csv"), q).keyframes.size())
-        << rk;
+    q.section_length_s = length;
+    const pipeline::Result direct = pipeline::process(in, q);
+    const std::size_t k = r["metrics"]["keyframes"].get<std::size_t>();
+    const double rms = r["metrics"]["error_vs_input_mm"]["rms"].get<double>();
+    EXPECT_EQ(k, direct.keyframes.size()) << rk << " " << length;
+    EXPECT_NEAR(rms, direct.metrics.vs_input.position_mm.rms, 1e-6) << rk << " " << length;
+    seen.insert({k, std::round(rms * 1e4)});
   }
+  EXPECT_EQ(seen.size(), 6u);  // every run differs
+  // Another take with the same parameters is smoothed on its own.
+  const json other = srv.post(
+      "/api/process",
+      {{"take", s.session()}, {"parameters", {{"rk", 10}, {"rd", 2000}, {"section_length", 0.4}}}});
+  pipeline::Params q;
+  q.rk_deg = 10;
+  q.rd_mm_s = 2000;
+  q.section_length_s = 0.4;
+  EXPECT_EQ(other["metrics"]["keyframes"].get<std::size_t>(),
+            pipeline::process(s.samples, q).keyframes.size());
+  EXPECT_EQ(other["metrics"]["input_points"].get<std::size_t>(), s.samples.size());
 }
 
 TEST(StudioApi, BadRequestsGetClearErrors) {
