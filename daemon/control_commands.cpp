@@ -35,9 +35,13 @@ std::string ControlCommands::status_line(const Activity& a) const {
 
 FrameCounts frame_counts(const LumaConverter& converter, const LatestFrameSlot& slot,
                          const TrackerSink& tracker, const drivers::FrameSource* source) {
+  // A frame counts once it left the hand-off: tracked (with a pose or not),
+  // overwritten, or unconvertible. Counted as it comes in, the one or two
+  // frames in flight when a take starts would be tracked within the take
+  // without having come in within it.
   const TrackerStats t = tracker.stats();
   FrameCounts f;
-  f.frames = converter.stats().frames;
+  f.frames = t.frames + slot.skipped() + converter.stats().bad_frames;
   f.tracked = t.tracked;
   f.late = t.late;
   f.dropped = slot.skipped() + (source != nullptr ? source->stats().dropped : 0);

@@ -53,7 +53,8 @@ struct DaemonParts {
 };
 
 // The frame counters since start (status "camera", a take's "frames"):
-// frames in, tracked, late, dropped = overwritten in the slot before the
+// frames (counted as they leave the hand-off: tracked, overwritten or
+// unconvertible), tracked, late, dropped = overwritten in the slot before the
 // tracker took them + lost by the camera driver (sequence gaps).
 FrameCounts frame_counts(const LumaConverter& converter, const LatestFrameSlot& slot,
                          const TrackerSink& tracker, const drivers::FrameSource* source);

@@ -117,7 +117,8 @@ struct SectionRecord {
 };
 
 // The camera frames of a take (or of the daemon's run): every frame that
-// came in, those given a pose, those whose tracking finished after the next
+// came in (counted as it left the hand-off: tracked, overwritten or
+// unconvertible), those given a pose, those whose tracking finished after the next
 // frame was due (late), and those never tracked (dropped: overwritten in
 // the hand-off to the tracker because it was busy, or lost by the camera
 // driver).

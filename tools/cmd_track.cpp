@@ -120,7 +120,8 @@ const bool registered = register_command("track", [](CLI::App& app) {
   sub->add_flag("--full-frame", o->full_frame,
                 "Search every whole frame for tags, not the cube's predicted region");
   sub->add_flag("--stats", o->stats,
-                "Print ms per frame (detect, pose, total) and the frames searched whole");
+                "Print ms per frame (detect, pose, total), the frames searched whole and the "
+                "pixels searched");
   sub->callback([o] { run(*o); });
 });
 
