@@ -28,15 +28,21 @@ wandrec::pipeline::Samples recording(std::size_t n) {
   return s;
 }
 
-void run(benchmark::State& state, const wandrec::pipeline::Params& p) {
-  const auto in = recording(static_cast<std::size_t>(state.range(0)));
+// Times `once` (a pipeline::Result per call) and reports its keyframe count.
+template <class Once>
+void time_runs(benchmark::State& state, const Once& once) {
   std::size_t keyframes = 0;
   for (auto _ : state) {
-    const auto r = wandrec::pipeline::process(in, p);
+    const auto r = once();
     keyframes = r.keyframes.size();
     benchmark::DoNotOptimize(r.metrics.vs_input.position_mm.rms);
   }
   state.counters["keyframes"] = static_cast<double>(keyframes);
+}
+
+void run(benchmark::State& state, const wandrec::pipeline::Params& p) {
+  const auto in = recording(static_cast<std::size_t>(state.range(0)));
+  time_runs(state, [&] { return wandrec::pipeline::process(in, p); });
   state.SetComplexityN(state.range(0));
 }
 }  // namespace
@@ -77,12 +83,6 @@ static void BM_FinishTakeDefaults(benchmark::State& state) {
   const auto in = recording(static_cast<std::size_t>(state.range(0)));
   const wandrec::pipeline::Params p;
   const wandrec::pipeline::SmoothedTake stage = wandrec::pipeline::smooth_take(in, p);
-  std::size_t keyframes = 0;
-  for (auto _ : state) {
-    const auto r = wandrec::pipeline::finish_take(stage, p);
-    keyframes = r.keyframes.size();
-    benchmark::DoNotOptimize(r.metrics.vs_input.position_mm.rms);
-  }
-  state.counters["keyframes"] = static_cast<double>(keyframes);
+  time_runs(state, [&] { return wandrec::pipeline::finish_take(stage, p); });
 }
 BENCHMARK(BM_FinishTakeDefaults)->Arg(36000)->Arg(72000)->Unit(benchmark::kMillisecond);
