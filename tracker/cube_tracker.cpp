@@ -44,6 +44,9 @@ constexpr double kRegionMarginOfSize = 0.25;
 constexpr double kRegionMarginOfMotion = 0.5;
 // A region covering more of the frame than this is not worth cropping.
 constexpr double kRegionMaxAreaShare = 0.6;
+// The frame size `decimate` is meant for in a search with no pose to go by.
+constexpr double kLocatingReferenceWidth = 640.0;
+constexpr double kLocatingReferenceHeight = 480.0;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -559,10 +562,14 @@ Eigen::Isometry3d CubeTracker::predict_pose(double t) const {
 
 std::optional<CubeTracker::Region> CubeTracker::predict_region(double t) const {
   if (!previous_) return std::nullopt;
-  const Eigen::Isometry3d predicted = predict_pose(t);
+  return region_between(*previous_, predict_pose(t));
+}
+
+std::optional<CubeTracker::Region> CubeTracker::region_between(
+    const Eigen::Isometry3d& from, const Eigen::Isometry3d& predicted) const {
   const double h = cube_.edge_mm / 2.0;
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-  const std::array<const Eigen::Isometry3d*, 2> ends{&*previous_, &predicted};
+  const std::array<const Eigen::Isometry3d*, 2> ends{&from, &predicted};
   for (const Eigen::Isometry3d* T : ends) {
     for (int v = 0; v < 8; ++v) {
       const Eigen::Vector3d corner((v & 1) != 0 ? h : -h, (v & 2) != 0 ? h : -h,
@@ -578,7 +585,7 @@ std::optional<CubeTracker::Region> CubeTracker::predict_region(double t) const {
     }
   }
   const Eigen::Vector2d moved =
-      camera_.project(predicted.translation()) - camera_.project(previous_->translation());
+      camera_.project(predicted.translation()) - camera_.project(from.translation());
   const double margin = kRegionMarginPx + kRegionMarginOfSize * std::max(x1 - x0, y1 - y0) +
                         kRegionMarginOfMotion * moved.norm();
   const double w = camera_.width, hgt = camera_.height;
@@ -598,6 +605,16 @@ std::optional<CubeTracker::Region> CubeTracker::predict_region(double t) const {
       std::min(camera_.fx, camera_.fy) * cube_.tag_size_mm / predicted.translation().z();
   r.decimate = std::clamp(std::floor(tag_px / settings_.roi_tag_px), 1.0, 8.0);
   return r;
+}
+
+double CubeTracker::locating_decimation() const {
+  if (!settings_.roi || coarse_search_missed_) return settings_.decimate;
+  // As many pixels searched as in a 640x480 frame at `decimate` (whole
+  // steps): the search costs about the same, and with a lens of the same
+  // field of view a tag is about as many decimated pixels across.
+  const double scale = std::sqrt(static_cast<double>(camera_.width) * camera_.height /
+                                 (kLocatingReferenceWidth * kLocatingReferenceHeight));
+  return std::max(settings_.decimate, std::floor(settings_.decimate * scale));
 }
 
 std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) {
@@ -637,14 +654,16 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
   // tags' size is known from the pose) but never finer than `decimate`:
   // a far cube's fine region decimation over the whole frame would cost
   // several frame periods. When it gives no pose, the region follows, and
-  // when that gives none, the whole frame at `decimate` unless done.
+  // when that gives none, the whole frame at the locating decimation
+  // unless done.
   Attempt a;
-  bool at_decimate = false;  // the whole frame was searched at `decimate`
+  const double locate = locating_decimation();
+  bool located = false;  // the whole frame was searched at `locate` or finer
   const bool periodic = region && frames_since_full_ + 1 >= settings_.roi_full_frame_every;
   if (periodic) {
     const double d = std::max(region->decimate, settings_.decimate);
     a = attempt(Region{0, 0, image.width, image.height, d});
-    at_decimate = d == settings_.decimate;
+    located = d <= locate;
     frames_since_full_ = 0;
   }
   bool from_region = false;
@@ -657,9 +676,24 @@ std::optional<TrackedPose> CubeTracker::track(const GrayImage& image, double t) 
       ++stats_.roi_fallbacks;
     }
   }
-  if (a.result != Attempt::Result::pose && !at_decimate) {
-    a = attempt(std::nullopt);
+  if (a.result != Attempt::Result::pose && !located) {
+    a = attempt(locate == settings_.decimate
+                    ? std::nullopt
+                    : std::optional<Region>(Region{0, 0, image.width, image.height, locate}));
+    coarse_search_missed_ = locate != settings_.decimate && a.result != Attempt::Result::pose;
     frames_since_full_ = 0;
+    // Found coarser than the region would search it: the corners of a
+    // coarse search are fewer and rougher, so the region around that pose
+    // gives this frame's pose when it finds one.
+    if (a.result == Attempt::Result::pose && locate > settings_.decimate) {
+      const Eigen::Isometry3d found = a.pose;
+      const std::optional<Region> around = region_between(found, found);
+      if (around && around->decimate < locate) {
+        previous = &found;
+        Attempt fine = attempt(around);
+        if (fine.result == Attempt::Result::pose) a = fine;
+      }
+    }
   }
   ++(from_region ? stats_.roi_frames : stats_.full_frames);
   stats_.foreign_tags += a.foreign;

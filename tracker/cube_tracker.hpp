@@ -113,6 +113,15 @@ class CubeTracker {
   // (predict_pose), or nullopt when it cannot be predicted or would
   // cover most of the frame.
   std::optional<Region> predict_region(double t) const;
+  // The image region covering the cube at both poses (camera_from_cube),
+  // with margins for the motion between them; nullopt as above.
+  std::optional<Region> region_between(const Eigen::Isometry3d& from,
+                                       const Eigen::Isometry3d& predicted) const;
+  // The decimation of a whole-frame search with no pose to size the tags
+  // by: `decimate`, or with the region search on, scaled up with the
+  // frame's pixels beyond 640x480 (1280x720: 3 for 2) unless the last such
+  // search found nothing.
+  double locating_decimation() const;
   Attempt solve(const std::vector<TagObservation>& seen, const GrayImage& image,
                 const Eigen::Isometry3d* previous);
   std::optional<TrackedPose> reject(double t, std::size_t& counter);
@@ -135,6 +144,8 @@ class CubeTracker {
   std::optional<Eigen::Isometry3d> before_previous_;  // the pose before it
   double before_previous_t_ = 0.0;
   int frames_since_full_ = 0;  // frames since the whole image was last searched
+  // The last locating search was coarser than `decimate` and found nothing.
+  bool coarse_search_missed_ = false;
   Eigen::Quaterniond last_q_ = Eigen::Quaterniond::Identity();  // sign continuity of outputs
 };
 

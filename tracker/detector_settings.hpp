@@ -38,9 +38,11 @@ struct DetectorSettings {
   // Region-of-interest tracking (docs/tracking.md, Where the cube is): with
   // a recent pose, detect only in the predicted image region of the cube,
   // decimated so that a tag's black square is about roi_tag_px pixels
-  // across (never below 1); the whole frame is searched (at `decimate`)
-  // when there is no recent pose and when the region gave no pose, and (at
-  // the region's decimation, never finer than `decimate`) at least every
+  // across (never below 1); the whole frame is searched when there is no
+  // recent pose and when the region gave no pose (at `decimate` scaled up
+  // with the frame's pixels beyond 640x480, 3 for 2 at 1280x720, and at
+  // `decimate` after such a search found nothing), and (at the region's
+  // decimation, never finer than `decimate`) at least every
   // roi_full_frame_every frames (1 = always).
   bool roi = true;
   int roi_full_frame_every = 30;

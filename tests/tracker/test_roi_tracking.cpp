@@ -277,5 +277,76 @@ TEST(RegionTracking, RegionFollowsAPeriodicSearchThatFindsNothing) {
   EXPECT_EQ(tr.stats().roi_fallbacks, 0u);
 }
 
+// A 1280x720 camera with about the field of view of the 640x480 one.
+CameraModel hd_camera() {
+  CameraModel c;
+  c.width = 1280;
+  c.height = 720;
+  c.fx = c.fy = 900.0;
+  c.cx = 639.5;
+  c.cy = 359.5;
+  return c;
+}
+
+// With no pose yet, a 1280x720 frame is searched whole at decimation 3
+// (as many pixels as 640x480 at 2), then the region around that pose at
+// the region's decimation, which gives the pose: the same as the whole
+// frame searched at `decimate` (2), where the coarse search's own corners
+// would be millimetres off at these distances.
+TEST(RegionTracking, LargeFrameLocatedCoarselyThenPosedFromTheRegion) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam = hd_camera();
+  const Renderer r(cube, cam);
+  DetectorSettings coarse_only = with_roi(false);
+  coarse_only.decimate = 3.0;
+  for (const double z : {800.0, 1000.0}) {
+    const auto T = pose({0, 10, z}, rot(35, {0, 1, 0}) * rot(-30, {1, 0, 0}));
+    const cv::Mat img = r.render(T, noisy(900));
+    CubeTracker located(cube, cam, with_roi(true));
+    CubeTracker whole(cube, cam, with_roi(false));
+    CubeTracker at_3(cube, cam, coarse_only);
+    const auto a = located.track(view(img), 0.0);
+    const auto b = whole.track(view(img), 0.0);
+    const auto c = at_3.track(view(img), 0.0);
+    ASSERT_TRUE(a && b && c) << z;
+    EXPECT_LT((a->sample.p - T.translation()).norm(), 3.0) << z;  // depth at 1 m
+    EXPECT_LT((a->sample.p - b->sample.p).norm(), 0.02) << z;
+    EXPECT_GT((c->sample.p - b->sample.p).norm(), 1.0) << z;
+    const double at_decimate_3 = cam.width * cam.height / 9.0;
+    EXPECT_GT(located.stats().searched_pixels, at_decimate_3) << z;  // and the region
+    EXPECT_LT(located.stats().searched_pixels, 0.7 * whole.stats().searched_pixels) << z;
+    EXPECT_EQ(located.stats().full_frames, 1u);
+  }
+}
+
+// A coarse search that finds nothing is followed by one at `decimate` on
+// the next frame, so a cube too small for the coarse one is found a frame
+// later: nothing in view is searched at 3, then 2; then a cube at 1.1 m,
+// which only decimation 2 finds, is missed at 3 and found at 2.
+TEST(RegionTracking, CoarseSearchThatFindsNothingIsFollowedByOneAtDecimate) {
+  const CubeModel cube = default_cube_model();
+  const CameraModel cam = hd_camera();
+  const Renderer r(cube, cam);
+  const cv::Mat blank(cam.height, cam.width, CV_8U, cv::Scalar(128));
+  const auto T = pose({0, 10, 1100}, rot(35, {0, 1, 0}) * rot(-30, {1, 0, 0}));
+  const cv::Mat far = r.render(T, noisy(900));
+  CubeTracker tr(cube, cam, with_roi(true));
+  const double px = cam.width * cam.height;
+  std::vector<double> searched;
+  std::vector<bool> found;
+  for (int i = 0; i < 4; ++i) {
+    const double before = tr.stats().searched_pixels;
+    const auto p = tr.track(view(i < 2 ? blank : far), i / 30.0);
+    found.push_back(p.has_value());
+    if (p) {
+      EXPECT_LT((p->sample.p - T.translation()).norm(), 5.0);  // depth at 1.1 m
+    }
+    searched.push_back(tr.stats().searched_pixels - before);
+  }
+  EXPECT_EQ(found, (std::vector<bool>{false, false, false, true}));
+  EXPECT_EQ(searched, (std::vector<double>{px / 9.0, px / 4.0, px / 9.0, px / 4.0}));
+  EXPECT_EQ(tr.stats().full_frames, 4u);
+}
+
 }  // namespace
 }  // namespace wandrec::tracker
