@@ -38,10 +38,36 @@ SegmentCurve::SegmentCurve(const Sample& k0, const Sample& k1, const Eigen::Vect
   if (d < 0.0) q1_ = -q1_;
   const double abs_d = std::abs(d);
   near_ = abs_d >= 1.0 - std::numeric_limits<double>::epsilon();
-  if (!near_) {
-    theta_ = std::acos(abs_d);
-    inv_sin_ = 1.0 / std::sin(theta_);
+  if (near_) return;
+  // sin(x theta) / sin(theta) = sum_k (-1)^k theta^(2k+1) x^(2k+1) / ((2k+1)! sin(theta)).
+  // With theta <= pi/2 the terms alternate and fall, so the terms left off
+  // add less than the first of them: kept until that is below 1e-17 of the
+  // first term (at most 11 terms, at a half turn of the wand).
+  const double theta = std::acos(abs_d), theta2 = theta * theta;
+  c_[0] = theta / std::sin(theta);
+  terms_ = 1;
+  double size = 1.0;  // theta^(2k) / (2k+1)!, the k-th term's size relative to the first
+  while (terms_ < static_cast<int>(c_.size())) {
+    const double f = theta2 / static_cast<double>((2 * terms_) * (2 * terms_ + 1));
+    size *= f;
+    if (size < 1e-17) break;
+    c_[static_cast<std::size_t>(terms_)] = -c_[static_cast<std::size_t>(terms_ - 1)] * f;
+    ++terms_;
   }
+}
+
+inline double SegmentCurve::arc_weight(double x) const {
+  const double x2 = x * x;
+  double r = c_[static_cast<std::size_t>(terms_ - 1)];
+  for (int k = terms_ - 2; k >= 0; --k) r = r * x2 + c_[static_cast<std::size_t>(k)];
+  return r * x;
+}
+
+inline Eigen::Quaterniond SegmentCurve::slerp(double u) const {
+  const double a = 1.0 - u;
+  const double w0 = near_ ? a : arc_weight(a);
+  const double w1 = near_ ? u : arc_weight(u);
+  return Eigen::Quaterniond(w0 * q0_ + w1 * q1_).normalized();
 }
 
 SegmentCurve::SegmentCurve(const Keyframe& k0, const Keyframe& k1)
@@ -55,9 +81,7 @@ CurvePoint SegmentCurve::at(double t) const {
   out.p = position(t);
   // dB/du / T
   out.v = (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
-  const double w0 = near_ ? a : std::sin(a * theta_) * inv_sin_;
-  const double w1 = near_ ? u : std::sin(u * theta_) * inv_sin_;
-  out.q = Eigen::Quaterniond(w0 * q0_ + w1 * q1_).normalized();
+  out.q = slerp(u);
   return out;
 }
 
@@ -66,6 +90,23 @@ Eigen::Vector3d SegmentCurve::position(double t) const {
   const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
   const double a = 1.0 - u;
   return a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+}
+
+void SegmentCurve::pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) const {
+  if (!(T_ > 0.0)) {
+    p = p0_;
+    q = Eigen::Quaterniond(q0_);
+    return;
+  }
+  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
+  const double a = 1.0 - u;
+  p = a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+  q = slerp(u);
+}
+
+Eigen::Quaterniond SegmentCurve::orientation(double t) const {
+  if (!(T_ > 0.0)) return Eigen::Quaterniond(q0_);
+  return slerp(std::clamp((t - t0_) / T_, 0.0, 1.0));
 }
 
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {

@@ -8,6 +8,7 @@
 // split tangents (Keyframe::v_in), where it jumps from V_in to V.
 // Orientation is slerp between the keyframes' quaternions along the shorter
 // arc. Every emitter (mrs, Lua, JS, glTF) reproduces exactly this curve.
+#include <array>
 #include <span>
 
 #include "pipeline/sample.hpp"
@@ -31,12 +32,23 @@ class SegmentCurve {
   CurvePoint at(double t) const;
   // The position alone (as at(t).p).
   Eigen::Vector3d position(double t) const;
+  // The position and orientation alone (as at(t).p and at(t).q).
+  void pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) const;
+  // The orientation alone (as at(t).q).
+  Eigen::Quaterniond orientation(double t) const;
 
  private:
+  // sin(x theta) / sin(theta) for x in [0, 1], by its Taylor series in x
+  // (coefficients worked out once per segment, to rounding for any arc).
+  double arc_weight(double x) const;
+  Eigen::Quaterniond slerp(double u) const;
+
   double t0_, T_;
   Eigen::Vector3d p0_, p1_, p2_, p3_, v0_;
   Eigen::Vector4d q0_, q1_;  // q1 taken with the sign of the shorter arc
-  double theta_ = 0.0, inv_sin_ = 0.0;
+  // arc_weight(x) = x (c_[0] + x^2 (c_[1] + ...)), terms_ coefficients.
+  std::array<double, 12> c_{};
+  int terms_ = 0;
   bool near_ = true;  // orientations (almost) equal: linear weights
 };
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "common/number_format.hpp"
 #include "pipeline/bezier.hpp"
@@ -81,15 +82,14 @@ class Windows {
     if (uniform) {
       const std::size_t side = std::max(L, R);
       h = std::max(s_[i + R].t - s_[i].t, s_[i].t - s_[i - L].t);
-      for (auto& [key, fit] : cache_) {
-        if (key.first == L && key.second == R) return fit;
-      }
+      std::optional<WindowFit>& fit = cache_[L * (kBreakWindow + 1) + R];
+      if (fit) return *fit;
       std::vector<double> x;
       for (std::size_t k = 0; k <= L + R; ++k) {
         x.push_back((static_cast<double>(k) - static_cast<double>(L)) / static_cast<double>(side));
       }
-      cache_.push_back({{L, R}, fit_weights(x, cols_)});
-      return cache_.back().second;
+      fit = fit_weights(x, cols_);
+      return *fit;
     }
     scratch_ = fit_weights(offsets(s_, i, L, R, h), cols_);
     return scratch_;
@@ -99,7 +99,9 @@ class Windows {
   const Samples& s_;
   int cols_;
   std::vector<std::size_t> bad_;  // prefix count of non-uniform steps
-  std::vector<std::pair<std::pair<std::size_t, std::size_t>, WindowFit>> cache_;
+  // The uniform windows' weights by (L, R), each side at most kBreakWindow.
+  std::vector<std::optional<WindowFit>> cache_ =
+      std::vector<std::optional<WindowFit>>((kBreakWindow + 1) * (kBreakWindow + 1));
   WindowFit scratch_;
 };
 

@@ -52,17 +52,45 @@ std::vector<std::size_t> flips(const std::vector<Eigen::Vector3d>& u,
   return out;
 }
 
-// For each sample strictly between keyframes a and b, the weights of a's
-// leaving and b's arriving velocity in the segment's cubic Hermite,
-// f(al, be, r), with r the sample minus the part the positions give.
-template <typename F>
-void hermite_terms(const Samples& s, const Keyframe& a, const Keyframe& b, F f) {
+// For each sample strictly between keyframes a and b, the weights al and be
+// of a's leaving and b's arriving velocity in the segment's cubic Hermite,
+// and r, the sample minus the part the positions give: the curve there is
+// s[i].p - (r - al v_leaving - be v_arriving).
+struct Term {
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  double al = 0.0, be = 0.0;
+};
+
+// The sums over a segment's samples of the products of their terms that the
+// least-squares refit of its end velocities reads: they depend on its ends'
+// positions and times, not on their velocities.
+struct Moments {
+  double aa = 0.0, ab = 0.0, bb = 0.0;
+  Eigen::Vector3d ra = Eigen::Vector3d::Zero(), rb = Eigen::Vector3d::Zero();
+};
+
+// The terms of the segment from a to b, stored at terms[i] for each of its
+// samples i, and their sums.
+Moments segment_terms(const Samples& s, const Keyframe& a, const Keyframe& b,
+                      std::vector<Term>& terms) {
+  Moments m;
   const double T = b.s.t - a.s.t;
+  const Eigen::Vector3d chord = b.s.p - a.s.p;
   for (std::size_t i = a.index + 1; i < b.index; ++i) {
-    const double u = (s[i].t - a.s.t) / T, u2 = u * u, u3 = u2 * u;
-    const double h01 = 3.0 * u2 - 2.0 * u3;
-    f((u3 - 2.0 * u2 + u) * T, (u3 - u2) * T, s[i].p - (1.0 - h01) * a.s.p - h01 * b.s.p);
+    const double u = (s[i].t - a.s.t) / T, w = u - 1.0, uw = u * w;
+    const double al = uw * w * T, be = uw * u * T;
+    const double h01 = u * u * (3.0 - 2.0 * u);
+    Term& x = terms[i];
+    x.r = (s[i].p - a.s.p) - h01 * chord;
+    x.al = al;
+    x.be = be;
+    m.aa += al * al;
+    m.ab += al * be;
+    m.bb += be * be;
+    m.ra += al * x.r;
+    m.rb += be * x.r;
   }
+  return m;
 }
 
 Eigen::Vector3d& arriving(Keyframe& k) {
@@ -164,15 +192,20 @@ BoundError::BoundError(const ErrorBound& b)
     : inv_p_(b.position_mm > 0.0 ? 1.0 / b.position_mm : 0.0),
       inv_a_(b.angle_deg > 0.0 ? 180.0 / (std::numbers::pi * b.angle_deg) : 0.0) {}
 
-double BoundError::at(const CurvePoint& c, const Sample& s, double floor) const {
-  const double e = (c.p - s.p).norm() * inv_p_;
+double BoundError::at(const Eigen::Vector3d& p, const Eigen::Quaterniond& q, const Sample& s,
+                      double floor) const {
+  const double e = (p - s.p).norm() * inv_p_;
   if (inv_a_ == 0.0) return e;
   // angle = 2 acos(|a.b|) <= pi sqrt(1 - |a.b|) for unit quaternions (the
   // small term covers their rounding).
-  const double d = std::min(1.0, std::abs(c.q.coeffs().dot(s.q.coeffs())));
+  const double d = std::min(1.0, std::abs(q.coeffs().dot(s.q.coeffs())));
   const double most = std::numbers::pi * std::sqrt(1.0 - d + 1e-12) * inv_a_;
   if (most <= std::max(e, floor)) return e;
-  return std::max(e, angle_between(c.q, s.q) * inv_a_);
+  return std::max(e, angle_between(q, s.q) * inv_a_);
+}
+
+double BoundError::at(const CurvePoint& c, const Sample& s, double floor) const {
+  return at(c.p, c.q, s, floor);
 }
 
 void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
@@ -182,34 +215,45 @@ void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   out.reserve(k.size());
   // Depth-first split of each segment at its worst sample.
   struct Span {
-    Keyframe a, b;
+    std::size_t a, b;  // into s
   };
+  std::vector<Span> stack;
+  std::vector<std::size_t> added;
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   for (std::size_t j = 0; j + 1 < k.size(); ++j) {
-    std::vector<Span> stack{{k[j], k[j + 1]}};
-    std::vector<Keyframe> added;
+    stack.assign(1, {k[j].index, k[j + 1].index});
+    added.clear();
     while (!stack.empty()) {
       const Span sp = stack.back();
       stack.pop_back();
-      const SegmentCurve curve(sp.a.s, sp.b.s, sp.b.s.v);
+      // The ends' own samples: k[j] and k[j + 1] are those of their indices.
+      const Sample& sa = sp.a == k[j].index ? k[j].s : s[sp.a];
+      const Sample& sb = sp.b == k[j + 1].index ? k[j + 1].s : s[sp.b];
+      const SegmentCurve curve(sa, sb, sb.v);
       double worst = 1.0;  // each error as a fraction of its bound; over when > 1
       std::size_t at = 0;
-      for (std::size_t i = sp.a.index + 1; i < sp.b.index; ++i) {
-        const double e = error.at(curve.at(s[i].t), s[i], worst);
+      for (std::size_t i = sp.a + 1; i < sp.b; ++i) {
+        double e;
+        if (error.angular()) {
+          curve.pose(s[i].t, p, q);
+          e = error.at(p, q, s[i], worst);
+        } else {
+          e = error.at(curve.position(s[i].t), q, s[i], worst);
+        }
         if (e > worst) {
           worst = e;
           at = i;
         }
       }
       if (at == 0) continue;
-      const Keyframe mid = make(s, at, KeyframeReason::ErrorBound);
-      added.push_back(mid);
-      stack.push_back({mid, sp.b});
-      stack.push_back({sp.a, mid});
+      added.push_back(at);
+      stack.push_back({at, sp.b});
+      stack.push_back({sp.a, at});
     }
     out.push_back(k[j]);
-    std::sort(added.begin(), added.end(),
-              [](const Keyframe& x, const Keyframe& y) { return x.index < y.index; });
-    out.insert(out.end(), added.begin(), added.end());
+    std::sort(added.begin(), added.end());
+    for (const std::size_t i : added) out.push_back(make(s, i, KeyframeReason::ErrorBound));
   }
   out.push_back(k.back());
   k = std::move(out);
@@ -219,29 +263,47 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   const BoundError error(bound);
   if (!error.active() || k.size() < 3) return;
   const double rms_cap = kMergeRmsFraction * bound.position_mm;
+  const bool positional = bound.position_mm > 0.0;
+  const double most = bound.position_mm * bound.position_mm;
   double sq = 0.0, n = 0.0;  // squared position errors of the segments checked
-  // Every error of the segment from a to b within the bound.
+  // The terms of every sample in the segment of k it lies in, and those of
+  // the merged segment of the keyframe being tried: the curve there is
+  // s[i].p - (r - al v_leaving - be v_arriving).
+  std::vector<Term> terms(s.size()), merged(s.size());
+  // Every position of the merged segment from a to b within the bound.
   auto within = [&](const Keyframe& a, const Keyframe& b) {
-    const SegmentCurve curve(a, b);
+    if (!positional) return true;
+    const Eigen::Vector3d& va = a.s.v;
+    const Eigen::Vector3d& vb = incoming_velocity(b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const CurvePoint c = curve.at(s[i].t);
-      if (error.at(c, s[i], 1.0) > 1.0) return false;
-      sq += (c.p - s[i].p).squaredNorm();
+      const double e = (merged[i].r - merged[i].al * va - merged[i].be * vb).squaredNorm();
+      if (e > most) return false;
+      sq += e;
       n += 1.0;
     }
     return true;
   };
-  // The same where only a velocity changed: the slerp, and so the angle, is
-  // the one already within the bound.
+  // The same for a segment of k where only a velocity changed.
   auto positions_within = [&](const Keyframe& a, const Keyframe& b) {
-    if (!(bound.position_mm > 0.0)) return true;
-    const SegmentCurve curve(a, b);
-    const double most = bound.position_mm * bound.position_mm;
+    if (!positional) return true;
+    const Eigen::Vector3d& va = a.s.v;
+    const Eigen::Vector3d& vb = incoming_velocity(b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const double e = (curve.position(s[i].t) - s[i].p).squaredNorm();
-      if (e > most) return false;
-      sq += e;
+      const double d = (terms[i].r - terms[i].al * va - terms[i].be * vb).squaredNorm();
+      if (d > most) return false;
+      sq += d;
       n += 1.0;
+    }
+    return true;
+  };
+  // Every orientation of the merged segment within the bound (the slerp does
+  // not depend on the velocities; on the segments on either side it is the
+  // one already within the bound).
+  auto angles_within = [&](const Keyframe& a, const Keyframe& b) {
+    if (!error.angular()) return true;
+    const SegmentCurve curve(a, b);
+    for (std::size_t i = a.index + 1; i < b.index; ++i) {
+      if (error.at(s[i].p, curve.orientation(s[i].t), s[i], 1.0) > 1.0) return false;
     }
     return true;
   };
@@ -249,6 +311,10 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
     return r == KeyframeReason::ErrorBound || r == KeyframeReason::Inflection ||
            r == KeyframeReason::Angle;
   };
+  // Each segment's sums, along k (segment k[j] -> k[j + 1]).
+  std::vector<Moments> moments(k.size() - 1);
+  for (std::size_t j = 0; j + 1 < k.size(); ++j)
+    moments[j] = segment_terms(s, k[j], k[j + 1], terms);
   // Passes until one drops nothing (a keyframe kept for want of a refit
   // further on may go once that one has been made), at most a few. A pass
   // after the first tries only the keyframes within two of one whose
@@ -259,6 +325,8 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
     std::vector<char> now(k.size(), 0);  // by this pass, along k
     Keyframes out{k.front()};
     std::vector<char> out_changed{now.front()};  // by this pass, along out
+    std::vector<Moments> out_moments;            // along out
+    Moments pending = moments.front();           // of the segment out.back() -> k[j]
     auto worth_trying = [&](std::size_t j) {
       for (std::size_t d = j >= 2 ? j - 2 : 0; d <= j + 2 && d < k.size(); ++d) {
         if (changed[d] || now[d]) return true;
@@ -266,10 +334,15 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       const std::size_t m = out_changed.size();
       return out_changed[m - 1] || (m > 1 && out_changed[m - 2]);
     };
+    auto keep = [&](std::size_t j) {
+      out.push_back(k[j]);
+      out_changed.push_back(now[j]);
+      out_moments.push_back(pending);
+      pending = moments[j];
+    };
     for (std::size_t j = 1; j + 1 < k.size(); ++j) {
       if (!optional(k[j].reason) || !worth_trying(j)) {
-        out.push_back(k[j]);
-        out_changed.push_back(now[j]);
+        keep(j);
         continue;
       }
       // Without k[j]: a's leaving and b's arriving velocity refitted to the
@@ -281,23 +354,20 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       double g00 = 0.0, g01 = 0.0, g11 = 0.0;
       Eigen::Vector3d r0 = Eigen::Vector3d::Zero(), r1 = Eigen::Vector3d::Zero();
       if (before) {
-        hermite_terms(s, *before, a, [&](double al, double be, const Eigen::Vector3d& r) {
-          g00 += be * be;
-          r0 += be * (r - al * before->s.v);
-        });
+        const Moments& m = out_moments.back();
+        g00 += m.bb;
+        r0 += m.rb - m.ab * before->s.v;
       }
-      hermite_terms(s, a, b, [&](double al, double be, const Eigen::Vector3d& r) {
-        g00 += al * al;
-        g01 += al * be;
-        g11 += be * be;
-        r0 += al * r;
-        r1 += be * r;
-      });
+      const Moments mid = segment_terms(s, a, b, merged);
+      g00 += mid.aa;
+      g01 += mid.ab;
+      g11 += mid.bb;
+      r0 += mid.ra;
+      r1 += mid.rb;
       if (after) {
-        hermite_terms(s, b, *after, [&](double al, double be, const Eigen::Vector3d& r) {
-          g11 += al * al;
-          r1 += al * (r - be * incoming_velocity(*after));
-        });
+        const Moments& m = moments[j + 1];
+        g11 += m.aa;
+        r1 += m.ra - m.ab * incoming_velocity(*after);
       }
       // A small pull towards the velocities they have keeps the 2x2 system
       // regular (g00, g11 > 0: k[j]'s own sample lies between a and b).
@@ -313,21 +383,26 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       n = 0.0;
       if (!a.s.v.allFinite() || !incoming_velocity(b).allFinite() || !within(a, b) ||
           (before && !positions_within(*before, a)) || (after && !positions_within(b, *after)) ||
-          (rms_cap > 0.0 && sq > rms_cap * rms_cap * n)) {
-        out.push_back(k[j]);
-        out_changed.push_back(now[j]);
+          (rms_cap > 0.0 && sq > rms_cap * rms_cap * n) || !angles_within(a, b)) {
+        keep(j);
         continue;
       }
       out.back() = a;
       out_changed.back() = 1;
       k[j + 1] = b;
       now[j + 1] = 1;
+      std::copy(merged.begin() + static_cast<std::ptrdiff_t>(a.index + 1),
+                merged.begin() + static_cast<std::ptrdiff_t>(b.index),
+                terms.begin() + static_cast<std::ptrdiff_t>(a.index + 1));
+      pending = mid;
     }
     out.push_back(k.back());
     out_changed.push_back(now.back());
+    out_moments.push_back(pending);
     const bool dropped = out.size() < k.size();
     k = std::move(out);
     changed = std::move(out_changed);
+    moments = std::move(out_moments);
     if (!dropped) break;
   }
 }

@@ -65,6 +65,11 @@ class BoundError {
   // exact angle is only worked out when its one-dot-product upper bound
   // could exceed the floor).
   double at(const CurvePoint& c, const Sample& s, double floor) const;
+  // The same for the curve's position p and orientation q.
+  double at(const Eigen::Vector3d& p, const Eigen::Quaterniond& q, const Sample& s,
+            double floor) const;
+  // Whether the angle part is checked.
+  bool angular() const { return inv_a_ > 0.0; }
 
  private:
   double inv_p_ = 0.0, inv_a_ = 0.0;

@@ -2,9 +2,57 @@
 #include "pipeline/orientation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace wandrec::pipeline {
+namespace {
+
+// Power series, evaluated by Horner's rule in the square of the argument,
+// for the angles of a chart (up to about a quarter turn) where they reach
+// double precision with the terms below: atan(t) / t for t <= tan(pi/8)
+// (t^2 <= 0.172: the first term left out is below 1e-18), cos(a) and
+// sin(a) / a for a <= pi/4 (a^2 <= 0.62: below 1e-20).
+constexpr int kAtanTerms = 22;
+constexpr int kTrigTerms = 10;
+
+constexpr auto kAtanSeries = [] {
+  std::array<double, kAtanTerms> c{};
+  for (int k = 0; k < kAtanTerms; ++k) c[k] = (k % 2 == 0 ? 1.0 : -1.0) / (2.0 * k + 1.0);
+  return c;
+}();
+
+// (-1)^k / (2k + offset)! for offset 0 (cos) and 1 (sin(a) / a).
+constexpr std::array<double, kTrigTerms> trig_series(int offset) {
+  std::array<double, kTrigTerms> c{};
+  double f = 1.0;  // (2k + offset)!
+  for (int k = 0; k < kTrigTerms; ++k) {
+    if (k > 0) f *= static_cast<double>((2 * k + offset - 1) * (2 * k + offset));
+    c[k] = (k % 2 == 0 ? 1.0 : -1.0) / f;
+  }
+  return c;
+}
+constexpr auto kCosSeries = trig_series(0);
+constexpr auto kSincSeries = trig_series(1);
+
+// The series' first `terms` terms at x.
+template <std::size_t N>
+double horner(const std::array<double, N>& c, std::size_t terms, double x) {
+  double r = c[terms - 1];
+  for (std::size_t k = terms - 1; k-- > 0;) r = r * x + c[k];
+  return r;
+}
+
+// Terms enough for double precision: the first one left out, x^k / k at
+// most for atan, x^k / (2k)! for cos and sin / a, stays below 1e-17.
+std::size_t atan_terms(double x) {
+  return x <= 1e-4 ? 5 : x <= 1e-2 ? 9 : kAtanTerms;
+}
+std::size_t trig_terms(double x) {
+  return x <= 1e-4 ? 4 : x <= 1e-2 ? 6 : kTrigTerms;
+}
+
+}  // namespace
 
 Eigen::Quaterniond quaternion_from_euler(const Eigen::Vector3d& r) {
   const Eigen::Quaterniond q = Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) *
@@ -25,17 +73,31 @@ Eigen::Vector3d euler_from_quaternion(const Eigen::Quaterniond& qin) {
 Eigen::Vector3d quaternion_log(const Eigen::Quaterniond& qin) {
   Eigen::Quaterniond q = qin.normalized();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // shorter arc: angle in [0, pi]
-  const double s = q.vec().norm();
-  if (s < 1e-12) return 2.0 * q.vec();  // first order, exact to rounding here
+  const double s2 = q.vec().squaredNorm();
+  if (s2 <= q.w() * q.w()) {
+    // A quarter turn or less: half the angle is atan2(s, w) = 2 atan(t)
+    // with t = s / (1 + w) <= tan(pi/8), so the angle is 4 t atan(t)/t and
+    // the rotation vector vec * 4 (atan(t)/t) / (1 + w): no division by s.
+    const double u = 1.0 / (1.0 + q.w());
+    const double t2 = s2 * u * u;
+    return q.vec() * (4.0 * u * horner(kAtanSeries, atan_terms(t2), t2));
+  }
+  const double s = std::sqrt(s2);
   const double angle = 2.0 * std::atan2(s, q.w());
   return q.vec() * (angle / s);
 }
 
 Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w) {
-  const double angle = w.norm();
-  if (angle < 1e-12) {
-    return Eigen::Quaterniond(1.0, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z()).normalized();
+  const double a2 = w.squaredNorm();
+  if (a2 <= 2.4) {
+    // A turn of up to 88.8 deg: cos(angle/2) and sin(angle/2) / angle by
+    // their series in (angle/2)^2, exact to rounding and for angle 0 too.
+    const double h2 = 0.25 * a2;
+    const std::size_t terms = trig_terms(h2);
+    const double s = 0.5 * horner(kSincSeries, terms, h2);
+    return Eigen::Quaterniond(horner(kCosSeries, terms, h2), s * w.x(), s * w.y(), s * w.z());
   }
+  const double angle = std::sqrt(a2);
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
 }
 

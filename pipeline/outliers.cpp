@@ -40,18 +40,29 @@ double allowance(double step, double base, double accel, double noise) {
          5.0 * noise * std::sqrt(3.0 * (1.0 + (1.0 + r) * (1.0 + r) + r * r));
 }
 
-// One pass in the order of `order`: every sample is predicted by linear
-// extrapolation of the last two the pass trusts, and accepted when within
-// the allowance (and, once the chain is a trusted run, within the speed
-// rule of the last one). A run of rejected samples that agree among
-// themselves for longer than kTrustedRun replaces the chain: the pass had
-// followed a wrong start. The first two samples of a chain get no verdict.
-std::vector<Verdict> one_pass(const Samples& s, const std::vector<std::size_t>& order,
-                              const GateSettings& g) {
-  std::vector<Verdict> v(s.size(), Verdict::None);
-  std::vector<std::size_t> chain;    // the samples trusted, in pass order
-  std::vector<std::size_t> pending;  // rejected since the last accepted one
-  std::size_t run = 0;               // accepted samples in a row, anchors included
+// The last two samples of a run and its length.
+struct RunEnd {
+  std::size_t size = 0;
+  std::size_t last = 0, before = 0;
+  void push(std::size_t i) {
+    before = last;
+    last = i;
+    ++size;
+  }
+};
+
+// One pass over the samples, forward or backward: every sample is predicted
+// by linear extrapolation of the last two the pass trusts, and accepted
+// when within the allowance (and, once the chain is a trusted run, within
+// the speed rule of the last one). A run of rejected samples that agree
+// among themselves for longer than kTrustedRun replaces the chain: the pass
+// had followed a wrong start. The first two samples of a chain get no verdict.
+std::vector<Verdict> one_pass(const Samples& s, bool forward, const GateSettings& g) {
+  const std::size_t n = s.size();
+  std::vector<Verdict> v(n, Verdict::None);
+  RunEnd chain;         // the samples trusted, in pass order
+  RunEnd pending;       // rejected since the last accepted one
+  std::size_t run = 0;  // accepted samples in a row, anchors included
   auto fits = [&](std::size_t i, std::size_t a, std::size_t b, bool speed_rule) {
     const double step = std::abs(s[i].t - s[a].t), base = std::abs(s[a].t - s[b].t);
     const Eigen::Vector3d pred = s[a].p + (step / base) * (s[a].p - s[b].p);
@@ -59,29 +70,28 @@ std::vector<Verdict> one_pass(const Samples& s, const std::vector<std::size_t>& 
     if (!speed_rule) return true;
     return (s[i].p - s[a].p).norm() <= g.speed_mm_s * step + 5.0 * g.noise_mm * std::sqrt(6.0);
   };
-  for (std::size_t i : order) {
-    if (chain.size() < 2) {
-      chain.push_back(i);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = forward ? k : n - 1 - k;
+    if (chain.size < 2) {
+      chain.push(i);
       ++run;
       continue;
     }
-    if (fits(i, chain.back(), chain[chain.size() - 2], run > kTrustedRun)) {
+    if (fits(i, chain.last, chain.before, run > kTrustedRun)) {
       v[i] = Verdict::Accept;
-      chain.push_back(i);
+      chain.push(i);
       ++run;
-      pending.clear();
+      pending = {};
       continue;
     }
     v[i] = Verdict::Reject;
     // Does the rejected run hold together on its own?
-    if (pending.size() >= 2 && !fits(i, pending.back(), pending[pending.size() - 2], false)) {
-      pending.clear();
-    }
-    pending.push_back(i);
-    if (pending.size() > kTrustedRun) {
+    if (pending.size >= 2 && !fits(i, pending.last, pending.before, false)) pending = {};
+    pending.push(i);
+    if (pending.size > kTrustedRun) {
       chain = pending;
-      run = pending.size();
-      pending.clear();
+      run = pending.size;
+      pending = {};
     }
   }
   return v;
@@ -91,11 +101,8 @@ std::vector<Verdict> one_pass(const Samples& s, const std::vector<std::size_t>& 
 
 OutlierResult gate_outliers(const Samples& input, const GateSettings& g) {
   const std::size_t n = input.size();
-  std::vector<std::size_t> order(n);
-  for (std::size_t i = 0; i < n; ++i) order[i] = i;
-  const std::vector<Verdict> fwd = one_pass(input, order, g);
-  std::reverse(order.begin(), order.end());
-  const std::vector<Verdict> bwd = one_pass(input, order, g);
+  const std::vector<Verdict> fwd = one_pass(input, true, g);
+  const std::vector<Verdict> bwd = one_pass(input, false, g);
   OutlierResult r;
   r.kept.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {

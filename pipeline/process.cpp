@@ -21,32 +21,51 @@
 namespace wandrec::pipeline {
 namespace {
 
+// The rotation angle between two orientations in degrees, as
+// angle_between gives it: 2 asin(s), s the sine of half the angle, by its
+// series where s is small (the terms left off are below 1e-17 of the sum
+// for s^2 <= 2.5e-3, a turn of up to 5.7 degrees), exactly otherwise.
+double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  const Eigen::Quaterniond d = a.conjugate() * b;
+  const double s2 = d.vec().squaredNorm() / (a.squaredNorm() * b.squaredNorm());
+  if (!(s2 <= 2.5e-3)) return angle_between(a, b) * kDeg;
+  // asin(s) = s sum_n (2n)! / (4^n (n!)^2 (2n + 1)) s^(2n)
+  constexpr double c1 = 1.0 / 6.0, c2 = 3.0 / 40.0, c3 = 5.0 / 112.0, c4 = 35.0 / 1152.0,
+                   c5 = 63.0 / 2816.0, c6 = 231.0 / 13312.0;
+  const double series = 1.0 + s2 * (c1 + s2 * (c2 + s2 * (c3 + s2 * (c4 + s2 * (c5 + s2 * c6)))));
+  return 2.0 * std::sqrt(s2) * series * kDeg;
+}
+
 // curve_error with the curve already evaluated: `curve` holds it at every
 // input time, `ref` the samples kept of the input (all but the sorted
 // indices `skipped`, in order), each compared after subtracting `offset`.
 CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped,
                       const Samples& ref, const Eigen::Vector3d& offset) {
-  std::vector<Eigen::Vector3d> a, b;
-  a.reserve(ref.size());
-  b.reserve(ref.size());
-  ErrorStats angle;
-  double sq = 0.0;
-  std::size_t k = 0;
+  ErrorStats position, angle;
+  double sq_p = 0.0, sq = 0.0;
+  std::size_t k = 0, count = 0;
   for (std::size_t i = 0, j = 0; i < curve.size() && j < ref.size(); ++i) {
     if (k < skipped.size() && skipped[k] == i) {
       ++k;
       continue;
     }
-    a.push_back(curve[i].p);
-    b.emplace_back(ref[j].p - offset);
-    const double e = angle_between(curve[i].q, ref[j].q) * 180.0 / std::numbers::pi;
+    const Eigen::Vector3d b = ref[j].p - offset;
+    const double ep = (curve[i].p - b).norm();
+    sq_p += ep * ep;
+    position.max = std::max(position.max, ep);
+    const double e = angle_deg(curve[i].q, ref[j].q);
     sq += e * e;
     angle.max = std::max(angle.max, e);
+    ++count;
     ++j;
   }
-  angle.count = a.size();
-  angle.rms = angle.count ? std::sqrt(sq / static_cast<double>(angle.count)) : 0.0;
-  return {point_error(a, b), angle};
+  position.count = angle.count = count;
+  if (count) {
+    position.rms = std::sqrt(sq_p / static_cast<double>(count));
+    angle.rms = std::sqrt(sq / static_cast<double>(count));
+  }
+  return {position, angle};
 }
 
 // A step of more than a quarter turn between two recorded samples: sampled

@@ -21,37 +21,236 @@ std::string name(const Section& s) {
   return format_double(s.start) + ":" + format_double(s.end) + ":" + std::to_string(s.degree);
 }
 
+// (n+1) P_{n+1} = (2n+1) x P_n - n P_{n-1}: the factors (2n+1)/(n+1) and n/(n+1).
+constexpr auto kFactor = [] {
+  std::array<std::array<double, 2>, kMaxDegree + 1> f{};
+  for (std::size_t n = 1; n <= kMaxDegree; ++n) {
+    const auto d = static_cast<double>(n);
+    f[n] = {(2.0 * d + 1.0) / (d + 1.0), d / (d + 1.0)};
+  }
+  return f;
+}();
+
+constexpr int kChannels = 3;  // positions only (see fit_chain)
+
+// Matrices of a fit with N = degree + 1 coefficients: known at compile time
+// for the common degrees (fixed size, unrolled, no allocation), or not
+// (Eigen::Dynamic).
+template <int N>
+using Square = Eigen::Matrix<double, N, N>;
+template <int N>
+using Coefs = Eigen::Matrix<double, N, kChannels>;
+template <int N>
+using Basis = Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? kMaxDegree + 1 : N), 1>;
+
+// P_0..P_degree at x (legendre_basis with order 0).
+template <int N>
+inline void basis_at(double x, int degree, double* out) {
+  if constexpr (N == Eigen::Dynamic) {
+    legendre_basis(x, degree, 0, out);
+  } else {
+    out[0] = 1.0;
+    if constexpr (N > 1) out[1] = x;
+#pragma GCC unroll 8
+    for (int n = 1; n + 1 < N; ++n) {
+      const auto& f = kFactor[static_cast<std::size_t>(n)];
+      out[n + 1] = f[0] * x * out[n] - f[1] * out[n - 1];
+    }
+  }
+  (void)degree;
+}
+
+// `f.template operator()<N>()` with N = degree + 1 as a constant for the
+// common degrees, Eigen::Dynamic otherwise (degree 6 among them: GCC warns
+// of Eigen's condition estimate at 7x7).
+template <class F>
+decltype(auto) with_size(int degree, F&& f) {
+  switch (degree) {
+    case 1: return f.template operator()<2>();
+    case 2: return f.template operator()<3>();
+    case 3: return f.template operator()<4>();
+    case 4: return f.template operator()<5>();
+    case 5: return f.template operator()<6>();
+    case 7: return f.template operator()<8>();
+    default: return f.template operator()<Eigen::Dynamic>();
+  }
+}
+
+// The normal equations G = A^T A, AtB = A^T B of A(r, k) = P_k(x_r) over
+// the rows that `row(r, x_r, b_r)` gives, reduced to R c = y by Cholesky.
+// The Legendre basis keeps A^T A well conditioned on samples spread over
+// [-1, 1], and building it costs one pass; false when the factor's
+// condition estimate says they would lose digits (then QR, qr_fit).
+template <int N, class Row>
+bool normal_fit(std::size_t m, int degree, const Row& row, Square<N>& R, Coefs<N>& y) {
+  const int n = degree + 1;
+  Square<N> g = Square<N>::Zero(n, n);
+  Coefs<N> atb = Coefs<N>::Zero(n, kChannels);
+  Basis<N> b(n);
+  double x = 0.0;
+  Eigen::Vector3d v;
+  for (std::size_t r = 0; r < m; ++r) {
+    row(r, x, v);
+    basis_at<N>(x, degree, b.data());
+    g.noalias() += b * b.transpose();
+    atb.noalias() += b * v.transpose();
+  }
+  const Eigen::LLT<Square<N>, Eigen::Lower> llt(g);
+  // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
+  // the coefficients then agree with the QR solution to about 1e-10.
+  if (llt.info() == Eigen::Success && llt.rcond() > 1e-6) {
+    R = llt.matrixU();
+    y = llt.matrixL().solve(atb);
+    return true;
+  }
+  return false;
+}
+
+// Clustered samples: Householder QR of A itself.
+LegendreFit qr_fit(std::span<const double> x, const Eigen::MatrixX3d& B, int degree) {
+  const int n = degree + 1;
+  const auto m = static_cast<Eigen::Index>(x.size());
+  LegendreFit out;
+  Eigen::MatrixXd A(m, n);
+  std::vector<double> basis(static_cast<std::size_t>(n));
+  for (Eigen::Index r = 0; r < m; ++r) {
+    legendre_basis(x[static_cast<std::size_t>(r)], degree, 0, basis.data());
+    for (int c = 0; c < n; ++c) A(r, c) = basis[static_cast<std::size_t>(c)];
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  out.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+  out.y = (qr.householderQ().transpose() * B).topRows(n);
+  const double diag_min = out.R.diagonal().cwiseAbs().minCoeff();
+  const double diag_max = out.R.diagonal().cwiseAbs().maxCoeff();
+  out.full_rank = diag_min > 1e-10 * diag_max;
+  return out;
+}
+
+// X := X R^-1 for R upper triangular (each row of X solved against R^T).
+template <class MatR, class MatX>
+void right_solve_upper(const MatR& R, MatX& X) {
+  const Eigen::Index n = R.cols();
+  for (Eigen::Index r = 0; r < X.rows(); ++r) {
+    for (Eigen::Index c = 0; c < n; ++c) {
+      double acc = X(r, c);
+      for (Eigen::Index k = 0; k < c; ++k) acc -= X(r, k) * R(k, c);
+      X(r, c) = acc / R(c, c);
+    }
+  }
+}
+
+// X := R^-1 X for R upper triangular (back substitution, column by column).
+template <class MatR, class MatX>
+void left_solve_upper(const MatR& R, MatX& X) {
+  const Eigen::Index n = R.cols();
+  for (Eigen::Index c = 0; c < X.cols(); ++c) {
+    for (Eigen::Index r = n; r-- > 0;) {
+      double acc = X(r, c);
+      for (Eigen::Index k = r + 1; k < n; ++k) acc -= R(r, k) * X(k, c);
+      X(r, c) = acc / R(r, r);
+    }
+  }
+}
+
+// The Cholesky factor L (lower, in place) of the symmetric positive
+// definite n x n matrix A; false when a pivot is not positive.
+template <class Mat>
+bool cholesky_lower(Mat& A, Eigen::Index n) {
+  for (Eigen::Index c = 0; c < n; ++c) {
+    double d = A(c, c);
+    for (Eigen::Index k = 0; k < c; ++k) d -= A(c, k) * A(c, k);
+    if (d <= 0.0) return false;  // as Eigen::LLT: not positive definite
+    d = std::sqrt(d);
+    A(c, c) = d;
+    for (Eigen::Index r = c + 1; r < n; ++r) {
+      double acc = A(r, c);
+      for (Eigen::Index k = 0; k < c; ++k) acc -= A(r, k) * A(c, k);
+      A(r, c) = acc / d;
+    }
+  }
+  return true;
+}
+
+// X := L^-1 X (forward substitution, column by column).
+template <class MatL, class MatX>
+void lower_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = X.rows();
+  for (Eigen::Index c = 0; c < X.cols(); ++c) {
+    for (Eigen::Index r = 0; r < n; ++r) {
+      double acc = X(r, c);
+      for (Eigen::Index k = 0; k < r; ++k) acc -= L(r, k) * X(k, c);
+      X(r, c) = acc / L(r, r);
+    }
+  }
+}
+
+// X := L^-T X (back substitution with the transpose, column by column).
+template <class MatL, class MatX>
+void lower_transpose_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = X.rows();
+  for (Eigen::Index c = 0; c < X.cols(); ++c) {
+    for (Eigen::Index r = n; r-- > 0;) {
+      double acc = X(r, c);
+      for (Eigen::Index k = r + 1; k < n; ++k) acc -= L(k, r) * X(k, c);
+      X(r, c) = acc / L(r, r);
+    }
+  }
+}
+
+// X := X L^-T (each row of X solved against L).
+template <class MatL, class MatX>
+void lower_solve_rows(const MatL& L, MatX& X) {
+  const Eigen::Index n = X.cols();
+  for (Eigen::Index r = 0; r < X.rows(); ++r) {
+    for (Eigen::Index c = 0; c < n; ++c) {
+      double acc = X(r, c);
+      for (Eigen::Index k = 0; k < c; ++k) acc -= X(r, k) * L(c, k);
+      X(r, c) = acc / L(c, c);
+    }
+  }
+}
+
 // One section of a chain, being fitted.
-struct Piece {
+struct Span {
   Section sec;
   std::size_t first = 0, count = 0;
   double half = 1.0, mid = 0.0;  // x = (t - mid) / half
-  Eigen::MatrixXd R;             // (d+1)x(d+1) upper triangular
-  Eigen::MatrixXd y;             // (d+1)xC: the fit is R c = y
-  Eigen::MatrixXd coef;          // (d+1)xC
   int k_next = -1;               // constraint order to the next piece
   double x_of(double t) const { return (t - mid) / half; }
 };
 
-constexpr int kChannels = 3;  // positions only (see fit_chain)
+template <int N>
+struct Piece : Span {
+  Square<N> R;    // (d+1)x(d+1) upper triangular
+  Coefs<N> y;     // (d+1)xC: the fit is R c = y
+  Coefs<N> coef;  // (d+1)xC
+};
 
 // The least-squares problem of one section reduced to R c = y.
-void reduce_piece(const Samples& s, Piece& pc) {
+template <int N>
+void reduce_piece(const Samples& s, Piece<N>& pc) {
+  const int degree = pc.sec.degree;
+  const auto row = [&](std::size_t r, double& x, Eigen::Vector3d& v) {
+    const Sample& smp = s[pc.first + r];
+    x = pc.x_of(smp.t);
+    v = smp.p;
+  };
+  if (normal_fit<N>(pc.count, degree, row, pc.R, pc.y)) return;
   std::vector<double> x(pc.count);
   Eigen::MatrixX3d B(static_cast<Eigen::Index>(pc.count), 3);
   for (std::size_t r = 0; r < pc.count; ++r) {
-    const Sample& v = s[pc.first + r];
-    x[r] = pc.x_of(v.t);
-    B.row(static_cast<Eigen::Index>(r)) = v.p.transpose();
+    Eigen::Vector3d v;
+    row(r, x[r], v);
+    B.row(static_cast<Eigen::Index>(r)) = v.transpose();
   }
-  LegendreFit fit = reduce_legendre(x, B, pc.sec.degree);
+  LegendreFit fit = qr_fit(x, B, degree);
   if (!fit.full_rank) {
     throw std::runtime_error("smoothing: section " + name(pc.sec) +
                              " is rank deficient (samples too clustered for degree " +
-                             std::to_string(pc.sec.degree) + ")");
+                             std::to_string(degree) + ")");
   }
-  pc.R = std::move(fit.R);
-  pc.y = std::move(fit.y);
+  pc.R = fit.R;
+  pc.y = fit.y;
 }
 
 // The coefficients of joined pieces: each piece's reduced problem
@@ -61,89 +260,107 @@ void reduce_piece(const Samples& s, Piece& pc) {
 // and the constraints become a block-tridiagonal symmetric positive definite
 // system in the l_j (blocks of at most 4x4), solved by block Cholesky in one
 // sweep: linear in the number of pieces.
-void solve_joined(std::vector<Piece>& chain) {
-  using Mat = Eigen::MatrixXd;
+template <int N>
+void solve_joined(std::vector<Piece<N>>& chain) {
+  constexpr int kMaxRows = 4;  // C^3 joints at most
+  using Rows = Eigen::Matrix<double, Eigen::Dynamic, N, 0, kMaxRows, N>;
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, kMaxRows>;
+  using SmallRhs = Eigen::Matrix<double, Eigen::Dynamic, kChannels, 0, kMaxRows, kChannels>;
   const std::size_t J = chain.size() - 1;  // joints
   // E_j R_j^-1 (left side of joint j) and F_j R_{j+1}^-1 (its right side).
-  std::vector<Mat> E(J), F(J), P(J), Q(J);
-  std::vector<double> bl, br;
+  std::vector<Rows> E(J), F(J), P(J), Q(J);
+  std::array<double, kMaxDegree + 1> bl{}, br{};
   for (std::size_t j = 0; j < J; ++j) {
-    const Piece& L = chain[j];
-    const Piece& Rp = chain[j + 1];
+    const Piece<N>& L = chain[j];
+    const Piece<N>& Rp = chain[j + 1];
     const double tau = L.sec.end;
     const int rows = L.k_next + 1;
     E[j].resize(rows, L.sec.degree + 1);
     F[j].resize(rows, Rp.sec.degree + 1);
-    bl.resize(static_cast<std::size_t>(L.sec.degree + 1));
-    br.resize(static_cast<std::size_t>(Rp.sec.degree + 1));
     for (int o = 0; o < rows; ++o) {
       // d^o/dt^o = (1/half)^o d^o/dx^o; rows scaled by L.half^o.
       legendre_basis(L.x_of(tau), L.sec.degree, o, bl.data());
       legendre_basis(Rp.x_of(tau), Rp.sec.degree, o, br.data());
       const double scale_r = std::pow(L.half / Rp.half, o);
-      for (std::size_t c = 0; c < bl.size(); ++c) E[j](o, static_cast<Eigen::Index>(c)) = bl[c];
-      for (std::size_t c = 0; c < br.size(); ++c) {
-        F[j](o, static_cast<Eigen::Index>(c)) = br[c] * scale_r;
+      for (int c = 0; c <= L.sec.degree; ++c) E[j](o, c) = bl[static_cast<std::size_t>(c)];
+      for (int c = 0; c <= Rp.sec.degree; ++c) {
+        F[j](o, c) = br[static_cast<std::size_t>(c)] * scale_r;
       }
     }
-    // X R^-1 = (R^-T X^T)^T
-    P[j] = L.R.triangularView<Eigen::Upper>().transpose().solve(E[j].transpose()).transpose();
-    Q[j] = Rp.R.triangularView<Eigen::Upper>().transpose().solve(F[j].transpose()).transpose();
+    P[j] = E[j];
+    right_solve_upper(L.R, P[j]);
+    Q[j] = F[j];
+    right_solve_upper(Rp.R, Q[j]);
   }
   // Unconstrained solutions and the right-hand sides E_j cbar_j - F_j cbar_{j+1}.
-  for (Piece& pc : chain) pc.coef = pc.R.triangularView<Eigen::Upper>().solve(pc.y);
-  // Forward sweep: D_j = P_j P_j^T + Q_j Q_j^T, below-diagonal -P_j Q_{j-1}^T.
-  std::vector<Eigen::LLT<Mat>> diag(J);
-  std::vector<Mat> lower(J), z(J);  // L_{j,j-1} and the forward-solved right-hand side
+  for (Piece<N>& pc : chain) {
+    pc.coef = pc.y;
+    left_solve_upper(pc.R, pc.coef);
+  }
+  // Forward sweep: D_j = P_j P_j^T + Q_j Q_j^T, below-diagonal -P_j Q_{j-1}^T,
+  // with the blocks' Cholesky factors L_j (at most 4x4: plain loops).
+  std::vector<Small> diag(J);   // L_j
+  std::vector<Small> lower(J);  // L_{j,j-1}
+  std::vector<SmallRhs> z(J);   // the forward-solved right-hand side
   for (std::size_t j = 0; j < J; ++j) {
-    Mat D = P[j] * P[j].transpose() + Q[j] * Q[j].transpose();
-    Mat rhs = E[j] * chain[j].coef - F[j] * chain[j + 1].coef;
+    const Eigen::Index rows = P[j].rows();
+    Small D = P[j] * P[j].transpose() + Q[j] * Q[j].transpose();
+    SmallRhs rhs = E[j] * chain[j].coef - F[j] * chain[j + 1].coef;
     if (j > 0) {
       // L_{j,j-1} = B_j L_{j-1}^-T with B_j = -P_j Q_{j-1}^T.
-      const Mat B = -(P[j] * Q[j - 1].transpose());
-      lower[j] = diag[j - 1].matrixL().solve(B.transpose()).transpose();
-      D -= lower[j] * lower[j].transpose();
-      rhs -= lower[j] * z[j - 1];
+      Small& X = lower[j];
+      X = -(P[j] * Q[j - 1].transpose());
+      lower_solve_rows(diag[j - 1], X);
+      D.noalias() -= X * X.transpose();
+      rhs.noalias() -= X * z[j - 1];
     }
-    diag[j].compute(D);
-    if (diag[j].info() != Eigen::Success) {
+    if (!cholesky_lower(D, rows)) {
       throw std::runtime_error("smoothing: joined sections from " + name(chain.front().sec) +
                                " to " + name(chain.back().sec) + " give a singular system");
     }
-    z[j] = diag[j].matrixL().solve(rhs);
+    diag[j] = D;
+    lower_solve(diag[j], rhs);
+    z[j] = rhs;
   }
   // Back substitution for the multipliers.
-  std::vector<Mat> lambda(J);
+  std::vector<SmallRhs> lambda(J);
   for (std::size_t j = J; j-- > 0;) {
-    Mat r = z[j];
-    if (j + 1 < J) r -= lower[j + 1].transpose() * lambda[j + 1];
-    lambda[j] = diag[j].matrixU().solve(r);
+    SmallRhs r = z[j];
+    if (j + 1 < J) r.noalias() -= lower[j + 1].transpose() * lambda[j + 1];
+    lower_transpose_solve(diag[j], r);
+    lambda[j] = r;
   }
   // c_j = cbar_j - R_j^-1 (P_j^T l_j - Q_{j-1}^T l_{j-1}).
   for (std::size_t j = 0; j <= J; ++j) {
-    Piece& pc = chain[j];
-    Mat g = Mat::Zero(pc.sec.degree + 1, kChannels);
+    Piece<N>& pc = chain[j];
+    Coefs<N> g = Coefs<N>::Zero(pc.sec.degree + 1, kChannels);
     if (j < J) g += P[j].transpose() * lambda[j];
     if (j > 0) g -= Q[j - 1].transpose() * lambda[j - 1];
-    pc.coef -= pc.R.triangularView<Eigen::Upper>().solve(g);
+    left_solve_upper(pc.R, g);
+    pc.coef -= g;
   }
 }
 
 // The fitted positions and velocities written into the samples of `pc`,
 // and what the section reports.
-SectionFit evaluate_piece(Samples& s, const Piece& pc) {
-  const auto n = static_cast<std::size_t>(pc.sec.degree + 1);
-  std::vector<double> b0(n), b1(n);
+template <int N>
+SectionFit evaluate_piece(Samples& s, const Piece<N>& pc) {
+  const int degree = pc.sec.degree;
+  const auto n = static_cast<std::size_t>(N == Eigen::Dynamic ? degree + 1 : N);
+  // Written before they are read.
+  std::array<double, (N == Eigen::Dynamic ? kMaxDegree + 1 : N)> b0, b1;  // NOLINT
   double sq = 0.0;
   for (std::size_t r = 0; r < pc.count; ++r) {
     Sample& x = s[pc.first + r];
     const double xx = pc.x_of(x.t);
-    legendre_basis(xx, pc.sec.degree, 0, b0.data());
+    basis_at<N>(xx, degree, b0.data());
     // D P_{n+1} = D P_{n-1} + (2n+1) P_n
     b1[0] = 0.0;
     if (n > 1) b1[1] = 1.0;
+#pragma GCC unroll 8
     for (std::size_t k = 1; k + 1 < n; ++k) b1[k + 1] = b1[k - 1] + (2.0 * k + 1.0) * b0[k];
     Eigen::Vector3d p = Eigen::Vector3d::Zero(), dp = Eigen::Vector3d::Zero();
+#pragma GCC unroll 8
     for (std::size_t a = 0; a < n; ++a) {
       const auto row = static_cast<Eigen::Index>(a);
       p += b0[a] * Eigen::Vector3d(pc.coef(row, 0), pc.coef(row, 1), pc.coef(row, 2));
@@ -164,15 +381,30 @@ SectionFit evaluate_piece(Samples& s, const Piece& pc) {
 
 // Positions only: orientations are fitted in local charts afterwards
 // (orientation_smoothing.hpp), never in one chart for a whole chain.
-void fit_chain(Samples& s, std::vector<Piece>& chain, std::vector<SectionFit>& report) {
-  for (Piece& pc : chain) reduce_piece(s, pc);
+template <int N>
+void fit_chain(Samples& s, const std::vector<Span>& spans, std::vector<SectionFit>& report) {
+  std::vector<Piece<N>> chain(spans.size());
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    static_cast<Span&>(chain[k]) = spans[k];
+    reduce_piece(s, chain[k]);
+  }
   if (chain.size() == 1) {
-    Piece& pc = chain.front();
-    pc.coef = pc.R.triangularView<Eigen::Upper>().solve(pc.y);
+    Piece<N>& pc = chain.front();
+    pc.coef = pc.y;
+    left_solve_upper(pc.R, pc.coef);
   } else {
     solve_joined(chain);
   }
-  for (const Piece& pc : chain) report.push_back(evaluate_piece(s, pc));
+  for (const Piece<N>& pc : chain) report.push_back(evaluate_piece(s, pc));
+}
+
+// A chain of one degree with its size known at compile time, else dynamic.
+void fit_chain(Samples& s, const std::vector<Span>& spans, std::vector<SectionFit>& report) {
+  const int degree = spans.front().sec.degree;
+  const bool one_degree = std::all_of(spans.begin(), spans.end(),
+                                      [&](const Span& x) { return x.sec.degree == degree; });
+  if (!one_degree) return fit_chain<Eigen::Dynamic>(s, spans, report);
+  with_size(degree, [&]<int N>() { fit_chain<N>(s, spans, report); });
 }
 
 }  // namespace
@@ -182,19 +414,10 @@ void legendre_basis(double x, int degree, int order, double* out) {
     throw std::invalid_argument("legendre_basis: degree " + std::to_string(degree) +
                                 " outside 0.." + std::to_string(kMaxDegree));
   }
-  // (n+1) P_{n+1} = (2n+1) x P_n - n P_{n-1}, with the factors from a table.
-  static const auto factor = [] {
-    std::array<std::array<double, 2>, kMaxDegree + 1> f{};
-    for (std::size_t n = 1; n <= kMaxDegree; ++n) {
-      const auto d = static_cast<double>(n);
-      f[n] = {(2.0 * d + 1.0) / (d + 1.0), d / (d + 1.0)};
-    }
-    return f;
-  }();
   out[0] = 1.0;
   if (degree >= 1) out[1] = x;
   for (int n = 1; n < degree; ++n) {
-    const auto& f = factor[static_cast<std::size_t>(n)];
+    const auto& f = kFactor[static_cast<std::size_t>(n)];
     out[n + 1] = f[0] * x * out[n] - f[1] * out[n - 1];
   }
   if (order == 0) return;
@@ -210,72 +433,21 @@ void legendre_basis(double x, int degree, int order, double* out) {
   }
 }
 
-namespace {
-
-// G = A^T A and AtB = A^T B for A(r, k) = P_k(x_r), with N = degree + 1
-// known at compile time (unrolled, vectorised) or not (Eigen::Dynamic).
-template <int N>
-void gram_n(std::span<const double> x, const Eigen::MatrixX3d& B, int degree, Eigen::MatrixXd& G,
-            Eigen::MatrixXd& AtB) {
-  const int n = degree + 1;
-  Eigen::Matrix<double, N, N> g = Eigen::Matrix<double, N, N>::Zero(n, n);
-  Eigen::Matrix<double, N, 3> atb = Eigen::Matrix<double, N, 3>::Zero(n, 3);
-  Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? kMaxDegree + 1 : N), 1> b(n);
-  for (std::size_t r = 0; r < x.size(); ++r) {
-    legendre_basis(x[r], degree, 0, b.data());
-    g.noalias() += b * b.transpose();
-    atb.noalias() += b * B.row(static_cast<Eigen::Index>(r));
-  }
-  G = g;
-  AtB = atb;
-}
-
-void gram(std::span<const double> x, const Eigen::MatrixX3d& B, int degree, Eigen::MatrixXd& G,
-          Eigen::MatrixXd& AtB) {
-  switch (degree) {
-    case 1: return gram_n<2>(x, B, degree, G, AtB);
-    case 2: return gram_n<3>(x, B, degree, G, AtB);
-    case 3: return gram_n<4>(x, B, degree, G, AtB);
-    case 4: return gram_n<5>(x, B, degree, G, AtB);
-    case 5: return gram_n<6>(x, B, degree, G, AtB);
-    case 6: return gram_n<7>(x, B, degree, G, AtB);
-    case 7: return gram_n<8>(x, B, degree, G, AtB);
-    default: return gram_n<Eigen::Dynamic>(x, B, degree, G, AtB);
-  }
-}
-
-}  // namespace
-
 LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B, int degree) {
-  const int n = degree + 1;
-  const auto m = static_cast<Eigen::Index>(x.size());
   LegendreFit out;
-  // Normal equations first: the Legendre basis keeps A^T A well conditioned
-  // on samples spread over [-1, 1], and building it costs one pass.
-  Eigen::MatrixXd G, AtB;
-  gram(x, B, degree, G, AtB);
-  const Eigen::LLT<Eigen::MatrixXd, Eigen::Lower> llt(G);
-  // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
-  // the coefficients then agree with the QR solution to about 1e-10.
-  if (llt.info() == Eigen::Success && llt.rcond() > 1e-6) {
-    out.R = llt.matrixU();
-    out.y = llt.matrixL().solve(AtB);
-    return out;
-  }
-  // Clustered samples: Householder QR of A itself.
-  Eigen::MatrixXd A(m, n);
-  std::vector<double> basis(static_cast<std::size_t>(n));
-  for (Eigen::Index r = 0; r < m; ++r) {
-    legendre_basis(x[static_cast<std::size_t>(r)], degree, 0, basis.data());
-    for (int c = 0; c < n; ++c) A(r, c) = basis[static_cast<std::size_t>(c)];
-  }
-  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-  out.R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
-  out.y = (qr.householderQ().transpose() * B).topRows(n);
-  const double diag_min = out.R.diagonal().cwiseAbs().minCoeff();
-  const double diag_max = out.R.diagonal().cwiseAbs().maxCoeff();
-  out.full_rank = diag_min > 1e-10 * diag_max;
-  return out;
+  const auto row = [&](std::size_t r, double& xr, Eigen::Vector3d& v) {
+    xr = x[r];
+    v = B.row(static_cast<Eigen::Index>(r)).transpose();
+  };
+  const bool normal = with_size(degree, [&]<int N>() {
+    Square<N> R;
+    Coefs<N> y;
+    if (!normal_fit<N>(x.size(), degree, row, R, y)) return false;
+    out.R = R;
+    out.y = y;
+    return true;
+  });
+  return normal ? out : qr_fit(x, B, degree);
 }
 
 double median_period(const Samples& s) {
@@ -357,14 +529,16 @@ std::vector<SectionFit> smooth(Samples& s, const std::vector<Section>& sections_
         std::lower_bound(s.begin(), s.end(), t, [](const Sample& a, double v) { return a.t < v; }) -
         s.begin());
   };
+  std::vector<Span> chain_spans;
   std::size_t j = 0;
   while (j < secs.size()) {
     // Collect one chain of touching sections.
     std::size_t e = j;
     while (e + 1 < secs.size() && secs[e + 1].start <= secs[e].end + kTouch) ++e;
-    std::vector<Piece> chain;
+    std::vector<Span>& chain = chain_spans;
+    chain.clear();
     for (std::size_t k = j; k <= e; ++k) {
-      Piece pc;
+      Span pc;
       pc.sec = secs[k];
       if (k > j) pc.sec.start = chain.back().sec.end;  // exact joint
       pc.sec.start = std::max(pc.sec.start, t_first);
