@@ -34,14 +34,7 @@ using wandrec::daemon::LatestFrameSlot;
 using wandrec::daemon::TrackerSink;
 
 CameraModel camera(int res) {
-  CameraModel c;
-  if (res == 0) return c;  // 640x480, f 600
-  c.width = 1280;
-  c.height = 720;
-  c.fx = c.fy = 900.0;
-  c.cx = 639.5;
-  c.cy = 359.5;
-  return c;
+  return res == 0 ? CameraModel{} : testing::hd_camera();  // 640x480 f 600, or 1280x720 f 900
 }
 
 constexpr int kFrames = 150;

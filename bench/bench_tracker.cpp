@@ -38,14 +38,7 @@ namespace {
 using namespace wandrec::tracker;
 
 CameraModel camera(int res) {
-  CameraModel c;
-  if (res == 0) return c;  // 640x480, f 600
-  c.width = 1280;
-  c.height = 720;
-  c.fx = c.fy = 900.0;  // the 640x480 camera's vertical field of view, 16:9
-  c.cx = 639.5;
-  c.cy = 359.5;
-  return c;
+  return res == 0 ? CameraModel{} : testing::hd_camera();  // 640x480 f 600, or 1280x720 f 900
 }
 
 const std::vector<cv::Mat>& frames(int res) {

@@ -15,6 +15,7 @@ namespace wandrec::tracker {
 namespace {
 
 using testing::angle_deg;
+using testing::hd_camera;
 using testing::pose;
 using testing::rot;
 using testing::view;
@@ -275,17 +276,6 @@ TEST(RegionTracking, RegionFollowsAPeriodicSearchThatFindsNothing) {
   EXPECT_EQ(tr.stats().full_frames, 1u);
   EXPECT_EQ(tr.stats().roi_frames, 5u);
   EXPECT_EQ(tr.stats().roi_fallbacks, 0u);
-}
-
-// A 1280x720 camera with about the field of view of the 640x480 one.
-CameraModel hd_camera() {
-  CameraModel c;
-  c.width = 1280;
-  c.height = 720;
-  c.fx = c.fy = 900.0;
-  c.cx = 639.5;
-  c.cy = 359.5;
-  return c;
 }
 
 // With no pose yet, a 1280x720 frame is searched whole at decimation 3

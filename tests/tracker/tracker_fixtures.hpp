@@ -27,6 +27,18 @@ inline double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b
   return Eigen::AngleAxisd((a.conjugate() * b).normalized()).angle() * 180.0 / M_PI;
 }
 
+// A 1280x720 camera with the 640x480 default's vertical field of view
+// (f 900 px), 16:9.
+inline CameraModel hd_camera() {
+  CameraModel c;
+  c.width = 1280;
+  c.height = 720;
+  c.fx = c.fy = 900.0;
+  c.cx = 639.5;
+  c.cy = 359.5;
+  return c;
+}
+
 inline GrayImage view(const cv::Mat& m) {
   return GrayImage{m.data, m.cols, m.rows, static_cast<int>(m.step[0])};
 }
