@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
@@ -614,14 +615,19 @@ SectionLengthChoice choose_section_length(const Samples& s, int degree,
   }
   const double span = s[size - 1].t - s[0].t;
   const double period = span / static_cast<double>(size - 1);
-  Samples fit;
   // Lengths 8, 11.3, 16, ... sample periods (a factor sqrt(2) apart).
+  std::vector<double> lengths;
   for (double length = 8.0 * period; length <= span * 1.0001; length *= std::sqrt(2.0)) {
+    lengths.push_back(length);
+  }
+  Samples fit;
+  // The score of lengths[k], NaN when the fit has no degrees of freedom left.
+  auto score = [&](std::size_t k) {
     double rss = 0.0, n = 0.0, free = 0.0;
     for (const std::size_t at : starts) {
       const auto from = s.begin() + static_cast<std::ptrdiff_t>(at);
       fit.assign(from, from + static_cast<std::ptrdiff_t>(size));
-      const std::vector<SectionFit> fits = fit_window(fit, at, length);
+      const std::vector<SectionFit> fits = fit_window(fit, at, lengths[k]);
       if (fits.empty()) continue;
       for (std::size_t i = 0; i < size; ++i) rss += (fit[i].p - s[at + i].p).squaredNorm();
       n += static_cast<double>(size);
@@ -629,14 +635,39 @@ SectionLengthChoice choose_section_length(const Samples& s, int degree,
         free += f.section.degree + 1 - (f.joined_to_next >= 0 ? f.joined_to_next + 1 : 0);
       }
     }
-    if (!(free < n)) continue;
-    const double gcv = n * (rss / 3.0) / ((n - free) * (n - free));
+    if (!(free < n)) return std::numeric_limits<double>::quiet_NaN();
+    return n * (rss / 3.0) / ((n - free) * (n - free));
+  };
+  std::size_t best_k = 0;
+  auto consider = [&](std::size_t k) {
+    const double gcv = score(k);
+    if (std::isnan(gcv)) return gcv;
     ++best.candidates;
-    if (best.candidates == 1 || gcv < best.gcv_mm2) {
-      best.length_s = length;
+    // Of equal scores (a length past every piece's span fits as the
+    // shorter one does) the shorter length.
+    if (best.candidates == 1 || gcv < best.gcv_mm2 || (gcv == best.gcv_mm2 && k < best_k)) {
+      best.length_s = lengths[k];
       best.gcv_mm2 = gcv;
+      best_k = k;
     }
+    return gcv;
+  };
+  // The score falls to one minimum and then rises steeply (motion cut
+  // away). Every other length is tried until two rises in a row past the
+  // best; then the two lengths beside the best.
+  int rises = 0;
+  double last = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t k = 0; k < lengths.size(); k += 2) {
+    const double gcv = consider(k);
+    if (std::isnan(gcv)) continue;
+    rises = gcv > last ? rises + 1 : 0;
+    last = gcv;
+    if (rises == 2 && gcv > best.gcv_mm2) break;
   }
+  if (best.candidates == 0) return {};
+  const std::size_t coarse = best_k;
+  if (coarse > 0) consider(coarse - 1);
+  if (coarse + 1 < lengths.size()) consider(coarse + 1);
   if (best.candidates < 2) return {};
   return best;
 }

@@ -70,7 +70,10 @@ inline constexpr double kGapPeriods = 10.0;
 // (each section's degree + 1, less k + 1 per C^k joint). GCV estimates the error
 // of the fit against the unseen true path without knowing the noise, so
 // the length balances noise left in (too short) against motion smoothed
-// away (too long). A take of more than 4800 samples is judged on four
+// away (too long). GCV falls to one minimum and then rises: every other
+// length is fitted until two rises in a row past the lowest score, then
+// the two beside it (`candidates` counts the lengths fitted; of equal
+// scores the shorter length). A take of more than 4800 samples is judged on four
 // windows of 1200 samples spread over it (candidates up to a window's
 // span). Positions only; `s` is not changed. Returns a length of 0 when the
 // take is too short for two candidates.

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pipeline/discontinuities.hpp"
@@ -142,6 +143,106 @@ TEST(AutoSmoothing, LengthIsChosenBetweenVelocityBreaks) {
       r.section_length_s, rms_between, across, rms_across);
   EXPECT_GT(r.section_length_s, 2 * across);
   EXPECT_LT(rms_between, 0.6 * rms_across);
+}
+
+// The score of every length of the series (the candidates' lengths and
+// score as choose_section_length defines them), for a take of one window.
+struct Scored {
+  double length_s;
+  double gcv;
+};
+std::vector<Scored> every_length(const Samples& s, const WindowFit& fit) {
+  std::vector<Scored> out;
+  const double span = s.back().t - s.front().t;
+  const double period = span / static_cast<double>(s.size() - 1);
+  for (double length = 8.0 * period; length <= span * 1.0001; length *= std::sqrt(2.0)) {
+    Samples w = s;
+    const std::vector<SectionFit> fits = fit(w, 0, length);
+    double rss = 0.0, free = 0.0;
+    for (std::size_t i = 0; i < s.size(); ++i) rss += (w[i].p - s[i].p).squaredNorm();
+    for (const SectionFit& f : fits) {
+      free += f.section.degree + 1 - (f.joined_to_next >= 0 ? f.joined_to_next + 1 : 0);
+    }
+    const auto n = static_cast<double>(s.size());
+    out.push_back({length, n * (rss / 3.0) / ((n - free) * (n - free))});
+  }
+  return out;
+}
+
+// The search tries every other length, then the two beside the best: it
+// finds the length of the lowest score of the whole series (the first of
+// equal ones) with fewer fits.
+TEST(AutoSmoothing, SearchFindsTheBestLengthOfTheSeriesWithFewerFits) {
+  const double dt = 1.0 / 120;
+  const WindowFit plain = [](Samples& w, std::size_t, double length) {
+    return smooth(w, auto_sections(w, length, 5), SmoothingOptions{2, false});
+  };
+  std::vector<std::pair<std::string, Samples>> takes;
+  for (const Path& path : paths()) {
+    for (double sigma : {0.5, 2.0}) {
+      Samples s = test::sample_curve(path.f, 6 * 120 + 1, dt);
+      test::add_noise(s, sigma, 3);
+      takes.emplace_back(path.name, s);
+    }
+  }
+  for (const auto& [name, s] : takes) {
+    const std::vector<Scored> all = every_length(s, plain);
+    const auto lowest = std::min_element(
+        all.begin(), all.end(), [](const auto& a, const auto& b) { return a.gcv < b.gcv; });
+    const SectionLengthChoice c = choose_section_length(s, 5, plain);
+    EXPECT_EQ(c.length_s, lowest->length_s) << name;
+    EXPECT_DOUBLE_EQ(c.gcv_mm2, lowest->gcv) << name;
+    EXPECT_LT(c.candidates, static_cast<int>(all.size())) << name;
+  }
+  // Between the bounce's breaks every length past its longest piece fits
+  // the same sections: the shortest of them is kept.
+  Params p;
+  p.world = true;
+  const SmoothedTake st = smooth_take(test::bouncing_ball().samples(), p);
+  const std::vector<Break>& found = st.result.breaks;
+  ASSERT_EQ(found.size(), 5u);
+  const std::vector<Scored> all = every_length(st.kept, [&](Samples& w, std::size_t,
+                                                            double length) {
+    std::vector<Break> breaks = found;
+    std::vector<std::string> warnings;
+    return smooth_between_breaks(w, breaks, {}, length, 5, SmoothingOptions{2, false}, warnings);
+  });
+  ASSERT_GE(all.size(), 3u);
+  EXPECT_EQ(all[all.size() - 1].gcv, all[all.size() - 2].gcv);
+  const auto lowest = std::min_element(all.begin(), all.end(),
+                                       [](const auto& a, const auto& b) { return a.gcv < b.gcv; });
+  EXPECT_EQ(choose_section_length(st.kept, found, 5, 2).length_s, lowest->length_s);
+  EXPECT_EQ(st.result.section_length_s, lowest->length_s);
+}
+
+// The search on a designed score curve (each length's samples moved by the
+// root of its score, one free coefficient): a single rise past the best
+// does not end it, the lengths beside the best are tried, and of equal
+// scores the shorter length is kept.
+TEST(AutoSmoothing, SearchFollowsTheScoresPastOneRise) {
+  const Samples s = test::sample_curve(paths()[0].f, 721, 1.0 / 120);
+  const double first = 8.0 / 120;
+  auto run = [&](const std::vector<double>& scores) {
+    const WindowFit designed = [&](Samples& w, std::size_t, double length) {
+      const auto k = static_cast<std::size_t>(
+          std::lround(std::log(length / first) / std::log(std::sqrt(2.0))));
+      for (Sample& x : w) x.p.x() += std::sqrt(scores.at(k));
+      SectionFit f;
+      f.section = {w.front().t, w.back().t, 0};
+      f.count = w.size();
+      return std::vector<SectionFit>{f};
+    };
+    return choose_section_length(s, 5, designed);
+  };
+  // Lengths 8 .. 8 sqrt(2)^12 = 512 sample periods (k = 0 .. 12; the take spans 720).
+  //                         k: 0  1  2  3    4  5    6  7  8  9 10 11 12
+  const SectionLengthChoice a = run({5, 9, 4, 9, 4.5, 9, 3.0, 2, 6, 9, 7, 9, 8});
+  EXPECT_NEAR(a.length_s, first * std::pow(std::sqrt(2.0), 7), 1e-12);
+  EXPECT_EQ(a.candidates, 8);  // k = 0, 2, ..., 10 and 5, 7
+  const SectionLengthChoice b = run({5, 9, 4, 9, 4.5, 2, 3.0, 9, 6, 9, 7, 9, 8});
+  EXPECT_NEAR(b.length_s, first * std::pow(std::sqrt(2.0), 5), 1e-12);
+  const SectionLengthChoice c = run({5, 9, 4, 9, 3.0, 3, 3.0, 9, 3, 9, 7, 9, 8});
+  EXPECT_NEAR(c.length_s, first * std::pow(std::sqrt(2.0), 4), 1e-12);
 }
 
 }  // namespace
