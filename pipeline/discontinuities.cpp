@@ -54,34 +54,49 @@ WindowFit fit_weights(const std::vector<double>& x, int cols) {
   return f;
 }
 
+// The scale h of the window i-L .. i+R: its longer side, seconds.
+double window_scale(const Samples& s, std::size_t i, std::size_t L, std::size_t R) {
+  return std::max(s[i + R].t - s[i].t, s[i].t - s[i - L].t);
+}
+
 // Window offsets x_k = (t_k - t_i) / h for samples i-L .. i+R, h the longer side.
 std::vector<double> offsets(const Samples& s, std::size_t i, std::size_t L, std::size_t R,
                             double& h) {
-  h = std::max(s[i + R].t - s[i].t, s[i].t - s[i - L].t);
+  h = window_scale(s, i, L, R);
   std::vector<double> x;
   x.reserve(L + R + 1);
   for (std::size_t k = i - L; k <= i + R; ++k) x.push_back((s[k].t - s[i].t) / h);
   return x;
 }
 
+// bad[m] counts the samples k < m whose two steps differ (k = 1 .. n-2).
+std::vector<std::size_t> uneven_steps(const Samples& s) {
+  std::vector<std::size_t> bad(s.size() + 1, 0);
+  for (std::size_t k = 1; k + 1 < s.size(); ++k) {
+    const double a = s[k].t - s[k - 1].t, b = s[k + 1].t - s[k].t;
+    bad[k + 1] = bad[k] + (std::abs(b - a) > kUniformTol * a ? 1 : 0);
+  }
+  return bad;
+}
+
 // Uniform sample windows share their weights: x_k = (k - i) / max(L, R).
 class Windows {
  public:
-  Windows(const Samples& s, int cols) : s_(s), cols_(cols), bad_(s.size() + 1, 0) {
-    // bad_[m] counts the samples k < m whose two steps differ (k = 1 .. n-2).
-    for (std::size_t k = 1; k + 1 < s.size(); ++k) {
-      const double a = s[k].t - s[k - 1].t, b = s[k + 1].t - s[k].t;
-      bad_[k + 1] = bad_[k] + (std::abs(b - a) > kUniformTol * a ? 1 : 0);
-    }
+  // `bad` as uneven_steps(s) gives it
+  Windows(const Samples& s, const std::vector<std::size_t>& bad, int cols)
+      : s_(s), cols_(cols), bad_(bad) {}
+
+  // Whether samples first .. last are evenly stepped: the steps k-1 -> k ->
+  // k+1 agree at k = first+1 .. last-1.
+  bool uniform(std::size_t first, std::size_t last) const {
+    return last < first + 2 || bad_[last] == bad_[first + 1];
   }
 
   // Weights for the window i-L .. i+R and its scale h (seconds).
   const WindowFit& at(std::size_t i, std::size_t L, std::size_t R, double& h) {
-    // steps k-1 -> k -> k+1 compared at k = i-L+1 .. i+R-1
-    const bool uniform = L + R < 2 || bad_[i + R] == bad_[i - L + 1];
-    if (uniform) {
+    if (uniform(i - L, i + R)) {
       const std::size_t side = std::max(L, R);
-      h = std::max(s_[i + R].t - s_[i].t, s_[i].t - s_[i - L].t);
+      h = window_scale(s_, i, L, R);
       std::optional<WindowFit>& fit = cache_[L * (kBreakWindow + 1) + R];
       if (fit) return *fit;
       std::vector<double> x;
@@ -98,25 +113,122 @@ class Windows {
  private:
   const Samples& s_;
   int cols_;
-  std::vector<std::size_t> bad_;  // prefix count of non-uniform steps
+  const std::vector<std::size_t>& bad_;  // prefix count of non-uniform steps
   // The uniform windows' weights by (L, R), each side at most kBreakWindow.
   std::vector<std::optional<WindowFit>> cache_ =
       std::vector<std::optional<WindowFit>>((kBreakWindow + 1) * (kBreakWindow + 1));
   WindowFit scratch_;
 };
 
+// Positions by axis, contiguous, so that the window sums vectorise.
+struct Axes {
+  explicit Axes(const Samples& s) {
+    for (std::vector<double>& v : xyz) v.reserve(s.size());
+    for (const Sample& x : s) {
+      for (int a = 0; a < 3; ++a) xyz[a].push_back(x.p[a]);
+    }
+  }
+  std::vector<double> xyz[3];
+};
+
 // Coefficient `row` of the window fit, W.row(row) * positions.
-Eigen::Vector3d coefficient(const WindowFit& f, Eigen::Index row, const Samples& s, std::size_t i,
+Eigen::Vector3d coefficient(const WindowFit& f, Eigen::Index row, const Axes& p, std::size_t i,
                             std::size_t L, std::size_t R) {
   const double* w = f.W.row(row).data();
-  double x = 0.0, y = 0.0, z = 0.0;
-  for (std::size_t k = 0; k <= L + R; ++k) {
-    const Eigen::Vector3d& p = s[i - L + k].p;
-    x += w[k] * p.x();
-    y += w[k] * p.y();
-    z += w[k] * p.z();
+  Eigen::Vector3d c;
+  for (int a = 0; a < 3; ++a) {
+    const double* x = p.xyz[a].data() + (i - L);
+    double sum = 0.0;
+    for (std::size_t k = 0; k <= L + R; ++k) sum += w[k] * x[k];
+    c[a] = sum;
   }
-  return {x, y, z};
+  return c;
+}
+
+// Per sample the jump model's x+ coefficient and the speed model's slope,
+// with their variance factors and the window scale h.
+struct WindowCoefficients {
+  Eigen::Vector3d jump = Eigen::Vector3d::Zero(), slope = Eigen::Vector3d::Zero();
+  double jump_var = 0.0, slope_var = 0.0, h = 1.0;
+};
+
+// Samples whose coefficients are summed together (one SIMD column each).
+constexpr std::size_t kBlock = 4;
+using Block = Eigen::Array<double, kBlock, 1>;
+
+// The jump coefficient (fj) and the slope (fs), as coefficient() sums them,
+// of samples i .. i + kBlock - 1, all of whose windows have the shape L, R
+// of both fits.
+void coefficients(const WindowFit& fj, const WindowFit& fs, const Axes& p, std::size_t i,
+                  std::size_t L, std::size_t R, WindowCoefficients* out) {
+  const double* wj = fj.W.row(3).data();
+  const double* ws = fs.W.row(1).data();
+  const double* x = p.xyz[0].data() + (i - L);
+  const double* y = p.xyz[1].data() + (i - L);
+  const double* z = p.xyz[2].data() + (i - L);
+  Block jx = Block::Zero(), jy = Block::Zero(), jz = Block::Zero();
+  Block sx = Block::Zero(), sy = Block::Zero(), sz = Block::Zero();
+  for (std::size_t k = 0; k <= L + R; ++k) {
+    const Block px = Eigen::Map<const Block>(x + k), py = Eigen::Map<const Block>(y + k),
+                pz = Eigen::Map<const Block>(z + k);
+    jx += wj[k] * px;
+    jy += wj[k] * py;
+    jz += wj[k] * pz;
+    sx += ws[k] * px;
+    sy += ws[k] * py;
+    sz += ws[k] * pz;
+  }
+  for (std::size_t b = 0; b < kBlock; ++b) {
+    const auto r = static_cast<Eigen::Index>(b);
+    out[b].jump = {jx(r), jy(r), jz(r)};
+    out[b].slope = {sx(r), sy(r), sz(r)};
+  }
+}
+
+// The jump fit for samples kMinSide .. n-1-kMinSide (n > 2 kMinSide), the
+// speed fit for every sample with at least two neighbours in its window.
+std::vector<WindowCoefficients> window_coefficients(const Samples& s) {
+  const std::size_t n = s.size();
+  std::vector<WindowCoefficients> out(n);
+  const Axes p(s);
+  const std::vector<std::size_t> bad = uneven_steps(s);
+  Windows jumps(s, bad, kJumpCols), speeds(s, bad, kSpeedCols);
+  const bool any_jump = n > 2 * kMinSide;
+  for (std::size_t i = 0; i < n;) {
+    const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
+    if (L + R < 2) {
+      ++i;
+      continue;
+    }
+    const bool jump = any_jump && i >= kMinSide && i + kMinSide < n;
+    double h = 1.0;
+    const WindowFit& fs = speeds.at(i, L, R, h);
+    // kBlock samples with the same full uniform window share the weights.
+    const std::size_t e = i + kBlock - 1;
+    if (L == kBreakWindow && e + kBreakWindow < n && speeds.uniform(i - L, e + R)) {
+      const WindowFit& fj = jumps.at(i, L, R, h);
+      coefficients(fj, fs, p, i, L, R, &out[i]);
+      for (std::size_t b = 0; b < kBlock; ++b) {
+        WindowCoefficients& c = out[i + b];
+        c.jump_var = fj.var(3);
+        c.slope_var = fs.var(1);
+        c.h = window_scale(s, i + b, L, R);
+      }
+      i += kBlock;
+      continue;
+    }
+    WindowCoefficients& c = out[i];
+    c.slope = coefficient(fs, 1, p, i, L, R);
+    c.slope_var = fs.var(1);
+    c.h = h;
+    if (jump) {
+      const WindowFit& fj = jumps.at(i, L, R, h);
+      c.jump = coefficient(fj, 3, p, i, L, R);
+      c.jump_var = fj.var(3);
+    }
+    ++i;
+  }
+  return out;
 }
 
 struct Candidate {
@@ -125,11 +237,11 @@ struct Candidate {
   Eigen::Vector3d jump;
 };
 
-std::vector<Break> find_jumps(const Samples& s, const Params& p, double sigma) {
+std::vector<Break> find_jumps(const Samples& s, const std::vector<WindowCoefficients>& w,
+                              const Params& p, double sigma) {
   std::vector<Break> out;
   const std::size_t n = s.size();
   if (n < 2 * kMinSide + 1) return out;
-  Windows win(s, kJumpCols);
   std::vector<Candidate> run;
   auto close_run = [&] {
     if (run.empty()) return;
@@ -145,13 +257,10 @@ std::vector<Break> find_jumps(const Samples& s, const Params& p, double sigma) {
     run.clear();
   };
   for (std::size_t i = kMinSide; i + kMinSide < n; ++i) {
-    const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
-    double h = 1.0;
-    const WindowFit& f = win.at(i, L, R, h);
-    const Eigen::Vector3d c = coefficient(f, 3, s, i, L, R);
-    const double se = sigma * std::sqrt(f.var(3));
+    const Eigen::Vector3d& c = w[i].jump;
+    const double se = sigma * std::sqrt(w[i].jump_var);
     const double score = c.norm() / se;
-    const Eigen::Vector3d jump = c / h;
+    const Eigen::Vector3d jump = c / w[i].h;
     const bool candidate = score > p.break_sigma && jump.norm() > p.break_jump_mm_s;
     if (!candidate) {
       if (!run.empty() && i > run.back().index + kBreakWindow) close_run();
@@ -164,19 +273,18 @@ std::vector<Break> find_jumps(const Samples& s, const Params& p, double sigma) {
   return out;
 }
 
-std::vector<Break> find_stops(const Samples& s, const Params& p, double sigma) {
+std::vector<Break> find_stops(const Samples& s, const std::vector<WindowCoefficients>& w,
+                              const Params& p, double sigma) {
   std::vector<Break> out;
   const std::size_t n = s.size();
   if (n < 3 || !(p.break_stop_mm_s > 0.0)) return out;
-  Windows win(s, kSpeedCols);
   std::vector<bool> slow(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
     if (L + R < 2) continue;
-    double h = 1.0;
-    const WindowFit& f = win.at(i, L, R, h);
-    const double speed = coefficient(f, 1, s, i, L, R).norm() / h;
-    const double noise = 3.0 * std::sqrt(3.0) * sigma * std::sqrt(f.var(1)) / h;
+    const double h = w[i].h;
+    const double speed = w[i].slope.norm() / h;
+    const double noise = 3.0 * std::sqrt(3.0) * sigma * std::sqrt(w[i].slope_var) / h;
     slow[i] = speed < std::max(p.break_stop_mm_s, noise);
   }
   std::size_t i = 0;
@@ -273,8 +381,9 @@ std::vector<Break> detect_breaks(const Samples& s, const Params& p, double noise
   const std::size_t n = s.size();
   if (n < 3) return {};
   const double sigma = std::max(noise_mm, 1e-6);
-  std::vector<Break> all = find_jumps(s, p, sigma);
-  const std::vector<Break> stops = find_stops(s, p, sigma);
+  const std::vector<WindowCoefficients> w = window_coefficients(s);
+  std::vector<Break> all = find_jumps(s, w, p, sigma);
+  const std::vector<Break> stops = find_stops(s, w, p, sigma);
   all.insert(all.end(), stops.begin(), stops.end());
   std::sort(all.begin(), all.end(),
             [](const Break& a, const Break& b) { return a.index < b.index; });
