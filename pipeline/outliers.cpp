@@ -105,15 +105,21 @@ OutlierResult gate_outliers(const Samples& input, const GateSettings& g) {
   const std::vector<Verdict> bwd = one_pass(input, false, g);
   OutlierResult r;
   r.kept.reserve(n);
+  std::size_t from = 0;  // the first sample not yet kept or removed
+  auto keep_to = [&](std::size_t end) {
+    r.kept.insert(r.kept.end(), input.begin() + static_cast<std::ptrdiff_t>(from),
+                  input.begin() + static_cast<std::ptrdiff_t>(end));
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const bool outlier = fwd[i] != Verdict::Accept && bwd[i] != Verdict::Accept &&
                          (fwd[i] == Verdict::Reject || bwd[i] == Verdict::Reject);
     if (outlier) {
+      keep_to(i);
+      from = i + 1;
       r.removed.push_back(i);
-    } else {
-      r.kept.push_back(input[i]);
     }
   }
+  keep_to(n);
   return r;
 }
 
