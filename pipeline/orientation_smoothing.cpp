@@ -3,10 +3,12 @@
 
 #include <Eigen/QR>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
 #include "pipeline/orientation.hpp"
+#include "pipeline/params.hpp"
 #include "pipeline/smoothing.hpp"
 
 namespace wandrec::pipeline {
@@ -19,14 +21,46 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kSplitDeg = 2.0 * kChartSpanDeg / 3.0;
 constexpr std::size_t kMinPiece = 4;
 
+// (n+1) P_{n+1} = (2n+1) x P_n - n P_{n-1}: the factors (2n+1)/(n+1) and
+// n/(n+1), the same values legendre_basis uses.
+constexpr auto kLegendreFactor = [] {
+  std::array<std::array<double, 2>, kMaxDegree + 1> f{};
+  for (std::size_t n = 1; n <= kMaxDegree; ++n) {
+    const auto d = static_cast<double>(n);
+    f[n] = {(2.0 * d + 1.0) / (d + 1.0), d / (d + 1.0)};
+  }
+  return f;
+}();
+
 struct Piece {
   std::size_t first = 0, count = 0;  // samples owned
   int degree = 0;
-  bool raw = false;                   // too fast to smooth: samples kept
-  std::size_t span = 0;               // index of its span
-  double lo = 0.0, hi = 0.0;          // owned time range [lo, hi)
-  std::size_t wfirst = 0;             // first sample of the fit window
-  std::vector<Eigen::Quaterniond> q;  // fitted orientation at window samples
+  bool raw = false;            // too fast to smooth: samples kept
+  std::size_t span = 0;        // index of its span
+  double lo = 0.0, hi = 0.0;   // owned time range [lo, hi)
+  Eigen::Quaterniond c = Eigen::Quaterniond::Identity();  // chart centre
+  double mid = 0.0, half = 1.0;  // x = (t - mid) / half
+  // Legendre coefficients of the chart curve, padded to four (a zero last)
+  // for whole SSE pairs.
+  std::vector<Eigen::Vector4d> coef;
+
+  // The fitted orientation at sample i of the fit window (as recorded for a
+  // raw piece), by the Legendre recurrence summed as it goes.
+  Eigen::Quaterniond at(const Samples& s, std::size_t i) const {
+    if (raw) return s[i].q;
+    const double x = (s[i].t - mid) / half;
+    Eigen::Vector4d w = coef[0];
+    if (coef.size() > 1) w += x * coef[1];
+    double p0 = 1.0, p1 = x;
+    for (std::size_t n = 1; n + 1 < coef.size(); ++n) {
+      const auto& f = kLegendreFactor[n];
+      const double p2 = f[0] * x * p1 - f[1] * p0;
+      w += p2 * coef[n + 1];
+      p0 = p1;
+      p1 = p2;
+    }
+    return (c * quaternion_exp(w.head<3>())).normalized();
+  }
 };
 
 // Whether a sample of [first, first + count) lies further than `limit` from
@@ -81,33 +115,30 @@ Eigen::Quaterniond centre(const Samples& s, std::size_t first, std::size_t count
 
 // Least-squares polynomial in the chart at the piece's centre over the
 // window [wfirst, wlast).
-void fit(const Samples& s, Piece& p, std::size_t wlast, OrientationSmoothing& stats) {
-  const auto n = static_cast<Eigen::Index>(wlast - p.wfirst);
+void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
+         OrientationSmoothing& stats) {
+  const auto n = static_cast<Eigen::Index>(wlast - wfirst);
   const int d = std::min(p.degree, static_cast<int>(n) - 1);
-  const Eigen::Quaterniond c = centre(s, p.first, p.count);
-  const double t0 = s[p.wfirst].t, t1 = s[wlast - 1].t;
-  const double mid = 0.5 * (t0 + t1), half = std::max(0.5 * (t1 - t0), 1e-12);
+  p.c = centre(s, p.first, p.count);
+  const Eigen::Quaterniond to_chart = p.c.conjugate();
+  const double t0 = s[wfirst].t, t1 = s[wlast - 1].t;
+  p.mid = 0.5 * (t0 + t1);
+  p.half = std::max(0.5 * (t1 - t0), 1e-12);
   std::vector<double> x(static_cast<std::size_t>(n));
   Eigen::MatrixX3d B(n, 3);
+  double max_w2 = 0.0;
   for (Eigen::Index r = 0; r < n; ++r) {
-    const Sample& v = s[p.wfirst + static_cast<std::size_t>(r)];
-    x[static_cast<std::size_t>(r)] = (v.t - mid) / half;
-    const Eigen::Vector3d w = quaternion_log(c.conjugate() * v.q);
-    stats.max_chart_deg = std::max(stats.max_chart_deg, w.norm() / kDeg);
+    const Sample& v = s[wfirst + static_cast<std::size_t>(r)];
+    x[static_cast<std::size_t>(r)] = (v.t - p.mid) / p.half;
+    const Eigen::Vector3d w = quaternion_log(to_chart * v.q);
+    max_w2 = std::max(max_w2, w.squaredNorm());
     B.row(r) = w.transpose();
   }
+  stats.max_chart_deg = std::max(stats.max_chart_deg, std::sqrt(max_w2) / kDeg);
   const LegendreFit f = reduce_legendre(x, B, d);
   const Eigen::MatrixXd coef = f.R.triangularView<Eigen::Upper>().solve(f.y);
-  std::vector<double> basis(static_cast<std::size_t>(d + 1));
-  p.q.resize(static_cast<std::size_t>(n));
-  for (Eigen::Index r = 0; r < n; ++r) {
-    legendre_basis(x[static_cast<std::size_t>(r)], d, 0, basis.data());
-    Eigen::Vector3d w = Eigen::Vector3d::Zero();
-    for (int k = 0; k <= d; ++k) {
-      w += basis[static_cast<std::size_t>(k)] * Eigen::Vector3d(coef(k, 0), coef(k, 1), coef(k, 2));
-    }
-    p.q[static_cast<std::size_t>(r)] = (c * quaternion_exp(w)).normalized();
-  }
+  p.coef.resize(static_cast<std::size_t>(d + 1));
+  for (int k = 0; k <= d; ++k) p.coef[static_cast<std::size_t>(k)] << coef.row(k).transpose(), 0.0;
 }
 
 // Normalised linear interpolation from a (w = 0) to b (w = 1) along the
@@ -158,26 +189,23 @@ void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_
     const std::size_t wlast = j + 1 == pieces.size()
                                   ? p.first + p.count
                                   : index_at(std::nextafter(p.hi + h[j], INFINITY));
-    p.wfirst = wfirst;
     if (p.raw) {
-      p.q.clear();
-      for (std::size_t i = wfirst; i < wlast; ++i) p.q.push_back(s[i].q);
       stats.unsmoothed[p.span] += p.count;
     } else {
-      fit(s, p, wlast, stats);
+      fit(s, p, wfirst, wlast, stats);
     }
   }
+  // Each sample is read (by a raw piece) before it is written.
   for (std::size_t j = 0; j < pieces.size(); ++j) {
     const Piece& p = pieces[j];
     for (std::size_t i = p.first; i < p.first + p.count; ++i) {
       const double t = s[i].t;
-      auto at = [&](const Piece& x) { return x.q[i - x.wfirst]; };
-      Eigen::Quaterniond q = at(p);
+      Eigen::Quaterniond q = p.at(s, i);
       if (j + 1 < pieces.size() && t > p.hi - h[j]) {
-        q = blend(q, at(pieces[j + 1]), smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])));
+        q = blend(q, pieces[j + 1].at(s, i), smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])));
       } else if (j > 0 && t < p.lo + h[j - 1]) {
         const double w = smoothstep((t - (p.lo - h[j - 1])) / (2.0 * h[j - 1]));
-        q = blend(at(pieces[j - 1]), q, w);
+        q = blend(pieces[j - 1].at(s, i), q, w);
       }
       s[i].q = q.normalized();
     }
