@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 
 namespace wandrec::pipeline {
 namespace {
@@ -35,21 +36,28 @@ constexpr std::array<double, kTrigTerms> trig_series(int offset) {
 constexpr auto kCosSeries = trig_series(0);
 constexpr auto kSincSeries = trig_series(1);
 
-// The series' first `terms` terms at x.
-template <std::size_t N>
-double horner(const std::array<double, N>& c, std::size_t terms, double x) {
-  double r = c[terms - 1];
-  for (std::size_t k = terms - 1; k-- > 0;) r = r * x + c[k];
+// The series' first `Terms` terms at x (a fixed count, unrolled).
+template <std::size_t Terms, std::size_t N>
+double horner(const std::array<double, N>& c, double x) {
+  static_assert(Terms >= 1 && Terms <= N);
+  double r = c[Terms - 1];
+  [&]<std::size_t... K>(std::index_sequence<K...>) {
+    ((r = r * x + c[Terms - 2 - K]), ...);
+  }(std::make_index_sequence<Terms - 1>{});
   return r;
 }
 
 // Terms enough for double precision: the first one left out, x^k / k at
 // most for atan, x^k / (2k)! for cos and sin / a, stays below 1e-17.
-std::size_t atan_terms(double x) {
-  return x <= 1e-4 ? 5 : x <= 1e-2 ? 9 : kAtanTerms;
+double atan_series(double x) {
+  return x <= 1e-4   ? horner<5>(kAtanSeries, x)
+         : x <= 1e-2 ? horner<9>(kAtanSeries, x)
+                     : horner<kAtanTerms>(kAtanSeries, x);
 }
-std::size_t trig_terms(double x) {
-  return x <= 1e-4 ? 4 : x <= 1e-2 ? 6 : kTrigTerms;
+template <std::size_t Terms>
+Eigen::Quaterniond exp_series(const Eigen::Vector3d& w, double h2) {
+  const double s = 0.5 * horner<Terms>(kSincSeries, h2);
+  return {horner<Terms>(kCosSeries, h2), s * w.x(), s * w.y(), s * w.z()};
 }
 
 }  // namespace
@@ -80,7 +88,7 @@ Eigen::Vector3d quaternion_log(const Eigen::Quaterniond& qin) {
     // the rotation vector vec * 4 (atan(t)/t) / (1 + w): no division by s.
     const double u = 1.0 / (1.0 + q.w());
     const double t2 = s2 * u * u;
-    return q.vec() * (4.0 * u * horner(kAtanSeries, atan_terms(t2), t2));
+    return q.vec() * (4.0 * u * atan_series(t2));
   }
   const double s = std::sqrt(s2);
   const double angle = 2.0 * std::atan2(s, q.w());
@@ -93,9 +101,9 @@ Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w) {
     // A turn of up to 88.8 deg: cos(angle/2) and sin(angle/2) / angle by
     // their series in (angle/2)^2, exact to rounding and for angle 0 too.
     const double h2 = 0.25 * a2;
-    const std::size_t terms = trig_terms(h2);
-    const double s = 0.5 * horner(kSincSeries, terms, h2);
-    return Eigen::Quaterniond(horner(kCosSeries, terms, h2), s * w.x(), s * w.y(), s * w.z());
+    return h2 <= 1e-4   ? exp_series<4>(w, h2)
+           : h2 <= 1e-2 ? exp_series<6>(w, h2)
+                        : exp_series<kTrigTerms>(w, h2);
   }
   const double angle = std::sqrt(a2);
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
