@@ -32,34 +32,47 @@ constexpr auto kLegendreFactor = [] {
   return f;
 }();
 
+// Highest degree whose chart curve is evaluated in powers of x: up to P_5
+// the monomial coefficients of a Legendre polynomial sum to at most 18.5,
+// so Horner's rule stays within rounding of the Legendre sum on [-1, 1];
+// they grow about as 2.4^n beyond.
+constexpr int kMonomialDegree = 5;
+
 struct Piece {
   std::size_t first = 0, count = 0;  // samples owned
   int degree = 0;
-  bool raw = false;            // too fast to smooth: samples kept
-  std::size_t span = 0;        // index of its span
-  double lo = 0.0, hi = 0.0;   // owned time range [lo, hi)
+  bool raw = false;                                        // too fast to smooth: samples kept
+  std::size_t span = 0;                                    // index of its span
+  double lo = 0.0, hi = 0.0;                               // owned time range [lo, hi)
   Eigen::Quaterniond c = Eigen::Quaterniond::Identity();  // chart centre
-  double mid = 0.0, half = 1.0;  // x = (t - mid) / half
-  // Legendre coefficients of the chart curve, padded to four (a zero last)
-  // for whole SSE pairs.
+  double mid = 0.0, half = 1.0;                            // x = (t - mid) / half
+  // Coefficients of the chart curve in x, padded to four (a zero last) for
+  // whole SSE pairs: of x^k if `monomial`, else of P_k.
   std::vector<Eigen::Vector4d> coef;
+  bool monomial = false;
 
   // The fitted orientation at sample i of the fit window (as recorded for a
-  // raw piece), by the Legendre recurrence summed as it goes.
+  // raw piece), not normalised.
   Eigen::Quaterniond at(const Samples& s, std::size_t i) const {
     if (raw) return s[i].q;
     const double x = (s[i].t - mid) / half;
-    Eigen::Vector4d w = coef[0];
-    if (coef.size() > 1) w += x * coef[1];
-    double p0 = 1.0, p1 = x;
-    for (std::size_t n = 1; n + 1 < coef.size(); ++n) {
-      const auto& f = kLegendreFactor[n];
-      const double p2 = f[0] * x * p1 - f[1] * p0;
-      w += p2 * coef[n + 1];
-      p0 = p1;
-      p1 = p2;
+    Eigen::Vector4d w;
+    if (monomial) {
+      w = coef.back();
+      for (std::size_t k = coef.size() - 1; k-- > 0;) w = w * x + coef[k];
+    } else {  // the Legendre recurrence, summed as it goes
+      w = coef[0];
+      if (coef.size() > 1) w += x * coef[1];
+      double p0 = 1.0, p1 = x;
+      for (std::size_t n = 1; n + 1 < coef.size(); ++n) {
+        const auto& f = kLegendreFactor[n];
+        const double p2 = f[0] * x * p1 - f[1] * p0;
+        w += p2 * coef[n + 1];
+        p0 = p1;
+        p1 = p2;
+      }
     }
-    return (c * quaternion_exp(w.head<3>())).normalized();
+    return c * quaternion_exp(w.head<3>());
   }
 };
 
@@ -137,8 +150,28 @@ void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
   stats.max_chart_deg = std::max(stats.max_chart_deg, std::sqrt(max_w2) / kDeg);
   const LegendreFit f = reduce_legendre(x, B, d);
   const Eigen::MatrixXd coef = f.R.triangularView<Eigen::Upper>().solve(f.y);
-  p.coef.resize(static_cast<std::size_t>(d + 1));
-  for (int k = 0; k <= d; ++k) p.coef[static_cast<std::size_t>(k)] << coef.row(k).transpose(), 0.0;
+  const auto m = static_cast<std::size_t>(d + 1);
+  p.coef.assign(m, Eigen::Vector4d::Zero());
+  p.monomial = d <= kMonomialDegree;
+  if (!p.monomial) {
+    for (std::size_t k = 0; k < m; ++k) p.coef[k].head<3>() = coef.row(static_cast<Eigen::Index>(k)).transpose();
+    return;
+  }
+  // Powers of x: P_k's own coefficients by the same recurrence.
+  std::array<double, kMaxDegree + 1> prev{}, cur{}, next{};
+  cur[0] = 1.0;
+  for (std::size_t k = 0; k < m; ++k) {
+    const Eigen::Vector3d ck = coef.row(static_cast<Eigen::Index>(k)).transpose();
+    for (std::size_t j = 0; j <= k; ++j) p.coef[j].head<3>() += cur[j] * ck;
+    if (k + 1 == m) break;
+    const auto& step = kLegendreFactor[k];
+    for (std::size_t j = 0; j <= k + 1; ++j) {
+      const double up = j == 0 ? 0.0 : cur[j - 1];
+      next[j] = (k == 0 ? up : step[0] * up) - step[1] * prev[j];
+    }
+    prev = cur;
+    cur = next;
+  }
 }
 
 // Normalised linear interpolation from a (w = 0) to b (w = 1) along the

@@ -11,6 +11,7 @@
 
 #include "pipeline/keyframes.hpp"
 #include "pipeline/orientation.hpp"
+#include "pipeline/orientation_smoothing.hpp"
 #include "pipeline/process.hpp"
 #include "pipeline/smoothing.hpp"
 #include "spin_case.hpp"
@@ -241,4 +242,57 @@ TEST(Turns, TooFastToSmoothIsKeptAsRecordedAndWarned) {
   std::cout << "too fast to smooth: " << r.keyframes.size() << " keyframes for " << in.size()
             << " samples; noise rms " << raw.rms << " max " << raw.max
             << " deg; reproduction vs truth rms " << rep.rms << " max " << rep.max << " deg\n";
+}
+
+TEST(Turns, OnePieceIsTheLeastSquaresPolynomialInItsChart) {
+  // A noisy 40 degree turn in one span, narrow enough for a single piece: the
+  // smoothed orientations are c exp(sum c_k P_k(x)) with c the normalised sum
+  // of the samples and c_k the Legendre least squares of their chart vectors,
+  // at low degrees and at the highest one (where the chart curve cannot be
+  // evaluated in powers of x without losing digits).
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.3 * kDeg);
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, 2.0, 3.0).normalized();
+  constexpr std::size_t kN = 200;
+  Samples in(kN);
+  for (std::size_t i = 0; i < kN; ++i) {
+    const double t = static_cast<double>(i) / 100.0;
+    in[i].t = t;
+    in[i].q = Eigen::Quaterniond(Eigen::AngleAxisd((20.0 * t - 20.0) * kDeg, axis)) *
+              quaternion_exp({noise(rng), noise(rng), noise(rng)});
+  }
+  for (const int degree : {3, 5, 12, kMaxDegree}) {
+    Samples out = in;
+    const OrientationSpan span{0, kN, degree, false};
+    const OrientationSmoothing o = smooth_orientations(out, {&span, 1});
+    ASSERT_EQ(o.pieces, 1u);
+    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+    for (const Sample& x : in) {
+      sum += x.q.coeffs().dot(in[kN / 2].q.coeffs()) < 0.0 ? Eigen::Vector4d(-x.q.coeffs())
+                                                            : Eigen::Vector4d(x.q.coeffs());
+    }
+    const Eigen::Quaterniond c(sum.normalized());
+    std::vector<double> x(kN);
+    Eigen::MatrixX3d B(kN, 3);
+    for (std::size_t i = 0; i < kN; ++i) {
+      x[i] = (in[i].t - 0.5 * (in.front().t + in.back().t)) /
+             (0.5 * (in.back().t - in.front().t));
+      B.row(static_cast<Eigen::Index>(i)) = quaternion_log(c.conjugate() * in[i].q).transpose();
+    }
+    const LegendreFit f = reduce_legendre(x, B, degree);
+    const Eigen::MatrixXd coef = f.R.triangularView<Eigen::Upper>().solve(f.y);
+    std::vector<double> basis(static_cast<std::size_t>(degree + 1));
+    double worst = 0.0;
+    for (std::size_t i = 0; i < kN; ++i) {
+      legendre_basis(x[i], degree, 0, basis.data());
+      Eigen::Vector3d w = Eigen::Vector3d::Zero();
+      for (int k = 0; k <= degree; ++k) {
+        w += basis[static_cast<std::size_t>(k)] * coef.row(k).transpose();
+      }
+      const Eigen::Vector4d want = (c * quaternion_exp(w)).normalized().coeffs();
+      const Eigen::Vector4d got = out[i].q.coeffs();
+      worst = std::max(worst, std::min((got - want).norm(), (got + want).norm()));
+    }
+    EXPECT_LT(worst, 1e-12) << "degree " << degree << " worst " << worst;
+  }
 }
