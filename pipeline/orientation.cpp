@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <utility>
 
 namespace wandrec::pipeline {
 namespace {
@@ -36,15 +35,16 @@ constexpr std::array<double, kTrigTerms> trig_series(int offset) {
 constexpr auto kCosSeries = trig_series(0);
 constexpr auto kSincSeries = trig_series(1);
 
-// The series' first `Terms` terms at x (a fixed count, unrolled).
-template <std::size_t Terms, std::size_t N>
+// The series' terms K.. up to `Terms` at x by Horner's rule (a fixed
+// count, unrolled).
+template <std::size_t Terms, std::size_t K = 0, std::size_t N>
 double horner(const std::array<double, N>& c, double x) {
-  static_assert(Terms >= 1 && Terms <= N);
-  double r = c[Terms - 1];
-  [&]<std::size_t... K>(std::index_sequence<K...>) {
-    ((r = r * x + c[Terms - 2 - K]), ...);
-  }(std::make_index_sequence<Terms - 1>{});
-  return r;
+  static_assert(K < Terms && Terms <= N);
+  if constexpr (K + 1 == Terms) {
+    return c[K];
+  } else {
+    return horner<Terms, K + 1>(c, x) * x + c[K];
+  }
 }
 
 // Terms enough for double precision: the first one left out, x^k / k at

@@ -41,11 +41,11 @@ constexpr int kMonomialDegree = 5;
 struct Piece {
   std::size_t first = 0, count = 0;  // samples owned
   int degree = 0;
-  bool raw = false;                                        // too fast to smooth: samples kept
-  std::size_t span = 0;                                    // index of its span
-  double lo = 0.0, hi = 0.0;                               // owned time range [lo, hi)
+  bool raw = false;                                       // too fast to smooth: samples kept
+  std::size_t span = 0;                                   // index of its span
+  double lo = 0.0, hi = 0.0;                              // owned time range [lo, hi)
   Eigen::Quaterniond c = Eigen::Quaterniond::Identity();  // chart centre
-  double mid = 0.0, half = 1.0;                            // x = (t - mid) / half
+  double mid = 0.0, half = 1.0;                           // x = (t - mid) / half
   // Coefficients of the chart curve in x, padded to four (a zero last) for
   // whole SSE pairs: of x^k if `monomial`, else of P_k.
   std::vector<Eigen::Vector4d> coef;
@@ -154,7 +154,9 @@ void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
   p.coef.assign(m, Eigen::Vector4d::Zero());
   p.monomial = d <= kMonomialDegree;
   if (!p.monomial) {
-    for (std::size_t k = 0; k < m; ++k) p.coef[k].head<3>() = coef.row(static_cast<Eigen::Index>(k)).transpose();
+    for (std::size_t k = 0; k < m; ++k) {
+      p.coef[k].head<3>() = coef.row(static_cast<Eigen::Index>(k)).transpose();
+    }
     return;
   }
   // Powers of x: P_k's own coefficients by the same recurrence.

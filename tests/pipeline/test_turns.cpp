@@ -269,14 +269,13 @@ TEST(Turns, OnePieceIsTheLeastSquaresPolynomialInItsChart) {
     Eigen::Vector4d sum = Eigen::Vector4d::Zero();
     for (const Sample& x : in) {
       sum += x.q.coeffs().dot(in[kN / 2].q.coeffs()) < 0.0 ? Eigen::Vector4d(-x.q.coeffs())
-                                                            : Eigen::Vector4d(x.q.coeffs());
+                                                           : Eigen::Vector4d(x.q.coeffs());
     }
     const Eigen::Quaterniond c(sum.normalized());
     std::vector<double> x(kN);
     Eigen::MatrixX3d B(kN, 3);
     for (std::size_t i = 0; i < kN; ++i) {
-      x[i] = (in[i].t - 0.5 * (in.front().t + in.back().t)) /
-             (0.5 * (in.back().t - in.front().t));
+      x[i] = (in[i].t - 0.5 * (in.front().t + in.back().t)) / (0.5 * (in.back().t - in.front().t));
       B.row(static_cast<Eigen::Index>(i)) = quaternion_log(c.conjugate() * in[i].q).transpose();
     }
     const LegendreFit f = reduce_legendre(x, B, degree);
