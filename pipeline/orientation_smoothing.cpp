@@ -21,21 +21,10 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kSplitDeg = 2.0 * kChartSpanDeg / 3.0;
 constexpr std::size_t kMinPiece = 4;
 
-// (n+1) P_{n+1} = (2n+1) x P_n - n P_{n-1}: the factors (2n+1)/(n+1) and
-// n/(n+1), the same values legendre_basis uses.
-constexpr auto kLegendreFactor = [] {
-  std::array<std::array<double, 2>, kMaxDegree + 1> f{};
-  for (std::size_t n = 1; n <= kMaxDegree; ++n) {
-    const auto d = static_cast<double>(n);
-    f[n] = {(2.0 * d + 1.0) / (d + 1.0), d / (d + 1.0)};
-  }
-  return f;
-}();
-
 // Highest degree whose chart curve is evaluated in powers of x: up to P_5
 // the monomial coefficients of a Legendre polynomial sum to at most 18.5,
 // so Horner's rule stays within rounding of the Legendre sum on [-1, 1];
-// they grow about as 2.4^n beyond.
+// they grow about as 2.4^n beyond, where the Legendre sum itself is taken.
 constexpr int kMonomialDegree = 5;
 
 struct Piece {
@@ -60,17 +49,11 @@ struct Piece {
     if (monomial) {
       w = coef.back();
       for (std::size_t k = coef.size() - 1; k-- > 0;) w = w * x + coef[k];
-    } else {  // the Legendre recurrence, summed as it goes
-      w = coef[0];
-      if (coef.size() > 1) w += x * coef[1];
-      double p0 = 1.0, p1 = x;
-      for (std::size_t n = 1; n + 1 < coef.size(); ++n) {
-        const auto& f = kLegendreFactor[n];
-        const double p2 = f[0] * x * p1 - f[1] * p0;
-        w += p2 * coef[n + 1];
-        p0 = p1;
-        p1 = p2;
-      }
+    } else {
+      std::array<double, kMaxDegree + 1> basis{};
+      legendre_basis(x, static_cast<int>(coef.size()) - 1, 0, basis.data());
+      w = Eigen::Vector4d::Zero();
+      for (std::size_t k = 0; k < coef.size(); ++k) w += basis[k] * coef[k];
     }
     return c * quaternion_exp(w.head<3>());
   }
@@ -166,10 +149,11 @@ void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
     const Eigen::Vector3d ck = coef.row(static_cast<Eigen::Index>(k)).transpose();
     for (std::size_t j = 0; j <= k; ++j) p.coef[j].head<3>() += cur[j] * ck;
     if (k + 1 == m) break;
-    const auto& step = kLegendreFactor[k];
+    // (k+1) P_{k+1} = (2k+1) x P_k - k P_{k-1}, with legendre_basis's factors.
+    const auto dk = static_cast<double>(k);
+    const double up_factor = (2.0 * dk + 1.0) / (dk + 1.0), down_factor = dk / (dk + 1.0);
     for (std::size_t j = 0; j <= k + 1; ++j) {
-      const double up = j == 0 ? 0.0 : cur[j - 1];
-      next[j] = (k == 0 ? up : step[0] * up) - step[1] * prev[j];
+      next[j] = (j == 0 ? 0.0 : up_factor * cur[j - 1]) - down_factor * prev[j];
     }
     prev = cur;
     cur = next;
