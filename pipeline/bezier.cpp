@@ -56,17 +56,21 @@ SegmentCurve::SegmentCurve(const Sample& k0, const Sample& k1, const Eigen::Vect
   }
 }
 
-inline double SegmentCurve::arc_weight(double x) const {
-  const double x2 = x * x;
-  double r = c_[static_cast<std::size_t>(terms_ - 1)];
-  for (int k = terms_ - 2; k >= 0; --k) r = r * x2 + c_[static_cast<std::size_t>(k)];
-  return r * x;
+inline std::array<double, 2> SegmentCurve::arc_weights(double x, double y) const {
+  const double x2 = x * x, y2 = y * y;
+  std::size_t k = static_cast<std::size_t>(terms_ - 1);
+  double rx = c_[k], ry = c_[k];
+  while (k-- > 0) {
+    rx = rx * x2 + c_[k];
+    ry = ry * y2 + c_[k];
+  }
+  return {rx * x, ry * y};
 }
 
 inline Eigen::Quaterniond SegmentCurve::slerp(double u) const {
   const double a = 1.0 - u;
-  const double w0 = near_ ? a : arc_weight(a);
-  const double w1 = near_ ? u : arc_weight(u);
+  if (near_) return Eigen::Quaterniond(a * q0_ + u * q1_).normalized();
+  const auto [w0, w1] = arc_weights(a, u);
   return Eigen::Quaterniond(w0 * q0_ + w1 * q1_).normalized();
 }
 

@@ -38,15 +38,16 @@ class SegmentCurve {
   Eigen::Quaterniond orientation(double t) const;
 
  private:
-  // sin(x theta) / sin(theta) for x in [0, 1], by its Taylor series in x
-  // (coefficients worked out once per segment, to rounding for any arc).
-  double arc_weight(double x) const;
+  // sin(x theta) / sin(theta) and sin(y theta) / sin(theta) for x, y in
+  // [0, 1], by its Taylor series (coefficients worked out once per segment,
+  // to rounding for any arc), both in one pass over the coefficients.
+  std::array<double, 2> arc_weights(double x, double y) const;
   Eigen::Quaterniond slerp(double u) const;
 
   double t0_, T_;
   Eigen::Vector3d p0_, p1_, p2_, p3_, v0_;
   Eigen::Vector4d q0_, q1_;  // q1 taken with the sign of the shorter arc
-  // arc_weight(x) = x (c_[0] + x^2 (c_[1] + ...)), terms_ coefficients.
+  // The weight at x is x (c_[0] + x^2 (c_[1] + ...)), terms_ coefficients.
   std::array<double, 12> c_{};
   int terms_ = 0;
   bool near_ = true;  // orientations (almost) equal: linear weights
