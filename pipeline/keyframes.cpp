@@ -112,28 +112,31 @@ std::vector<std::size_t> find_inflections(const Samples& s, InflectionTest test,
   }
   const double tol = std::sin(tolerance_deg * std::numbers::pi / 180.0);
   std::vector<Eigen::Vector3d> u(n, Eigen::Vector3d::Zero());
-  std::vector<double> mag(n, 0.0), scale(n, 1.0);
+  std::vector<double> scale(n, 1.0);
   std::vector<bool> sig(n, false);
   // The change between V_{i-1} and V_i is located at sample i (with eq. 1
   // velocities V_i is the chord i -> i+1, so the turn between chords
   // i-1 -> i and i -> i+1 happens at sample i).
+  double na = s[0].v.norm();  // |V_{i-1}|
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const Eigen::Vector3d& a = s[i - 1].v;
     const Eigen::Vector3d& b = s[i].v;
-    const double ab = a.norm() * b.norm();
-    double scale_i = 1.0;
+    const double nb = b.norm();
+    const double ab = na * nb;
+    double scale_i = 1.0, mag = 0.0;
     if (test == InflectionTest::Turn) {
       u[i] = a.cross(b);
       scale_i = ab;
-      mag[i] = ab > 0.0 ? u[i].norm() / ab : 0.0;  // |sin(turn)|
+      mag = ab > 0.0 ? u[i].norm() / ab : 0.0;  // |sin(turn)|
     } else {
       u[i] = b - a;
-      const double vmax = std::max(a.norm(), b.norm());
+      const double vmax = std::max(na, nb);
       scale_i = vmax;
-      mag[i] = vmax > 0.0 ? u[i].norm() / vmax : 0.0;
+      mag = vmax > 0.0 ? u[i].norm() / vmax : 0.0;
     }
     scale[i] = scale_i > 0.0 ? scale_i : 1.0;
-    sig[i] = ab > 0.0 && mag[i] > tol;
+    sig[i] = ab > 0.0 && mag > tol;
+    na = nb;
   }
   return flips(u, scale, sig, n);
 }
@@ -149,6 +152,8 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
   const RotationLimit max_rotation(kMaxKeyframeRotationDeg * std::numbers::pi / 180.0);
   std::size_t next_infl = 0;
   std::size_t ref = 0;
+  std::size_t na_of = 0;  // the sample whose velocity's length na is
+  double na = s[0].v.norm();
   auto rotated = [&](std::size_t i) { return max_rotation.exceeded(s[ref].q, s[i].q); };
   for (std::size_t i = 1; i + 1 < s.size(); ++i) {
     if (rotated(i) && i - 1 > ref) {
@@ -168,7 +173,11 @@ Keyframes extract_keyframes(const Samples& s, const Params& p) {
     }
     const Eigen::Vector3d& a = s[ref].v;
     const Eigen::Vector3d& b = s[i].v;
-    const double na = a.norm(), nb = b.norm();
+    if (na_of != ref) {
+      na = a.norm();
+      na_of = ref;
+    }
+    const double nb = b.norm();
     if (na > 0.0 && nb > 0.0 && a.dot(b) / (na * nb) < cos_rk) {  // angle > R_K
       k.push_back(make(s, i, KeyframeReason::Angle));
       ref = i;
