@@ -69,28 +69,41 @@ struct Moments {
   Eigen::Vector3d ra = Eigen::Vector3d::Zero(), rb = Eigen::Vector3d::Zero();
 };
 
+// The constants of the segment from a to b that its samples' terms read.
+struct Ends {
+  Ends(const Keyframe& a, const Keyframe& b)
+      : t0(a.s.t), T(b.s.t - a.s.t), p0(a.s.p), chord(b.s.p - a.s.p) {}
+  // The term of sample x.
+  Term term(const Sample& x) const {
+    const double u = (x.t - t0) / T, w = u - 1.0, uw = u * w;
+    const double h01 = u * u * (3.0 - 2.0 * u);
+    return {(x.p - p0) - h01 * chord, uw * w * T, uw * u * T};
+  }
+  double t0, T;
+  Eigen::Vector3d p0, chord;
+};
+
 // The terms of the segment from a to b, stored at terms[i] for each of its
 // samples i, and their sums.
 Moments segment_terms(const Samples& s, const Keyframe& a, const Keyframe& b,
                       std::vector<Term>& terms) {
   Moments m;
-  const double T = b.s.t - a.s.t;
-  const Eigen::Vector3d chord = b.s.p - a.s.p;
+  const Ends ends(a, b);
   for (std::size_t i = a.index + 1; i < b.index; ++i) {
-    const double u = (s[i].t - a.s.t) / T, w = u - 1.0, uw = u * w;
-    const double al = uw * w * T, be = uw * u * T;
-    const double h01 = u * u * (3.0 - 2.0 * u);
-    Term& x = terms[i];
-    x.r = (s[i].p - a.s.p) - h01 * chord;
-    x.al = al;
-    x.be = be;
-    m.aa += al * al;
-    m.ab += al * be;
-    m.bb += be * be;
-    m.ra += al * x.r;
-    m.rb += be * x.r;
+    const Term& x = terms[i] = ends.term(s[i]);
+    m.aa += x.al * x.al;
+    m.ab += x.al * x.be;
+    m.bb += x.be * x.be;
+    m.ra += x.al * x.r;
+    m.rb += x.be * x.r;
   }
   return m;
+}
+
+// The squared distance of the curve from the sample with term x, with va
+// leaving and vb arriving.
+inline double squared_error(const Term& x, const Eigen::Vector3d& va, const Eigen::Vector3d& vb) {
+  return (x.r - x.al * va - x.be * vb).squaredNorm();
 }
 
 Eigen::Vector3d& arriving(Keyframe& k) {
@@ -279,14 +292,26 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   // the merged segment of the keyframe being tried: the curve there is
   // s[i].p - (r - al v_leaving - be v_arriving).
   std::vector<Term> terms(s.size()), merged(s.size());
+  std::size_t over = 0;  // the sample where within() found the merged segment over the bound
+  // The last merged segment from each sample whose positions were over the
+  // bound, by its end, the first sample found over and its sums (which do not
+  // depend on the velocities).
+  struct Tried {
+    std::size_t b = 0, over = 0;
+    Moments m;
+  };
+  std::vector<Tried> tried(s.size());
   // Every position of the merged segment from a to b within the bound.
   auto within = [&](const Keyframe& a, const Keyframe& b) {
     if (!positional) return true;
     const Eigen::Vector3d& va = a.s.v;
     const Eigen::Vector3d& vb = incoming_velocity(b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const double e = (merged[i].r - merged[i].al * va - merged[i].be * vb).squaredNorm();
-      if (e > most) return false;
+      const double e = squared_error(merged[i], va, vb);
+      if (e > most) {
+        over = i;
+        return false;
+      }
       sq += e;
       n += 1.0;
     }
@@ -298,7 +323,7 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
     const Eigen::Vector3d& va = a.s.v;
     const Eigen::Vector3d& vb = incoming_velocity(b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const double d = (terms[i].r - terms[i].al * va - terms[i].be * vb).squaredNorm();
+      const double d = squared_error(terms[i], va, vb);
       if (d > most) return false;
       sq += d;
       n += 1.0;
@@ -367,7 +392,9 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
         g00 += m.bb;
         r0 += m.rb - m.ab * before->s.v;
       }
-      const Moments mid = segment_terms(s, a, b, merged);
+      Tried& last = tried[a.index];
+      const bool again = last.b == b.index;
+      const Moments mid = again ? last.m : segment_terms(s, a, b, merged);
       g00 += mid.aa;
       g01 += mid.ab;
       g11 += mid.bb;
@@ -388,11 +415,23 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       const double det = g00 * g11 - g01 * g01;
       a.s.v = (g11 * r0 - g01 * r1) / det;
       arriving(b) = (g00 * r1 - g01 * r0) / det;
+      // A merged segment tried before is most often over the bound again at
+      // the sample it was over then: checked there first.
+      if (again) {
+        const Term x = Ends(a, b).term(s[last.over]);
+        if (squared_error(x, a.s.v, incoming_velocity(b)) > most) {
+          keep(j);
+          continue;
+        }
+        segment_terms(s, a, b, merged);
+      }
       sq = 0.0;
       n = 0.0;
+      over = 0;
       if (!a.s.v.allFinite() || !incoming_velocity(b).allFinite() || !within(a, b) ||
           (before && !positions_within(*before, a)) || (after && !positions_within(b, *after)) ||
           (rms_cap > 0.0 && sq > rms_cap * rms_cap * n) || !angles_within(a, b)) {
+        if (over > 0) last = {b.index, over, mid};
         keep(j);
         continue;
       }

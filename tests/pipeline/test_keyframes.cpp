@@ -27,6 +27,27 @@ Samples sine(int n) {
   compute_velocities(s);
   return s;
 }
+
+// A cubic in time and its velocity.
+Eigen::Vector3d cubic(double t) {
+  return {40 * t * t * t - 30 * t, 5 * t * t, 12 * t};
+}
+Eigen::Vector3d cubic_velocity(double t) {
+  return {120 * t * t - 30, 10 * t, 12};
+}
+
+// n samples on the cubic at uneven times (every third 0.3 of a step late),
+// with its velocities.
+Samples on_cubic(std::size_t n) {
+  Samples s(n);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto x = static_cast<double>(i);
+    s[i].t = (x + (i % 3 == 1 ? 0.3 : 0.0)) / 30;
+    s[i].p = cubic(s[i].t);
+    s[i].v = cubic_velocity(s[i].t);
+  }
+  return s;
+}
 }  // namespace
 
 // 241 samples put the inflections theta = m pi exactly on samples 48 m, where
@@ -166,15 +187,7 @@ TEST(Keyframes, BoundDropsTheRuleKeyframesItDoesNotNeed) {
 // it too gets the true velocity (all up to the small pull of the fit). One sample moved by twice
 // the bound keeps a keyframe near it although the RMS over the take would allow the merge.
 TEST(Keyframes, PruningRefitsTheNeighboursVelocities) {
-  auto p = [](double t) { return Eigen::Vector3d(40 * t * t * t - 30 * t, 5 * t * t, 12 * t); };
-  auto dp = [](double t) { return Eigen::Vector3d(120 * t * t - 30, 10 * t, 12); };
-  Samples s(61);
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const auto x = static_cast<double>(i);
-    s[i].t = (x + (i % 3 == 1 ? 0.3 : 0.0)) / 30;
-    s[i].p = p(s[i].t);
-    s[i].v = dp(s[i].t);
-  }
+  Samples s = on_cubic(61);
   s.front().v.setZero();
   s.back().v.setZero();
   enum Case { Alone, Middle, Bump };
@@ -200,17 +213,45 @@ TEST(Keyframes, PruningRefitsTheNeighboursVelocities) {
     ASSERT_EQ(k.size(), c == Middle ? 3u : 2u);
     // Within the pull towards the wrong velocities (1e-6 of the fit's
     // weight, about 30 mm/s off) of the truth.
-    EXPECT_LT((k.front().s.v - dp(x.front().t)).norm(), 5e-3);
-    EXPECT_LT((incoming_velocity(k.back()) - dp(x.back().t)).norm(), 5e-3);
+    EXPECT_LT((k.front().s.v - cubic_velocity(x.front().t)).norm(), 5e-3);
+    EXPECT_LT((incoming_velocity(k.back()) - cubic_velocity(x.back().t)).norm(), 5e-3);
     if (c == Middle) {
       EXPECT_EQ(k[1].index, 32u);
-      EXPECT_LT((k[1].s.v - dp(k[1].s.t)).norm(), 5e-3);
+      EXPECT_LT((k[1].s.v - cubic_velocity(k[1].s.t)).norm(), 5e-3);
     }
     for (int j = 0; j <= 240; ++j) {
       const double t = x.back().t * j / 240;
-      worst = std::max(worst, (evaluate(k, t).p - p(t)).norm());
+      worst = std::max(worst, (evaluate(k, t).p - cubic(t)).norm());
     }
     EXPECT_LT(worst, 1e-3) << c;
+  }
+}
+
+// A merged segment over the bound in one pass is tried again in the next when
+// a neighbour's velocity has been refitted since. Samples on one cubic in
+// time; the keyframe at 24 has a wrong velocity, so dropping the one at 8
+// (its neighbours 0 and 16 refitted) first fails. With 16 a rotation
+// keyframe, once 24 has gone and 16's velocity is refitted, the next pass
+// drops 8 too; with 16 optional, 16 and 24 go, and the next pass drops 8
+// with 0 and the last keyframe as its neighbours.
+TEST(Keyframes, PruningRetriesAMergeOnceANeighbourIsRefitted) {
+  const Samples s = on_cubic(33);
+  for (const bool rotation : {true, false}) {
+    Keyframes k;
+    for (std::size_t i = 0; i < s.size(); i += 8) {
+      k.push_back({s[i], i, KeyframeReason::ErrorBound, {}});
+    }
+    k.front().reason = KeyframeReason::First;
+    if (rotation) k[2].reason = KeyframeReason::Rotation;
+    k[3].s.v = Eigen::Vector3d(500, -300, 200);
+    k.back().reason = KeyframeReason::Last;
+    prune_keyframes(s, k, ErrorBound{0.01, 0.0});
+    std::vector<std::size_t> at;
+    for (const Keyframe& x : k) at.push_back(x.index);
+    const std::vector<std::size_t> expected =
+        rotation ? std::vector<std::size_t>{0, 16, 32} : std::vector<std::size_t>{0, 32};
+    EXPECT_EQ(at, expected) << rotation;
+    for (const Sample& y : s) EXPECT_LE((evaluate(k, y.t).p - y.p).norm(), 0.01);
   }
 }
 
