@@ -5,8 +5,13 @@
 // the truth.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <numbers>
+#include <string>
 
 #include "break_cases.hpp"
 #include "pipeline/bezier.hpp"
@@ -50,7 +55,7 @@ void expect_matches(const std::vector<Break>& found, const std::vector<double>& 
 ErrorStats vs_truth(const Result& r, const test::Curve& truth) {
   std::vector<Eigen::Vector3d> a, b;
   for (std::size_t i = 0; i < r.input.size(); ++i) {
-    a.push_back(r.reproduced[i].p + (r.relative ? r.origin : Eigen::Vector3d::Zero()));
+    a.emplace_back(r.reproduced[i].p + (r.relative ? r.origin : Eigen::Vector3d::Zero()));
     b.push_back(truth(r.input[i].t));
   }
   return point_error(a, b);
@@ -81,6 +86,46 @@ TEST(Breaks, BouncingBallEveryBounceWithinASample) {
     // read a little short when the bounce is half a sample from the knot.
     EXPECT_NEAR(x.jump.z(), 2 * std::sqrt(2 * 9810.0 * 400), 0.12 * 5602) << x.t;
     EXPECT_LT(std::abs(x.jump.x()) + std::abs(x.jump.y()), 100) << x.t;
+  }
+}
+
+// A break's jump and score are the window's own least-squares fit: the
+// x+ coefficient of 1, x, x^2, x+, x+^2 over up to kBreakWindow samples each
+// side (x = (t - t_i) / h, h the longer side), over h, and its size in
+// standard errors. Checked with a frame dropped at every offset from 3 to
+// 12 samples either side of each bounce, where evenly spaced windows and
+// the one holding the gap meet.
+TEST(Breaks, JumpIsTheWindowsLeastSquaresFitWithAFrameDropped) {
+  const BreakCase c = test::bouncing_ball();
+  const Samples all = c.samples();
+  const double sigma = c.sigma_mm;
+  for (int offset = -12; offset <= 12; ++offset) {
+    if (std::abs(offset) < 3) continue;
+    Samples s = all;
+    // Drop one frame beside every bounce (from the last backwards).
+    for (auto t = c.jumps.rbegin(); t != c.jumps.rend(); ++t) {
+      const auto at = static_cast<std::ptrdiff_t>(std::lround(*t * c.rate_hz)) + offset;
+      s.erase(s.begin() + at);
+    }
+    const std::vector<Break> found = detect_breaks(s, base_params(), sigma);
+    ASSERT_EQ(found.size(), c.jumps.size()) << "offset " << offset;
+    for (const Break& b : found) {
+      const std::size_t i = b.index;
+      const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, s.size() - 1 - i);
+      const double h = std::max(s[i + R].t - s[i].t, s[i].t - s[i - L].t);
+      Eigen::MatrixXd X(static_cast<Eigen::Index>(L + R + 1), 5);
+      Eigen::MatrixXd Y(X.rows(), 3);
+      for (std::size_t k = 0; k <= L + R; ++k) {
+        const double x = (s[i - L + k].t - s[i].t) / h, xp = std::max(x, 0.0);
+        X.row(static_cast<Eigen::Index>(k)) << 1.0, x, x * x, xp, xp * xp;
+        Y.row(static_cast<Eigen::Index>(k)) = s[i - L + k].p.transpose();
+      }
+      const Eigen::Vector3d coef = X.colPivHouseholderQr().solve(Y).row(3).transpose();
+      const double var = (X.transpose() * X).inverse()(3, 3);
+      const std::string where = "offset " + std::to_string(offset) + " t " + std::to_string(b.t);
+      EXPECT_LT((b.jump - coef / h).norm(), 1e-6 * coef.norm() / h) << where;
+      EXPECT_NEAR(b.score, coef.norm() / (sigma * std::sqrt(var)), 1e-6 * b.score) << where;
+    }
   }
 }
 
