@@ -185,32 +185,6 @@ void lower_solve(const MatL& L, MatX& X) {
   }
 }
 
-// X := L^-T X (back substitution with the transpose, column by column).
-template <class MatL, class MatX>
-void lower_transpose_solve(const MatL& L, MatX& X) {
-  const Eigen::Index n = X.rows();
-  for (Eigen::Index c = 0; c < X.cols(); ++c) {
-    for (Eigen::Index r = n; r-- > 0;) {
-      double acc = X(r, c);
-      for (Eigen::Index k = r + 1; k < n; ++k) acc -= L(k, r) * X(k, c);
-      X(r, c) = acc / L(r, r);
-    }
-  }
-}
-
-// X := X L^-T (each row of X solved against L).
-template <class MatL, class MatX>
-void lower_solve_rows(const MatL& L, MatX& X) {
-  const Eigen::Index n = X.cols();
-  for (Eigen::Index r = 0; r < X.rows(); ++r) {
-    for (Eigen::Index c = 0; c < n; ++c) {
-      double acc = X(r, c);
-      for (Eigen::Index k = 0; k < c; ++k) acc -= X(r, k) * L(c, k);
-      X(r, c) = acc / L(c, c);
-    }
-  }
-}
-
 // One section of a chain, being fitted.
 struct Span {
   Section sec;
@@ -311,7 +285,7 @@ void solve_joined(std::vector<Piece<N>>& chain) {
       // L_{j,j-1} = B_j L_{j-1}^-T with B_j = -P_j Q_{j-1}^T.
       Small& X = lower[j];
       X = -(P[j] * Q[j - 1].transpose());
-      lower_solve_rows(diag[j - 1], X);
+      right_solve_upper(diag[j - 1].transpose(), X);  // X L^-T
       D.noalias() -= X * X.transpose();
       rhs.noalias() -= X * z[j - 1];
     }
@@ -328,7 +302,7 @@ void solve_joined(std::vector<Piece<N>>& chain) {
   for (std::size_t j = J; j-- > 0;) {
     SmallRhs r = z[j];
     if (j + 1 < J) r.noalias() -= lower[j + 1].transpose() * lambda[j + 1];
-    lower_transpose_solve(diag[j], r);
+    left_solve_upper(diag[j].transpose(), r);  // L^-T r
     lambda[j] = r;
   }
   // c_j = cbar_j - R_j^-1 (P_j^T l_j - Q_{j-1}^T l_{j-1}).
