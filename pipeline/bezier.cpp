@@ -77,12 +77,21 @@ inline Eigen::Quaterniond SegmentCurve::slerp(double u) const {
 SegmentCurve::SegmentCurve(const Keyframe& k0, const Keyframe& k1)
     : SegmentCurve(k0.s, k1.s, incoming_velocity(k1)) {}
 
+inline double SegmentCurve::param(double t) const {
+  return std::clamp((t - t0_) / T_, 0.0, 1.0);
+}
+
+inline Eigen::Vector3d SegmentCurve::bezier(double u) const {
+  const double a = 1.0 - u;
+  return a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+}
+
 CurvePoint SegmentCurve::at(double t) const {
   if (!(T_ > 0.0)) return {p0_, v0_, Eigen::Quaterniond(q0_)};
-  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
+  const double u = param(t);
   const double a = 1.0 - u;
   CurvePoint out;
-  out.p = position(t);
+  out.p = bezier(u);
   // dB/du / T
   out.v = (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
   out.q = slerp(u);
@@ -91,9 +100,7 @@ CurvePoint SegmentCurve::at(double t) const {
 
 Eigen::Vector3d SegmentCurve::position(double t) const {
   if (!(T_ > 0.0)) return p0_;
-  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
-  const double a = 1.0 - u;
-  return a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+  return bezier(param(t));
 }
 
 void SegmentCurve::pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) const {
@@ -102,15 +109,14 @@ void SegmentCurve::pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) con
     q = Eigen::Quaterniond(q0_);
     return;
   }
-  const double u = std::clamp((t - t0_) / T_, 0.0, 1.0);
-  const double a = 1.0 - u;
-  p = a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
+  const double u = param(t);
+  p = bezier(u);
   q = slerp(u);
 }
 
 Eigen::Quaterniond SegmentCurve::orientation(double t) const {
   if (!(T_ > 0.0)) return Eigen::Quaterniond(q0_);
-  return slerp(std::clamp((t - t0_) / T_, 0.0, 1.0));
+  return slerp(param(t));
 }
 
 CurvePoint evaluate_segment(const Sample& k0, const Sample& k1, double t) {

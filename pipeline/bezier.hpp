@@ -43,6 +43,10 @@ class SegmentCurve {
   // to rounding for any arc), both in one pass over the coefficients.
   std::array<double, 2> arc_weights(double x, double y) const;
   Eigen::Quaterniond slerp(double u) const;
+  // The segment's parameter u in [0, 1] at time t (T > 0), and the Bezier
+  // position at u.
+  double param(double t) const;
+  Eigen::Vector3d bezier(double u) const;
 
   double t0_, T_;
   Eigen::Vector3d p0_, p1_, p2_, p3_, v0_;
