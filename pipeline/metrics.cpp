@@ -2,8 +2,6 @@
 #include "pipeline/metrics.hpp"
 
 #include <Eigen/Geometry>
-#include <algorithm>
-#include <cmath>
 #include <numbers>
 #include <stdexcept>
 
@@ -11,21 +9,9 @@
 #include "pipeline/orientation.hpp"
 
 namespace wandrec::pipeline {
-namespace {
-struct Acc {
-  double sq = 0.0, max = 0.0;
-  std::size_t n = 0;
-  void add(double e) {
-    sq += e * e;
-    max = std::max(max, e);
-    ++n;
-  }
-  ErrorStats stats() const { return {n ? std::sqrt(sq / static_cast<double>(n)) : 0.0, max, n}; }
-};
-}  // namespace
 
 CurveError curve_error(std::span<const Keyframe> keyframes, std::span<const Sample> ref) {
-  Acc p, q;
+  ErrorSum p, q;
   if (keyframes.empty()) return {};
   for (const Sample& s : ref) {
     const CurvePoint c = evaluate(keyframes, s.t);
@@ -37,7 +23,7 @@ CurveError curve_error(std::span<const Keyframe> keyframes, std::span<const Samp
 
 ErrorStats point_error(std::span<const Eigen::Vector3d> a, std::span<const Eigen::Vector3d> b) {
   if (a.size() != b.size()) throw std::invalid_argument("point_error: lengths differ");
-  Acc acc;
+  ErrorSum acc;
   for (std::size_t i = 0; i < a.size(); ++i) acc.add((a[i] - b[i]).norm());
   return acc.stats();
 }

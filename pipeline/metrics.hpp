@@ -6,6 +6,8 @@
 // in degrees between the slerped orientation and the sample's. Also a
 // least-squares rigid alignment (rotation + translation, no scale; Umeyama)
 // for comparing trajectories recorded in different frames.
+#include <algorithm>
+#include <cmath>
 #include <span>
 
 #include "pipeline/sample.hpp"
@@ -16,6 +18,18 @@ struct ErrorStats {
   double rms = 0.0;
   double max = 0.0;
   std::size_t count = 0;
+};
+
+// Errors summed one at a time into their RMS and maximum.
+struct ErrorSum {
+  double sq = 0.0, max = 0.0;
+  std::size_t n = 0;
+  void add(double e) {
+    sq += e * e;
+    max = std::max(max, e);
+    ++n;
+  }
+  ErrorStats stats() const { return {n ? std::sqrt(sq / static_cast<double>(n)) : 0.0, max, n}; }
 };
 
 struct CurveError {

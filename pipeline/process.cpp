@@ -42,30 +42,18 @@ double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
 // indices `skipped`, in order), each compared after subtracting `offset`.
 CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped,
                       const Samples& ref, const Eigen::Vector3d& offset) {
-  ErrorStats position, angle;
-  double sq_p = 0.0, sq = 0.0;
-  std::size_t k = 0, count = 0;
+  ErrorSum position, angle;
+  std::size_t k = 0;
   for (std::size_t i = 0, j = 0; i < curve.size() && j < ref.size(); ++i) {
     if (k < skipped.size() && skipped[k] == i) {
       ++k;
       continue;
     }
-    const Eigen::Vector3d b = ref[j].p - offset;
-    const double ep = (curve[i].p - b).norm();
-    sq_p += ep * ep;
-    position.max = std::max(position.max, ep);
-    const double e = angle_deg(curve[i].q, ref[j].q);
-    sq += e * e;
-    angle.max = std::max(angle.max, e);
-    ++count;
+    position.add((curve[i].p - (ref[j].p - offset)).norm());
+    angle.add(angle_deg(curve[i].q, ref[j].q));
     ++j;
   }
-  position.count = angle.count = count;
-  if (count) {
-    position.rms = std::sqrt(sq_p / static_cast<double>(count));
-    angle.rms = std::sqrt(sq / static_cast<double>(count));
-  }
-  return {position, angle};
+  return {position.stats(), angle.stats()};
 }
 
 // A step of more than a quarter turn between two recorded samples: sampled
