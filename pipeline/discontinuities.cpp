@@ -185,11 +185,12 @@ void coefficients(const WindowFit& fj, const WindowFit& fs, const Axes& p, std::
   }
 }
 
-// The jump fit for samples kMinSide .. n-1-kMinSide (n > 2 kMinSide), the
-// speed fit for every sample with at least two neighbours in its window.
-std::vector<WindowCoefficients> window_coefficients(const Samples& s) {
+// Calls f(i, c) in order of i with the coefficients c of every sample i with
+// at least two neighbours in its window: the speed fit's, and the jump fit's
+// for samples kMinSide .. n-1-kMinSide (n > 2 kMinSide; zero elsewhere).
+template <class F>
+void for_each_window(const Samples& s, F&& f) {
   const std::size_t n = s.size();
-  std::vector<WindowCoefficients> out(n);
   const Axes p(s);
   const std::vector<std::size_t> bad = uneven_steps(s);
   Windows jumps(s, bad, kJumpCols), speeds(s, bad, kSpeedCols);
@@ -207,17 +208,19 @@ std::vector<WindowCoefficients> window_coefficients(const Samples& s) {
     const std::size_t e = i + kBlock - 1;
     if (L == kBreakWindow && e + kBreakWindow < n && speeds.uniform(i - L, e + R)) {
       const WindowFit& fj = jumps.at(i, L, R, h);
-      coefficients(fj, fs, p, i, L, R, &out[i]);
+      WindowCoefficients block[kBlock];
+      coefficients(fj, fs, p, i, L, R, block);
       for (std::size_t b = 0; b < kBlock; ++b) {
-        WindowCoefficients& c = out[i + b];
+        WindowCoefficients& c = block[b];
         c.jump_var = fj.var(3);
         c.slope_var = fs.var(1);
         c.h = window_scale(s, i + b, L, R);
+        f(i + b, c);
       }
       i += kBlock;
       continue;
     }
-    WindowCoefficients& c = out[i];
+    WindowCoefficients c;
     c.slope = coefficient(fs, 1, p, i, L, R);
     c.slope_var = fs.var(1);
     c.h = h;
@@ -226,9 +229,9 @@ std::vector<WindowCoefficients> window_coefficients(const Samples& s) {
       c.jump = coefficient(fj, 3, p, i, L, R);
       c.jump_var = fj.var(3);
     }
+    f(i, c);
     ++i;
   }
-  return out;
 }
 
 struct Candidate {
@@ -237,72 +240,93 @@ struct Candidate {
   Eigen::Vector3d jump;
 };
 
-std::vector<Break> find_jumps(const Samples& s, const std::vector<WindowCoefficients>& w,
-                              const Params& p, double sigma) {
-  std::vector<Break> out;
-  const std::size_t n = s.size();
-  if (n < 2 * kMinSide + 1) return out;
-  std::vector<Candidate> run;
-  auto close_run = [&] {
-    if (run.empty()) return;
+// Jumps from the window coefficients of samples kMinSide .. n-1-kMinSide, fed
+// in order: of each run of candidates closer than kBreakWindow to the one
+// before, the best.
+class JumpFinder {
+ public:
+  JumpFinder(const Samples& s, const Params& p, double sigma) : s_(s), p_(p), sigma_(sigma) {}
+
+  void add(std::size_t i, const WindowCoefficients& w) {
+    if (i < kMinSide || i + kMinSide >= s_.size()) return;
+    const Eigen::Vector3d& c = w.jump;
+    const double se = sigma_ * std::sqrt(w.jump_var);
+    const double score = c.norm() / se;
+    const Eigen::Vector3d jump = c / w.h;
+    const bool candidate = score > p_.break_sigma && jump.norm() > p_.break_jump_mm_s;
+    if (!run_.empty() && i > run_.back().index + kBreakWindow) close_run();
+    if (candidate) run_.push_back({i, score, jump});
+  }
+
+  std::vector<Break> finish() {
+    close_run();
+    return std::move(out_);
+  }
+
+ private:
+  void close_run() {
+    if (run_.empty()) return;
     const auto best = std::max_element(
-        run.begin(), run.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
+        run_.begin(), run_.end(), [](const auto& a, const auto& b) { return a.score < b.score; });
     Break b;
     b.index = best->index;
-    b.t = s[best->index].t;
+    b.t = s_[best->index].t;
     b.kind = BreakKind::Jump;
     b.score = best->score;
     b.jump = best->jump;
-    out.push_back(b);
-    run.clear();
-  };
-  for (std::size_t i = kMinSide; i + kMinSide < n; ++i) {
-    const Eigen::Vector3d& c = w[i].jump;
-    const double se = sigma * std::sqrt(w[i].jump_var);
-    const double score = c.norm() / se;
-    const Eigen::Vector3d jump = c / w[i].h;
-    const bool candidate = score > p.break_sigma && jump.norm() > p.break_jump_mm_s;
-    if (!candidate) {
-      if (!run.empty() && i > run.back().index + kBreakWindow) close_run();
-      continue;
-    }
-    if (!run.empty() && i > run.back().index + kBreakWindow) close_run();
-    run.push_back({i, score, jump});
+    out_.push_back(b);
+    run_.clear();
   }
-  close_run();
-  return out;
-}
 
-std::vector<Break> find_stops(const Samples& s, const std::vector<WindowCoefficients>& w,
-                              const Params& p, double sigma) {
-  std::vector<Break> out;
-  const std::size_t n = s.size();
-  if (n < 3 || !(p.break_stop_mm_s > 0.0)) return out;
-  std::vector<bool> slow(n, false);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t L = std::min(kBreakWindow, i), R = std::min(kBreakWindow, n - 1 - i);
-    if (L + R < 2) continue;
-    const double h = w[i].h;
-    const double speed = w[i].slope.norm() / h;
-    const double noise = 3.0 * std::sqrt(3.0) * sigma * std::sqrt(w[i].slope_var) / h;
-    slow[i] = speed < std::max(p.break_stop_mm_s, noise);
+  const Samples& s_;
+  const Params& p_;
+  double sigma_;
+  std::vector<Candidate> run_;
+  std::vector<Break> out_;
+};
+
+// Stops and goes from the speed fits fed in order: a run of samples slower
+// than break_stop_mm_s (or their noise) lasting break_stop_s (none when
+// break_stop_mm_s is 0).
+class StopFinder {
+ public:
+  StopFinder(const Samples& s, const Params& p, double sigma)
+      : s_(s), p_(p), sigma_(sigma), slow_(s.size(), false) {}
+
+  void add(std::size_t i, const WindowCoefficients& w) {
+    const double h = w.h;
+    const double speed = w.slope.norm() / h;
+    const double noise = 3.0 * std::sqrt(3.0) * sigma_ * std::sqrt(w.slope_var) / h;
+    slow_[i] = speed < std::max(p_.break_stop_mm_s, noise);
   }
-  std::size_t i = 0;
-  while (i < n) {
-    if (!slow[i]) {
-      ++i;
-      continue;
+
+  std::vector<Break> finish() const {
+    std::vector<Break> out;
+    if (!(p_.break_stop_mm_s > 0.0)) return out;
+    const std::size_t n = s_.size();
+    std::size_t i = 0;
+    while (i < n) {
+      if (!slow_[i]) {
+        ++i;
+        continue;
+      }
+      std::size_t e = i;
+      while (e + 1 < n && slow_[e + 1]) ++e;
+      if (s_[e].t - s_[i].t >= p_.break_stop_s) {
+        if (i > 0) out.push_back({i, s_[i].t, BreakKind::Stop});
+        if (e + 1 < n) out.push_back({e, s_[e].t, BreakKind::Go});
+      }
+      i = e + 1;
     }
-    std::size_t e = i;
-    while (e + 1 < n && slow[e + 1]) ++e;
-    if (s[e].t - s[i].t >= p.break_stop_s) {
-      if (i > 0) out.push_back({i, s[i].t, BreakKind::Stop});
-      if (e + 1 < n) out.push_back({e, s[e].t, BreakKind::Go});
-    }
-    i = e + 1;
+    return out;
   }
-  return out;
-}
+
+ private:
+  const Samples& s_;
+  const Params& p_;
+  double sigma_;
+  std::vector<bool> slow_;
+};
 
 // Whether piece j (between breaks j-1 and j) is a rest: from a Stop (or
 // the take's start) to a Go (or the take's end).
@@ -381,10 +405,15 @@ std::vector<Break> detect_breaks(const Samples& s, const Params& p, double noise
   const std::size_t n = s.size();
   if (n < 3) return {};
   const double sigma = std::max(noise_mm, 1e-6);
-  const std::vector<WindowCoefficients> w = window_coefficients(s);
-  std::vector<Break> all = find_jumps(s, w, p, sigma);
-  const std::vector<Break> stops = find_stops(s, w, p, sigma);
-  all.insert(all.end(), stops.begin(), stops.end());
+  JumpFinder jumps(s, p, sigma);
+  StopFinder stops(s, p, sigma);
+  for_each_window(s, [&](std::size_t i, const WindowCoefficients& c) {
+    jumps.add(i, c);
+    stops.add(i, c);
+  });
+  std::vector<Break> all = jumps.finish();
+  const std::vector<Break> rests = stops.finish();
+  all.insert(all.end(), rests.begin(), rests.end());
   std::sort(all.begin(), all.end(),
             [](const Break& a, const Break& b) { return a.index < b.index; });
   std::vector<Break> out;

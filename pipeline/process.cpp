@@ -38,19 +38,22 @@ double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
 }
 
 // curve_error with the curve already evaluated: `curve` holds it at every
-// input time, `ref` the samples kept of the input (all but the sorted
-// indices `skipped`, in order), each compared after subtracting `offset`.
-CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped,
-                      const Samples& ref, const Eigen::Vector3d& offset) {
+// input time, compared at the samples kept of the input (all but the sorted
+// indices `skipped`, in order) with ref(i, j), the j-th kept sample (input
+// sample i), each after subtracting `offset`.
+template <class Ref>
+CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped, Ref ref,
+                      const Eigen::Vector3d& offset) {
   ErrorSum position, angle;
   std::size_t k = 0;
-  for (std::size_t i = 0, j = 0; i < curve.size() && j < ref.size(); ++i) {
+  for (std::size_t i = 0, j = 0; i < curve.size(); ++i) {
     if (k < skipped.size() && skipped[k] == i) {
       ++k;
       continue;
     }
-    position.add((curve[i].p - (ref[j].p - offset)).norm());
-    angle.add(angle_deg(curve[i].q, ref[j].q));
+    const Sample& r = ref(i, j);
+    position.add((curve[i].p - (r.p - offset)).norm());
+    angle.add(angle_deg(curve[i].q, r.q));
     ++j;
   }
   return {position.stats(), angle.stats()};
@@ -209,7 +212,9 @@ SmoothedTake smooth_take(const Samples& in, const Params& params) {
       paper ? remove_outliers(r.input, params.rd_mm_s)
             : gate_outliers(r.input, GateSettings{params.rd_mm_s, kGateAccel, input_noise_mm});
   r.outlier_indices = std::move(o.removed);
-  Samples kept = std::move(o.kept);
+  // The kept samples, smoothed in place below (unsmoothed, they are r.input
+  // without r.outlier_indices).
+  r.optimized = std::move(o.kept);
   if (r.outlier_indices.size() * 2 > r.input.size()) {
     r.warnings.push_back("outlier removal dropped " + std::to_string(r.outlier_indices.size()) +
                          " of " + std::to_string(r.input.size()) + " samples: is rd (" +
@@ -218,11 +223,10 @@ SmoothedTake smooth_take(const Samples& in, const Params& params) {
                          " below the motion's?");
   }
 
-  warn_fast_turns(kept, r.warnings);
-  r.optimized = kept;
+  warn_fast_turns(r.optimized, r.warnings);
   // The noise of the samples before smoothing (the input's when none was dropped).
   const double noise_mm =
-      !paper && r.outlier_indices.empty() ? input_noise_mm : estimate_noise_mm(kept);
+      !paper && r.outlier_indices.empty() ? input_noise_mm : estimate_noise_mm(r.optimized);
   if (params.breaks) r.breaks = detect_breaks(r.optimized, params, noise_mm);
   std::vector<Section> sections = params.sections;
   if (sections.empty()) {
@@ -258,13 +262,12 @@ SmoothedTake smooth_take(const Samples& in, const Params& params) {
   if (r.relative) {
     for (Sample& s : r.optimized) s.p -= r.origin;
   }
-  return {std::move(r), std::move(kept)};
+  return {std::move(r)};
 }
 
 Result finish_take(SmoothedTake smoothed, const Params& params) {
   validate(params);
   Result r = std::move(smoothed.result);
-  const Samples& kept = smoothed.kept;
   r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
                                  : keyframes_between_breaks(r.optimized, r.breaks, params);
 
@@ -278,11 +281,15 @@ Result finish_take(SmoothedTake smoothed, const Params& params) {
   m.compression_ratio = static_cast<double>(m.kept_points) /
                         static_cast<double>(std::max<std::size_t>(1, m.keyframes));
   // The curve at the kept samples is the reproduction at their input times.
-  m.vs_optimized =
-      kept_error(r.reproduced, r.outlier_indices, r.optimized, Eigen::Vector3d::Zero());
+  m.vs_optimized = kept_error(
+      r.reproduced, r.outlier_indices,
+      [&](std::size_t, std::size_t j) -> const Sample& { return r.optimized[j]; },
+      Eigen::Vector3d::Zero());
   // Against the raw kept samples, in output coordinates.
-  m.vs_input = kept_error(r.reproduced, r.outlier_indices, kept,
-                          r.relative ? r.origin : Eigen::Vector3d::Zero());
+  m.vs_input = kept_error(
+      r.reproduced, r.outlier_indices,
+      [&](std::size_t i, std::size_t) -> const Sample& { return r.input[i]; },
+      r.relative ? r.origin : Eigen::Vector3d::Zero());
   return r;
 }
 

@@ -67,13 +67,12 @@ Result process(const Recording& input, const Params& params);
 // the keyframe parameters changed (R_K, the inflection test, the position
 // and angle bounds), as the studio's sliders do: smooth_take runs the chain
 // up to the optimised samples (a Result without keyframes, reproduction or
-// metrics, and the kept samples before smoothing); finish_take adds those
-// (pass it a copy to keep the stage for the next run).
+// metrics); finish_take adds those (pass it a copy to keep the stage for the
+// next run).
 // finish_take(smooth_take(in, a), b) == process(in, b) whenever
 // same_smoothing(a, b). Both throw as process() does.
 struct SmoothedTake {
   Result result;
-  Samples kept;  // the samples outlier removal kept, before smoothing
 };
 SmoothedTake smooth_take(const Samples& input, const Params& params);
 SmoothedTake smooth_take(const Recording& input, const Params& params);

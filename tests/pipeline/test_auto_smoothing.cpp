@@ -201,8 +201,17 @@ TEST(AutoSmoothing, SearchFindsTheBestLengthOfTheSeriesWithFewerFits) {
   const SmoothedTake st = smooth_take(test::bouncing_ball().samples(), p);
   const std::vector<Break>& found = st.result.breaks;
   ASSERT_EQ(found.size(), 5u);
-  const std::vector<Scored> all = every_length(st.kept, [&](Samples& w, std::size_t,
-                                                            double length) {
+  // The samples outlier removal kept, before smoothing.
+  Samples kept;
+  for (std::size_t i = 0, k = 0; i < st.result.input.size(); ++i) {
+    if (k < st.result.outlier_indices.size() && st.result.outlier_indices[k] == i) {
+      ++k;
+      continue;
+    }
+    kept.push_back(st.result.input[i]);
+  }
+  ASSERT_EQ(kept.size(), st.result.optimized.size());
+  const std::vector<Scored> all = every_length(kept, [&](Samples& w, std::size_t, double length) {
     std::vector<Break> breaks = found;
     std::vector<std::string> warnings;
     return smooth_between_breaks(w, breaks, {}, length, 5, SmoothingOptions{2, false}, warnings);
@@ -211,7 +220,7 @@ TEST(AutoSmoothing, SearchFindsTheBestLengthOfTheSeriesWithFewerFits) {
   EXPECT_EQ(all[all.size() - 1].gcv, all[all.size() - 2].gcv);
   const auto lowest = std::min_element(all.begin(), all.end(),
                                        [](const auto& a, const auto& b) { return a.gcv < b.gcv; });
-  EXPECT_EQ(choose_section_length(st.kept, found, 5, 2).length_s, lowest->length_s);
+  EXPECT_EQ(choose_section_length(kept, found, 5, 2).length_s, lowest->length_s);
   EXPECT_EQ(st.result.section_length_s, lowest->length_s);
 }
 
