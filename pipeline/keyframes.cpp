@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <unordered_map>
 
 #include "pipeline/bezier.hpp"
 #include "pipeline/orientation.hpp"
@@ -83,14 +84,13 @@ struct Ends {
   Eigen::Vector3d p0, chord;
 };
 
-// The terms of the segment from a to b, stored at terms[i] for each of its
-// samples i, and their sums.
-Moments segment_terms(const Samples& s, const Keyframe& a, const Keyframe& b,
-                      std::vector<Term>& terms) {
+// The terms of the segment from a to b, stored at terms[i - a.index - 1]
+// for each of its samples i, and their sums.
+Moments segment_terms(const Samples& s, const Keyframe& a, const Keyframe& b, Term* terms) {
   Moments m;
   const Ends ends(a, b);
   for (std::size_t i = a.index + 1; i < b.index; ++i) {
-    const Term& x = terms[i] = ends.term(s[i]);
+    const Term& x = terms[i - a.index - 1] = ends.term(s[i]);
     m.aa += x.al * x.al;
     m.ab += x.al * x.be;
     m.bb += x.be * x.be;
@@ -288,26 +288,32 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   const bool positional = bound.position_mm > 0.0;
   const double most = bound.position_mm * bound.position_mm;
   double sq = 0.0, n = 0.0;  // squared position errors of the segments checked
-  // The terms of every sample in the segment of k it lies in, and those of
-  // the merged segment of the keyframe being tried: the curve there is
-  // s[i].p - (r - al v_leaving - be v_arriving).
-  std::vector<Term> terms(s.size()), merged(s.size());
+  // The terms of every sample i in the segment of k it lies in, at terms[i],
+  // and those of the merged segment of the keyframe being tried, from its
+  // first sample on: the curve there is s[i].p - (r - al v_leaving - be
+  // v_arriving).
+  std::vector<Term> terms(s.size()), merged;
   std::size_t over = 0;  // the sample where within() found the merged segment over the bound
-  // The last merged segment from each sample whose positions were over the
-  // bound, by its end, the first sample found over and its sums (which do not
-  // depend on the velocities).
+  // The last merged segment from each keyframe's sample whose positions were
+  // over the bound, by its end, the first sample found over and its sums
+  // (which do not depend on the velocities).
   struct Tried {
     std::size_t b = 0, over = 0;
     Moments m;
   };
-  std::vector<Tried> tried(s.size());
+  std::unordered_map<std::size_t, Tried> tried(k.size());
+  // The terms of the merged segment from a to b into `merged`, and their sums.
+  auto merge_terms = [&](const Keyframe& a, const Keyframe& b) {
+    if (merged.size() < b.index - a.index) merged.resize(b.index - a.index);
+    return segment_terms(s, a, b, merged.data());
+  };
   // Every position of the merged segment from a to b within the bound.
   auto within = [&](const Keyframe& a, const Keyframe& b) {
     if (!positional) return true;
     const Eigen::Vector3d& va = a.s.v;
     const Eigen::Vector3d& vb = incoming_velocity(b);
     for (std::size_t i = a.index + 1; i < b.index; ++i) {
-      const double e = squared_error(merged[i], va, vb);
+      const double e = squared_error(merged[i - a.index - 1], va, vb);
       if (e > most) {
         over = i;
         return false;
@@ -348,7 +354,7 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   // Each segment's sums, along k (segment k[j] -> k[j + 1]).
   std::vector<Moments> moments(k.size() - 1);
   for (std::size_t j = 0; j + 1 < k.size(); ++j)
-    moments[j] = segment_terms(s, k[j], k[j + 1], terms);
+    moments[j] = segment_terms(s, k[j], k[j + 1], terms.data() + k[j].index + 1);
   // Passes until one drops nothing (a keyframe kept for want of a refit
   // further on may go once that one has been made), at most a few. A pass
   // after the first tries only the keyframes within two of one whose
@@ -394,7 +400,7 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       }
       Tried& last = tried[a.index];
       const bool again = last.b == b.index;
-      const Moments mid = again ? last.m : segment_terms(s, a, b, merged);
+      const Moments mid = again ? last.m : merge_terms(a, b);
       g00 += mid.aa;
       g01 += mid.ab;
       g11 += mid.bb;
@@ -423,7 +429,7 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
           keep(j);
           continue;
         }
-        segment_terms(s, a, b, merged);
+        merge_terms(a, b);
       }
       sq = 0.0;
       n = 0.0;
@@ -439,8 +445,7 @@ void prune_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       out_changed.back() = 1;
       k[j + 1] = b;
       now[j + 1] = 1;
-      std::copy(merged.begin() + static_cast<std::ptrdiff_t>(a.index + 1),
-                merged.begin() + static_cast<std::ptrdiff_t>(b.index),
+      std::copy(merged.begin(), merged.begin() + static_cast<std::ptrdiff_t>(b.index - a.index - 1),
                 terms.begin() + static_cast<std::ptrdiff_t>(a.index + 1));
       pending = mid;
     }
