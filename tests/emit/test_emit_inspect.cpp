@@ -40,9 +40,9 @@ std::string take_csv() {
 }
 
 struct Pose {
-  double t;
-  Eigen::Vector3d p;
-  Eigen::Quaterniond q;
+  double t = 0.0;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
 };
 
 struct Inspected {
