@@ -6,6 +6,7 @@ add_library(wandrec_pipeline
   bezier.cpp
   discontinuities.cpp
   keyframes.cpp
+  median.cpp
   metrics.cpp
   noise.cpp
   orientation.cpp

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "pipeline/noise.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <vector>
+
+#include "pipeline/median.hpp"
 
 namespace wandrec::pipeline {
 
@@ -15,10 +16,8 @@ double estimate_noise_mm(const Samples& s) {
     const Eigen::Vector3d third = s[i + 3].p - 3.0 * s[i + 2].p + 3.0 * s[i + 1].p - s[i].p;
     for (int a = 0; a < 3; ++a) d.push_back(std::abs(third[a]));
   }
-  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
   // The median absolute value of a normal variable is 0.6745 of its sigma.
-  return *mid / (0.6744897501960817 * std::sqrt(20.0));
+  return upper_median(d) / (0.6744897501960817 * std::sqrt(20.0));
 }
 
 }  // namespace wandrec::pipeline

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "common/number_format.hpp"
+#include "pipeline/median.hpp"
 #include "pipeline/orientation_smoothing.hpp"
 #include "pipeline/velocity.hpp"
 
@@ -428,9 +429,7 @@ LegendreFit reduce_legendre(std::span<const double> x, const Eigen::MatrixX3d& B
 double median_period(const Samples& s) {
   std::vector<double> dt(s.size() - 1);
   for (std::size_t i = 1; i < s.size(); ++i) dt[i - 1] = s[i].t - s[i - 1].t;
-  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-  std::nth_element(dt.begin(), mid, dt.end());
-  return *mid;
+  return upper_median(dt);
 }
 
 namespace {

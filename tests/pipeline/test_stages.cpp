@@ -2,8 +2,12 @@
 // Velocity (eq. 1), outlier removal (eq. 2), orientation helpers, metrics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numbers>
+#include <random>
+#include <vector>
 
+#include "pipeline/median.hpp"
 #include "pipeline/metrics.hpp"
 #include "pipeline/orientation.hpp"
 #include "pipeline/outliers.hpp"
@@ -114,4 +118,31 @@ TEST(Metrics, ErrorStatsAreRmsAndMax) {
   const ErrorStats e = point_error(a, b);
   EXPECT_DOUBLE_EQ(e.rms, std::sqrt(25.0 / 2));
   EXPECT_EQ(e.max, 5.0);
+}
+
+// The median found through its bin equals nth_element's on values spread
+// over many octaves, clustered in one bin, tied, with zeros, and at sizes
+// on either side of the cut-over and of odd and even counts.
+TEST(Median, UpperMedianIsNthElementsMiddle) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(1.0, 1.0 + 1e-9);
+  std::uniform_int_distribution<int> small(0, 3);
+  const std::vector<std::size_t> sizes = {1, 2, 3, 1200, 65535, 65536, 65537, 216001};
+  for (int kind = 0; kind < 4; ++kind) {
+    for (const std::size_t n : sizes) {
+      std::vector<double> v(n);
+      for (double& x : v) {
+        switch (kind) {
+          case 0: x = std::abs(normal(rng)) * std::exp(3.0 * normal(rng)); break;  // many octaves
+          case 1: x = uniform(rng); break;                                         // one bin
+          case 2: x = static_cast<double>(small(rng)); break;                      // ties, zeros
+          default: x = 1.0 / 120.0 + 1e-6 * normal(rng); break;                    // sample steps
+        }
+      }
+      std::vector<double> sorted = v;
+      std::sort(sorted.begin(), sorted.end());
+      EXPECT_EQ(upper_median(v), sorted[n / 2]) << "kind " << kind << ", " << n << " values";
+    }
+  }
 }
