@@ -138,6 +138,11 @@ TEST(Breaks, HandSquareStopsAndGoes) {
   expect_matches(of_kind(b, BreakKind::Stop), c.stops, 1.0 / c.rate_hz, 6, "stop");
   expect_matches(of_kind(b, BreakKind::Go), c.goes, 1.0 / c.rate_hz, 6, "go");
   EXPECT_TRUE(of_kind(b, BreakKind::Jump).empty());
+  // A stop speed of 0 turns rests off: the square's rests are not breaks
+  // (its samples still lie below their noise's speed there).
+  Params off = base_params();
+  off.break_stop_mm_s = 0.0;
+  EXPECT_TRUE(detect_breaks(c.samples(), off).empty());
 }
 
 TEST(Breaks, CornerAtSpeedIsAJump) {
