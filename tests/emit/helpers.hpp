@@ -16,8 +16,8 @@ namespace wandrec::emit::testing {
 // A fresh directory under the build tree, removed first if present.
 inline std::filesystem::path scratch_dir(const std::string& name) {
   const auto info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const auto dir = std::filesystem::path(WANDREC_BINARY_DIR) / "test-scratch" / "emit" /
-                   (std::string(info->test_suite_name()) + "." + info->name()) / name;
+  auto dir = std::filesystem::path(WANDREC_BINARY_DIR) / "test-scratch" / "emit" /
+             (std::string(info->test_suite_name()) + "." + info->name()) / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -116,8 +116,10 @@ class InspectTake : public ::testing::Test {
              {"cam", " --emit mrs,gltf,glb,json,bvh --name c"},
              {"lin", " --emit glb --gltf-sampling linear:60 --name c"},
              {"world", " --emit mrs,gltf,bvh --frame world --name c"}}) {
-      const CommandResult r =
-          wandrec("process" + in + " --out " + shell_quote((dir_ / sub).string()) + flags);
+      std::string args = "process" + in;
+      args += " --out " + shell_quote((dir_ / sub).string());
+      args += flags;
+      const CommandResult r = wandrec(args);
       ASSERT_EQ(r.status, 0) << r.out;
     }
   }
@@ -182,6 +184,7 @@ TEST_F(InspectTake, PosesAgreeAcrossFormatsAndWithReproduced) {
   // 3.5 s and the last sample.
   std::vector<std::size_t> picked = {0, 15, 45, 75, 105, rows.size() - 1};
   std::vector<double> at;
+  at.reserve(picked.size());
   for (std::size_t k : picked) at.push_back(rows[k].t);
   const Inspected mrs = inspect(dir() / "cam" / "c.mrs", at);
   const Inspected json = inspect(dir() / "cam" / "c.json", at);
@@ -257,7 +260,7 @@ TEST_F(InspectTake, HostileFilesExitTwoNamingThePlace) {
   // A JSON motion cut inside keyframe 1 after `{"t":`: the error at the
   // line and column just past the end of the text, where a value was due.
   const std::string json = slurp(dir() / "cam" / "c.json");
-  const std::size_t k1 = json.find("\n", json.find("\"keyframes\": [") + 20) + 10;
+  const std::size_t k1 = json.find('\n', json.find("\"keyframes\": [") + 20) + 10;
   write_text(bad / "cut.json", json.substr(0, k1));
   std::size_t line =
       1 + static_cast<std::size_t>(std::count(json.begin(), json.begin() + k1, '\n'));

@@ -109,6 +109,7 @@ TEST(Metrics, RigidFitRecoversAKnownTransform) {
   const Eigen::Isometry3d F = rigid_fit(a, b);
   EXPECT_TRUE(F.matrix().isApprox(T.matrix(), 1e-10));
   std::vector<Eigen::Vector3d> fa;
+  fa.reserve(a.size());
   for (auto& x : a) fa.push_back(F * x);
   EXPECT_LT(point_error(fa, b).max, 1e-9);
 }
@@ -145,4 +146,8 @@ TEST(Median, UpperMedianIsNthElementsMiddle) {
       EXPECT_EQ(upper_median(v), sorted[n / 2]) << "kind " << kind << ", " << n << " values";
     }
   }
+  // The middle rank just past a bin: the lower half all 1, the upper all 2.
+  std::vector<double> halves(std::size_t{1} << 16, 2.0);
+  std::fill(halves.begin() + static_cast<std::ptrdiff_t>(halves.size() / 2), halves.end(), 1.0);
+  EXPECT_EQ(upper_median(halves), 2.0);
 }
