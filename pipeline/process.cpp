@@ -37,28 +37,6 @@ double angle_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return 2.0 * std::sqrt(s2) * series * kDeg;
 }
 
-// curve_error with the curve already evaluated: `curve` holds it at every
-// input time, compared at the samples kept of the input (all but the sorted
-// indices `skipped`, in order) with ref(i, j), the j-th kept sample (input
-// sample i), each after subtracting `offset`.
-template <class Ref>
-CurveError kept_error(const Samples& curve, const std::vector<std::size_t>& skipped, Ref ref,
-                      const Eigen::Vector3d& offset) {
-  ErrorSum position, angle;
-  std::size_t k = 0;
-  for (std::size_t i = 0, j = 0; i < curve.size(); ++i) {
-    if (k < skipped.size() && skipped[k] == i) {
-      ++k;
-      continue;
-    }
-    const Sample& r = ref(i, j);
-    position.add((curve[i].p - (r.p - offset)).norm());
-    angle.add(angle_deg(curve[i].q, r.q));
-    ++j;
-  }
-  return {position.stats(), angle.stats()};
-}
-
 // A step of more than a quarter turn between two recorded samples: sampled
 // orientations cannot tell a turn from the one the other way round (at half
 // a turn they are the same), so the curve, which follows the shorter way,
@@ -137,25 +115,43 @@ void warn_about_fits(const std::vector<SectionFit>& fits, double noise_mm,
 }
 
 // The curve at every input time (sorted), as evaluate() gives it, walking
-// the segments instead of searching each time.
-void reproduce(const Keyframes& k, const Samples& input, Samples& out) {
-  out.reserve(input.size());
+// the segments instead of searching each time, into r.reproduced; and, in
+// the same pass, its errors at the samples outlier removal kept (all input
+// samples but the sorted r.outlier_indices) against the optimised ones and
+// against the kept input ones (in output coordinates, less `offset`).
+void reproduce(Result& r, const Eigen::Vector3d& offset) {
+  const Keyframes& k = r.keyframes;
+  const std::vector<std::size_t>& skipped = r.outlier_indices;
+  r.reproduced.reserve(r.input.size());
+  ErrorSum vs_optimized, vs_optimized_deg, vs_input, vs_input_deg;
   std::size_t seg = 0;  // segment k[seg] -> k[seg + 1]
   std::optional<SegmentCurve> curve;
-  for (const Sample& s : input) {
+  for (std::size_t i = 0, j = 0, o = 0; i < r.input.size(); ++i) {
+    const Sample& s = r.input[i];
+    CurvePoint c;
     if (k.size() == 1 || s.t <= k.front().s.t || s.t >= k.back().s.t) {
-      const CurvePoint c = evaluate(k, s.t);
-      out.push_back({s.t, c.p, c.q, c.v});
+      c = evaluate(k, s.t);
+    } else {
+      while (k[seg + 1].s.t <= s.t) {
+        ++seg;
+        curve.reset();
+      }
+      if (!curve) curve.emplace(k[seg], k[seg + 1]);
+      c = curve->at(s.t);
+    }
+    r.reproduced.push_back({s.t, c.p, c.q, c.v});
+    if (o < skipped.size() && skipped[o] == i) {
+      ++o;
       continue;
     }
-    while (k[seg + 1].s.t <= s.t) {
-      ++seg;
-      curve.reset();
-    }
-    if (!curve) curve.emplace(k[seg], k[seg + 1]);
-    const CurvePoint c = curve->at(s.t);
-    out.push_back({s.t, c.p, c.q, c.v});
+    const Sample& opt = r.optimized[j++];
+    vs_optimized.add((c.p - opt.p).norm());
+    vs_optimized_deg.add(angle_deg(c.q, opt.q));
+    vs_input.add((c.p - (s.p - offset)).norm());
+    vs_input_deg.add(angle_deg(c.q, s.q));
   }
+  r.metrics.vs_optimized = {vs_optimized.stats(), vs_optimized_deg.stats()};
+  r.metrics.vs_input = {vs_input.stats(), vs_input_deg.stats()};
 }
 
 }  // namespace
@@ -271,7 +267,9 @@ Result finish_take(SmoothedTake smoothed, const Params& params) {
   r.keyframes = r.breaks.empty() ? extract_keyframes(r.optimized, params)
                                  : keyframes_between_breaks(r.optimized, r.breaks, params);
 
-  reproduce(r.keyframes, r.input, r.reproduced);
+  // The curve at the kept samples is the reproduction at their input
+  // times; against the raw kept samples in output coordinates.
+  reproduce(r, r.relative ? r.origin : Eigen::Vector3d::Zero());
 
   Metrics& m = r.metrics;
   m.input_points = r.input.size();
@@ -280,16 +278,6 @@ Result finish_take(SmoothedTake smoothed, const Params& params) {
   m.keyframes = r.keyframes.size();
   m.compression_ratio = static_cast<double>(m.kept_points) /
                         static_cast<double>(std::max<std::size_t>(1, m.keyframes));
-  // The curve at the kept samples is the reproduction at their input times.
-  m.vs_optimized = kept_error(
-      r.reproduced, r.outlier_indices,
-      [&](std::size_t, std::size_t j) -> const Sample& { return r.optimized[j]; },
-      Eigen::Vector3d::Zero());
-  // Against the raw kept samples, in output coordinates.
-  m.vs_input = kept_error(
-      r.reproduced, r.outlier_indices,
-      [&](std::size_t i, std::size_t) -> const Sample& { return r.input[i]; },
-      r.relative ? r.origin : Eigen::Vector3d::Zero());
   return r;
 }
 
