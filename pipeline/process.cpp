@@ -144,6 +144,7 @@ void reproduce(Result& r, const Eigen::Vector3d& offset) {
       ++o;
       continue;
     }
+    if (j == r.optimized.size()) continue;  // a stage that smooth_take did not make
     const Sample& opt = r.optimized[j++];
     vs_optimized.add((c.p - opt.p).norm());
     vs_optimized_deg.add(angle_deg(c.q, opt.q));

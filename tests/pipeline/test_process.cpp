@@ -248,6 +248,18 @@ TEST(Process, ASectionTooStiffForItsMotionWarns) {
 // The studio reruns only the keyframe stage when R_K, the inflection test
 // or the bounds change: the smoothed stage of one set of parameters,
 // finished with another that smooths alike, is process() with the other.
+TEST(Process, FinishingAStageWithFewerOptimisedSamplesMeasuresThoseItHas) {
+  // A stage not made by smooth_take (its optimised samples cut short): the
+  // errors are taken at the optimised samples there are, never past them.
+  SmoothedTake st = smooth_take(helix(), Params{});
+  ASSERT_TRUE(st.result.outlier_indices.empty());
+  st.result.optimized.resize(st.result.optimized.size() - 10);
+  const Result r = finish_take(st, Params{});
+  EXPECT_EQ(r.metrics.vs_optimized.position_mm.count, st.result.optimized.size());
+  EXPECT_EQ(r.metrics.vs_input.position_mm.count, st.result.optimized.size());
+  EXPECT_EQ(r.reproduced.size(), st.result.input.size());
+}
+
 TEST(Process, FinishingASmoothedTakeWithOtherKeyframeParametersIsProcess) {
   Samples in = helix();
   test::add_noise(in, 0.3, 7);
