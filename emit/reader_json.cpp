@@ -234,8 +234,8 @@ namespace {
 
 Eigen::Quaterniond unit_wxyz(const JsonDoc& d, const Json& v, const JsonPath& at) {
   if (!v.is_array() || v.size() != 4) d.fail(at, "expected [w, x, y, z]");
-  const Eigen::Quaterniond q(d.number(v[0], at / 0), d.number(v[1], at / 1), d.number(v[2], at / 2),
-                             d.number(v[3], at / 3));
+  Eigen::Quaterniond q(d.number(v[0], at / 0), d.number(v[1], at / 1), d.number(v[2], at / 2),
+                       d.number(v[3], at / 3));
   if (std::abs(q.norm() - 1.0) > 1e-6)
     d.fail(at, "orientation is not a unit quaternion (|q| must be 1 within 1e-6)");
   return q;
@@ -271,6 +271,24 @@ Motion read_json_motion(std::string_view text, const std::string& file) {
   const Json& units = d.member(r, top, "units");
   expect_const(d, units, {"units"}, "length", "mm");
   expect_const(d, units, {"units"}, "time", "s");
+  // The recording frame and where its axes point, as the file states them.
+  const Json& axes = d.member(r, top, "axes");
+  const JsonPath at_axes{"axes"};
+  const auto axis = [&](const char* key) -> const std::string& {
+    return d.string(d.member(axes, at_axes, key), at_axes / key);
+  };
+  try {
+    m.frame = parse_frame(axis("frame"));
+  } catch (const std::invalid_argument& e) {
+    d.fail(at_axes / "frame", e.what());
+  }
+  const auto directions = axis_directions(*m.frame);
+  expect_const(d, axes, at_axes, "x", directions[0]);
+  expect_const(d, axes, at_axes, "y", directions[1]);
+  expect_const(d, axes, at_axes, "z", directions[2]);
+  expect_const(d, axes, at_axes, "handedness", "right");
+  m.axes = axis("frame") + " frame, x " + axis("x") + ", y " + axis("y") + ", z " + axis("z") +
+           ", right-handed";
   m.origin = d.vec3(d.member(r, top, "origin"), {"origin"});
   const Json& rel = d.member(r, top, "relative");
   if (!rel.is_boolean()) d.fail({"relative"}, "expected true or false");
@@ -325,7 +343,6 @@ Motion read_json_motion(std::string_view text, const std::string& file) {
       d.fail(at / "q",
              "curve sample's orientation is off the keyframes' curve at t " + format_double(t));
   }
-  m.axes = "the recording frame (camera or world; not stated in the file)";
   m.units = "mm, s";
   m.interpolation = "position bezier3, orientation slerp, outside hold";
   m.count = m.keyframes.size();

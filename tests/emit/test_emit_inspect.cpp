@@ -115,7 +115,7 @@ class InspectTake : public ::testing::Test {
     for (const auto& [sub, flags] : std::vector<std::pair<std::string, std::string>>{
              {"cam", " --emit mrs,gltf,glb,json,bvh --name c"},
              {"lin", " --emit glb --gltf-sampling linear:60 --name c"},
-             {"world", " --emit mrs,gltf,bvh --frame world --name c"}}) {
+             {"world", " --emit mrs,gltf,bvh,json --frame world --name c"}}) {
       std::string args = "process" + in;
       args += " --out " + shell_quote((dir_ / sub).string());
       args += flags;
@@ -150,6 +150,10 @@ TEST_F(InspectTake, SummaryMatchesReportAndReproduced) {
     const double tol = ext == "gltf" || ext == "glb" ? std::ldexp(1.0, -22) : 0.0;
     // Positions: float32 metres in glTF, six decimals of metres in BVH.
     const double ptol = ext == "bvh" ? 5e-4 : tol > 0 ? 1e-4 : 1e-9;
+    if (ext == "json") {
+      EXPECT_EQ(i.keys.at("frame"), "camera (stated in the file)");
+      EXPECT_EQ(i.keys.at("axes"), "camera frame, x right, y down, z forward, right-handed");
+    }
     if (ext == "bvh") {
       EXPECT_EQ(num(i, "samples"), std::floor(duration * 60 + 1e-9) + 1) << f;
       EXPECT_NEAR(num(i, "duration_s"), std::floor(duration * 60 + 1e-9) / 60, 1e-12);
@@ -196,7 +200,10 @@ TEST_F(InspectTake, PosesAgreeAcrossFormatsAndWithReproduced) {
   const Inspected wbvh = inspect(dir() / "world" / "c.bvh", at, " --frame world");
   const Inspected wbvh_as_camera = inspect(dir() / "world" / "c.bvh", at);
   const Inspected wmrs = inspect(dir() / "world" / "c.mrs", at);
+  const Inspected wjson = inspect(dir() / "world" / "c.json", at);
   EXPECT_EQ(wgltf.keys.at("frame"), "world (stated in the file)");
+  EXPECT_EQ(wjson.keys.at("frame"), "world (stated in the file)");
+  EXPECT_EQ(wjson.keys.at("axes"), "world frame, x horizontal, y horizontal, z up, right-handed");
   double worst_gltf = 0.0, worst_bvh = 0.0, worst_lin = 0.0;
   for (std::size_t n = 0; n < at.size(); ++n) {
     const auto& row = rows[picked[n]];
@@ -225,6 +232,7 @@ TEST_F(InspectTake, PosesAgreeAcrossFormatsAndWithReproduced) {
     worst_lin = std::max(worst_lin, dl);
     EXPECT_LE(dl, 1e-4) << "t " << at[n];
     EXPECT_LE(lin.poses[n].q.angularDistance(m.q), 1e-5) << "t " << at[n];
+    EXPECT_EQ(wjson.poses[n].p, wmrs.poses[n].p);
     // A world-frame take converted back from +Y up: its own script's poses.
     EXPECT_LE((wgltf.poses[n].p - wmrs.poses[n].p).norm(), 1e-4) << "t " << at[n];
     EXPECT_LE(wgltf.poses[n].q.angularDistance(wmrs.poses[n].q), 1e-5) << "t " << at[n];
@@ -287,6 +295,16 @@ TEST_F(InspectTake, HostileFilesExitTwoNamingThePlace) {
   expect_refused(mrs + " --frame up", "--frame: unknown frame 'up'");
   expect_refused(shell_quote((dir() / "world" / "c.gltf").string()) + " --frame camera",
                  "states the world frame");
+  expect_refused(shell_quote((dir() / "world" / "c.json").string()) + " --frame camera",
+                 "states the world frame");
+  // A camera-frame JSON whose z points up: refused at that member.
+  std::string up = json;
+  const std::string z = "\"z\": \"forward\"";
+  ASSERT_NE(up.find(z), std::string::npos);
+  up.replace(up.find(z), z.size(), "\"z\": \"up\"");
+  write_text(bad / "up.json", up);
+  expect_refused(shell_quote((bad / "up.json").string()),
+                 "axes.z: expected \"forward\", got \"up\"");
 }
 
 }  // namespace
