@@ -37,7 +37,7 @@ struct CsvRow {
 
 class CsvTable {
  public:
-  static constexpr std::size_t kMaxLineBytes = 64 * 1024;
+  static constexpr std::size_t kMaxLineBytes = std::size_t{64} * 1024;
   static constexpr std::size_t kEchoChars = 80;
 
   // Reads `path` (streamed: a line over the cap fails before the rest is

@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include "daemon/config.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -198,13 +196,6 @@ void read_emit(TomlReader& t, DaemonConfig& c) {
   t.finish();
 }
 
-// The machine's host name when it is a valid client name, else "wand".
-std::string host_client_name() {
-  char host[256] = {};
-  if (::gethostname(host, sizeof host - 1) != 0 || net::check_session_id(host)) return "wand";
-  return host;
-}
-
 void read_server(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx) {
   c.server.enabled = t.get("enabled", c.server.enabled);
   c.server.host = t.get("host", c.server.host);
@@ -242,7 +233,7 @@ void read_mqtt(TomlReader& t, DaemonConfig& c, const drivers::OptionContext& ctx
     t.fail("port", "must be in [1, 65535] (got " + std::to_string(port) + ")");
   }
   m.broker.port = static_cast<std::uint16_t>(port);
-  m.client = t.get("client", host_client_name());
+  m.client = t.get("client", net::host_client_name());
   if (auto why = net::check_file_name(m.client)) t.fail("client", *why);
   m.broker.client_id = t.get("client_id", std::string());
   m.rate_hz = t.get("rate_hz", 60.0);
@@ -295,7 +286,7 @@ DaemonConfig read_root(const toml::table& root, const std::string& source,
   }
   if (auto t = r.table("pipeline")) c.pipeline = pipeline::params_from_toml(*t);
   if (auto t = r.table("emit")) read_emit(*t, c);
-  c.server.client = host_client_name();
+  c.server.client = net::host_client_name();
   if (auto t = r.table("server")) read_server(*t, c, ctx);
   if (auto t = r.table("mqtt")) read_mqtt(*t, c, ctx);
   c.status_led = read_status_led(r, ctx);

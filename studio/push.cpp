@@ -33,8 +33,8 @@ struct TempDir {
 }  // namespace
 
 PushResult push_files(const std::string& host, std::uint16_t port, const net::TlsSettings& tls,
-                      const std::string& session_id, const std::vector<fs::path>& files,
-                      std::chrono::milliseconds timeout) {
+                      const std::string& client, const std::string& session_id,
+                      const std::vector<fs::path>& files, std::chrono::milliseconds timeout) {
   TempDir tmp;
   net::Outbox outbox(tmp.path / "outbox");
   for (const fs::path& f : files) outbox.enqueue(session_id, f);
@@ -47,6 +47,7 @@ PushResult push_files(const std::string& host, std::uint16_t port, const net::Tl
   config.host = host;
   config.port = port;
   config.tls = tls;
+  config.client = client;
   config.backoff.initial = std::chrono::milliseconds(100);
   config.backoff.max = std::chrono::milliseconds(1000);
   config.on_acked = [&](const net::Job& job, const net::Ack&) {

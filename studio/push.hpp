@@ -24,9 +24,11 @@ struct PushResult {
 
 // Throws std::invalid_argument when the session id or a file name breaks
 // the protocol's name rule, std::runtime_error on local I/O errors.
-// `tls`: the wand's TLS files (as the daemon's [server] keys) or plaintext.
+// `tls`: the wand's TLS files (as the daemon's [server] keys) or plaintext;
+// `client`: on a plaintext link the name given in a HELLO, which the server
+// files the takes under (over TLS the certificate's CN names the client).
 PushResult push_files(const std::string& host, std::uint16_t port, const net::TlsSettings& tls,
-                      const std::string& session_id,
+                      const std::string& client, const std::string& session_id,
                       const std::vector<std::filesystem::path>& files,
                       std::chrono::milliseconds timeout);
 

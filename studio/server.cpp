@@ -293,8 +293,8 @@ struct Server::Impl {
     if (files.empty()) throw HttpError(404, rel(t.export_dir) + ": nothing exported to push");
     PushResult r;
     try {
-      r = push_files(opt.push_host, opt.push_port, opt.push_tls, t.session_id, files,
-                     opt.push_timeout);
+      r = push_files(opt.push_host, opt.push_port, opt.push_tls, opt.push_client, t.session_id,
+                     files, opt.push_timeout);
     } catch (const std::invalid_argument& e) {
       throw HttpError(400, e.what());
     }

@@ -18,6 +18,7 @@
 #include <memory>
 #include <string>
 
+#include "daemon/net/protocol.hpp"
 #include "daemon/net/tls.hpp"
 #include "studio/takes.hpp"
 
@@ -31,6 +32,8 @@ struct ServerOptions {
   std::string push_host;          // MR server (reference receiver) for /api/push; "" = none
   std::uint16_t push_port = 0;
   net::TlsSettings push_tls;  // the wand's TLS files for the push
+  // The name a plaintext push gives in its HELLO (the daemon's [server] client).
+  std::string push_client = net::host_client_name();
   std::chrono::milliseconds push_timeout{15000};
 };
 

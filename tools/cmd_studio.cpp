@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "daemon/net/protocol.hpp"
 #include "daemon/net/tls.hpp"
 #include "studio/server.hpp"
 #include "studio/takes.hpp"
@@ -27,6 +28,7 @@ struct StudioOptions {
   std::string push;
   std::string push_pki = "/etc/wandrec/pki";
   bool push_insecure_plaintext = false;
+  std::string push_client = net::host_client_name();
   std::string token;
 };
 
@@ -90,6 +92,9 @@ void run(const StudioOptions& o) {
       throw CommandError("studio: --push " + o.push + ": " + *why, 2);
     if (o.push_insecure_plaintext)
       std::cerr << "studio: INSECURE: pushes go to " << o.push << " in plaintext, without TLS\n";
+    if (auto why = net::check_session_id(o.push_client))
+      throw CommandError("studio: --push-client: " + *why, 2);
+    so.push_client = o.push_client;
   }
   so.token = o.token;
   if (so.token.empty() && !studio::is_loopback(host)) so.token = studio::make_token();
@@ -143,6 +148,10 @@ const bool registered = register_command("studio", [](CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--push-insecure-plaintext", o->push_insecure_plaintext,
                 "push without TLS (loopback addresses only)");
+  sub->add_option("--push-client", o->push_client,
+                  "the name a plaintext push gives the server, which files the takes under it "
+                  "(as wandrecd's [server] client; over TLS the certificate's name counts)")
+      ->capture_default_str();
   sub->add_option("--web", o->web, "directory of the page (default: the installed one)");
   sub->callback([o] { run(*o); });
 });

@@ -2,6 +2,7 @@
 #include "daemon/net/protocol.hpp"
 
 #include <openssl/evp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <limits>
@@ -346,6 +347,12 @@ std::string to_hex(const Sha256& hash) {
 std::optional<std::string> check_name(std::string_view text, std::size_t max_length) {
   if (auto v = name_violation(text, max_length)) return "'" + std::string(text) + "' " + v->reason;
   return std::nullopt;
+}
+
+std::string host_client_name() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || check_session_id(host)) return "wand";
+  return host;
 }
 
 Upload make_upload(std::string session_id, std::string name, std::string payload) {

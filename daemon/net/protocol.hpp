@@ -79,6 +79,9 @@ inline std::optional<std::string> check_session_id(std::string_view s) {
 inline std::optional<std::string> check_file_name(std::string_view s) {
   return check_name(s, kMaxNameLength);
 }
+// The name a client gives in a HELLO unless told otherwise: the machine's
+// host name when it keeps the session id rule, else "wand".
+std::string host_client_name();
 
 struct FrameHeader {
   std::uint8_t version = kVersion;

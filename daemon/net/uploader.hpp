@@ -62,7 +62,7 @@ struct UploaderConfig {
   std::chrono::milliseconds io_timeout{10000};
   // How often an idle uploader re-reads the outbox even without notify().
   std::chrono::milliseconds poll_interval{2000};
-  std::size_t chunk_size = 64 * 1024;
+  std::size_t chunk_size = std::size_t{64} * 1024;
   std::uint64_t seed = 0;  // jitter random seed; 0 = from std::random_device
   // Bytes of the current frame written so far / frame size, after each chunk.
   std::function<void(const Job&, std::uint64_t sent, std::uint64_t total)> progress;

@@ -141,14 +141,14 @@ struct Running {
     thread.join();
   }
   json post(const std::string& path, const json& body, int want = 200) {
-    auto r = client.Post(path.c_str(), body.dump(), "application/json");
+    auto r = client.Post(path, body.dump(), "application/json");
     EXPECT_TRUE(r) << path;
     if (!r) return {};
     EXPECT_EQ(r->status, want) << path << ": " << r->body;
     return json::parse(r->body);
   }
   json get(const std::string& path, int want = 200) {
-    auto r = client.Get(path.c_str());
+    auto r = client.Get(path);
     EXPECT_TRUE(r) << path;
     if (!r) return {};
     EXPECT_EQ(r->status, want) << path << ": " << r->body;
@@ -652,6 +652,36 @@ TEST(StudioApi, PushSendsTheExportThroughTheUploaderToAReceiver) {
         << f;
   }
   srv.post("/api/push", {{"take", s.session()}, {"files", {"../samples.csv"}}}, 403);
+
+  receiver.stop();
+  io.stop();
+  io_thread.join();
+}
+
+TEST(StudioApi, APlaintextPushNamesItsClientInAHello) {
+  Spool s;
+  TempDir received;
+  asio::io_context io;
+  net::ReceiverConfig rc;
+  rc.dir = received.path;
+  rc.tls.insecure_plaintext = true;
+  net::Receiver receiver(io, rc);
+  receiver.start();
+  std::thread io_thread([&] { io.run(); });
+
+  ServerOptions o;
+  o.push_host = "127.0.0.1";
+  o.push_port = receiver.port();
+  o.push_tls.insecure_plaintext = true;
+  o.push_client = "studio-plain";
+  Running srv(s.root, o);
+  srv.post("/api/emit", {{"take", s.session()}, {"formats", "mrs"}});
+  const json r = srv.post("/api/push", {{"take", s.session()}});
+  EXPECT_EQ(r["ok"], true) << r;
+  // Filed under the name of the HELLO, not the receiver's plaintext default.
+  EXPECT_EQ(slurp(received.path / "studio-plain" / "20261215-101010-abcd" / "motion.mrs"),
+            slurp(s.root / s.session() / "studio" / "motion.mrs"));
+  EXPECT_FALSE(fs::exists(received.path / net::kPlaintextClient));
 
   receiver.stop();
   io.stop();
