@@ -274,11 +274,9 @@ Motion read_json_motion(std::string_view text, const std::string& file) {
   // The recording frame and where its axes point, as the file states them.
   const Json& axes = d.member(r, top, "axes");
   const JsonPath at_axes{"axes"};
-  const auto axis = [&](const char* key) -> const std::string& {
-    return d.string(d.member(axes, at_axes, key), at_axes / key);
-  };
+  const std::string& frame = d.string(d.member(axes, at_axes, "frame"), at_axes / "frame");
   try {
-    m.frame = parse_frame(axis("frame"));
+    m.frame = parse_frame(frame);
   } catch (const std::invalid_argument& e) {
     d.fail(at_axes / "frame", e.what());
   }
@@ -287,7 +285,7 @@ Motion read_json_motion(std::string_view text, const std::string& file) {
   expect_const(d, axes, at_axes, "y", directions[1]);
   expect_const(d, axes, at_axes, "z", directions[2]);
   expect_const(d, axes, at_axes, "handedness", "right");
-  m.axes = axis("frame") + " frame, x " + axis("x") + ", y " + axis("y") + ", z " + axis("z") +
+  m.axes = frame + " frame, x " + directions[0] + ", y " + directions[1] + ", z " + directions[2] +
            ", right-handed";
   m.origin = d.vec3(d.member(r, top, "origin"), {"origin"});
   const Json& rel = d.member(r, top, "relative");
