@@ -87,17 +87,21 @@ struct Ends {
 // The terms of the segment from a to b, stored at terms[i - a.index - 1]
 // for each of its samples i, and their sums.
 Moments segment_terms(const Samples& s, const Keyframe& a, const Keyframe& b, Term* terms) {
-  Moments m;
+  // Summed in locals: the stores to `terms` may not alias them, so the sums
+  // stay in registers instead of going through the returned value.
+  double aa = 0.0, ab = 0.0, bb = 0.0;
+  Eigen::Vector3d ra = Eigen::Vector3d::Zero(), rb = Eigen::Vector3d::Zero();
   const Ends ends(a, b);
   for (std::size_t i = a.index + 1; i < b.index; ++i) {
-    const Term& x = terms[i - a.index - 1] = ends.term(s[i]);
-    m.aa += x.al * x.al;
-    m.ab += x.al * x.be;
-    m.bb += x.be * x.be;
-    m.ra += x.al * x.r;
-    m.rb += x.be * x.r;
+    const Term x = ends.term(s[i]);
+    terms[i - a.index - 1] = x;
+    aa += x.al * x.al;
+    ab += x.al * x.be;
+    bb += x.be * x.be;
+    ra += x.al * x.r;
+    rb += x.be * x.r;
   }
-  return m;
+  return {aa, ab, bb, ra, rb};
 }
 
 // The squared distance of the curve from the sample with term x, with va
