@@ -12,7 +12,14 @@ list(REMOVE_ITEM _wandrec_benches ${CMAKE_CURRENT_SOURCE_DIR}/bench_mqtt_broker.
 foreach(src ${_wandrec_benches})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE benchmark::benchmark_main wandrec_pipeline wandrec_emit wandrec_tracker)
+  # bench_pipeline reruns the pipeline as the studio does, with its
+  # allocator settings (common/heap_reuse.hpp), set in its own main().
+  if(name STREQUAL "bench_pipeline")
+    target_link_libraries(${name} PRIVATE benchmark::benchmark wandrec_common)
+  else()
+    target_link_libraries(${name} PRIVATE benchmark::benchmark_main)
+  endif()
+  target_link_libraries(${name} PRIVATE wandrec_pipeline wandrec_emit wandrec_tracker)
   target_compile_definitions(${name} PRIVATE WANDREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 # bench_mqtt_broker: one mosquitto on loopback (docs/deploy.md, How far one

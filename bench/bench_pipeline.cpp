@@ -4,11 +4,14 @@
 // recording at 120 Hz: with fixed sections on 1k, 10k, 72k (10 minutes) and
 // 100k samples, and with the defaults on 10k, 72k and 1M (2.3 hours).
 // Expect linear growth (the Complexity lines report the fitted order).
+// Runs reuse the memory the run before freed, as in `wandrec studio`
+// (common/heap_reuse.hpp); a run in a fresh process faults its arrays in.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <random>
 
+#include "common/heap_reuse.hpp"
 #include "pipeline/process.hpp"
 
 namespace {
@@ -86,3 +89,12 @@ static void BM_FinishTakeDefaults(benchmark::State& state) {
   time_runs(state, [&] { return wandrec::pipeline::finish_take(stage, p); });
 }
 BENCHMARK(BM_FinishTakeDefaults)->Arg(36000)->Arg(72000)->Unit(benchmark::kMillisecond);
+
+int main(int argc, char** argv) {
+  wandrec::reuse_freed_memory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

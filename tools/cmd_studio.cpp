@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT
 // `wandrec studio`: serves the authoring studio (studio/server.hpp) for a
 // take or a directory of takes until SIGINT/SIGTERM.
-#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -11,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "common/heap_reuse.hpp"
 #include "daemon/net/protocol.hpp"
 #include "daemon/net/tls.hpp"
 #include "studio/server.hpp"
@@ -64,15 +64,10 @@ fs::path web_dir(const std::string& given) {
 }
 
 void run(const StudioOptions& o) {
-  // Every run allocates and frees the take's sample arrays (a few MB
-  // each). Kept in one heap (glibc would map arrays over its dynamic
-  // threshold afresh, give the freed top back, and give each of the
-  // server's threads an arena of its own) they are reused without page
-  // faults: the keyframe stage of a 5-minute take then runs in about 0.6
-  // of the time (docs/studio.md). What is kept is one run's peak.
-  mallopt(M_ARENA_MAX, 1);
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  // Every change reruns the pipeline: its arrays are reused without page
+  // faults, and the keyframe stage of a 5-minute take then runs in about
+  // 0.6 of the time (docs/studio.md).
+  reuse_freed_memory();
   studio::ServerOptions so;
   const auto [host, port] = host_port(o.listen, "--listen");
   so.host = host;

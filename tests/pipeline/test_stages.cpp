@@ -130,15 +130,18 @@ TEST(Median, UpperMedianIsNthElementsMiddle) {
   std::uniform_real_distribution<double> uniform(1.0, 1.0 + 1e-9);
   std::uniform_int_distribution<int> small(0, 3);
   const std::vector<std::size_t> sizes = {1, 2, 3, 1200, 65535, 65536, 65537, 216001};
-  for (int kind = 0; kind < 4; ++kind) {
+  for (int kind = 0; kind < 5; ++kind) {
     for (const std::size_t n : sizes) {
       std::vector<double> v(n);
-      for (double& x : v) {
+      for (std::size_t i = 0; i < n; ++i) {
+        double& x = v[i];
+        const auto t = static_cast<double>(i);
         switch (kind) {
           case 0: x = std::abs(normal(rng)) * std::exp(3.0 * normal(rng)); break;  // many octaves
           case 1: x = uniform(rng); break;                                         // one bin
           case 2: x = static_cast<double>(small(rng)); break;                      // ties, zeros
-          default: x = 1.0 / 120.0 + 1e-6 * normal(rng); break;                    // sample steps
+          case 3: x = 1.0 / 120.0 + 1e-6 * normal(rng); break;                     // sample steps
+          default: x = (t + 1.0) / 120.0 - t / 120.0; break;  // steps apart in their last bits
         }
       }
       std::vector<double> sorted = v;
