@@ -40,22 +40,31 @@ struct Piece {
   std::vector<Eigen::Vector4d> coef;
   bool monomial = false;
 
-  // The fitted orientation at sample i of the fit window (as recorded for a
-  // raw piece), not normalised.
-  Eigen::Quaterniond at(const Samples& s, std::size_t i) const {
-    if (raw) return s[i].q;
-    const double x = (s[i].t - mid) / half;
-    Eigen::Vector4d w;
-    if (monomial) {
-      w = coef.back();
-      for (std::size_t k = coef.size() - 1; k-- > 0;) w = w * x + coef[k];
-    } else {
-      std::array<double, kMaxDegree + 1> basis{};
-      legendre_basis(x, static_cast<int>(coef.size()) - 1, 0, basis.data());
-      w = Eigen::Vector4d::Zero();
-      for (std::size_t k = 0; k < coef.size(); ++k) w += basis[k] * coef[k];
+  // The fitted orientations (as recorded for a raw piece), not normalised,
+  // at the n samples from `first` on, into out: the chart curve, its
+  // exponential and the turn by the centre each in a pass of its own, so
+  // that the samples' long chains of dependent steps overlap.
+  void at(const Samples& s, std::size_t first, std::size_t n, Eigen::Quaterniond* out) const {
+    if (raw) {
+      for (std::size_t k = 0; k < n; ++k) out[k] = s[first + k].q;
+      return;
     }
-    return c * quaternion_exp(w.head<3>());
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = (s[first + k].t - mid) / half;
+      Eigen::Vector4d w;
+      if (monomial) {
+        w = coef.back();
+        for (std::size_t m = coef.size() - 1; m-- > 0;) w = w * x + coef[m];
+      } else {
+        std::array<double, kMaxDegree + 1> basis{};
+        legendre_basis(x, static_cast<int>(coef.size()) - 1, 0, basis.data());
+        w = Eigen::Vector4d::Zero();
+        for (std::size_t m = 0; m < coef.size(); ++m) w += basis[m] * coef[m];
+      }
+      out[k].coeffs() = w;
+    }
+    for (std::size_t k = 0; k < n; ++k) out[k] = quaternion_exp(out[k].coeffs().head<3>());
+    for (std::size_t k = 0; k < n; ++k) out[k] = c * out[k];
   }
 };
 
@@ -121,12 +130,17 @@ void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
   p.mid = 0.5 * (t0 + t1);
   p.half = std::max(0.5 * (t1 - t0), 1e-12);
   std::vector<double> x(static_cast<std::size_t>(n));
+  std::vector<Eigen::Quaterniond> in_chart(static_cast<std::size_t>(n));
+  for (std::size_t r = 0; r < x.size(); ++r) {
+    const Sample& v = s[wfirst + r];
+    x[r] = (v.t - p.mid) / p.half;
+    in_chart[r] = to_chart * v.q;
+  }
+  // The logarithms in a pass of their own: their chains overlap.
   Eigen::MatrixX3d B(n, 3);
   double max_w2 = 0.0;
   for (Eigen::Index r = 0; r < n; ++r) {
-    const Sample& v = s[wfirst + static_cast<std::size_t>(r)];
-    x[static_cast<std::size_t>(r)] = (v.t - p.mid) / p.half;
-    const Eigen::Vector3d w = quaternion_log(to_chart * v.q);
+    const Eigen::Vector3d w = quaternion_log(in_chart[static_cast<std::size_t>(r)]);
     max_w2 = std::max(max_w2, w.squaredNorm());
     B.row(r) = w.transpose();
   }
@@ -214,17 +228,35 @@ void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_
       fit(s, p, wfirst, wlast, stats);
     }
   }
-  // Each sample is read (by a raw piece) before it is written.
+  // A piece's samples, blended with the next piece's fit after p.hi - h[j]
+  // and else with the previous one's before p.lo + h[j - 1]. Every fit a
+  // sample of the piece needs is evaluated before any of them is written
+  // (a raw piece reads the samples as recorded).
+  std::vector<Eigen::Quaterniond> own, next, prev;
   for (std::size_t j = 0; j < pieces.size(); ++j) {
     const Piece& p = pieces[j];
-    for (std::size_t i = p.first; i < p.first + p.count; ++i) {
+    const std::size_t end = p.first + p.count;
+    std::size_t next_from = end, prev_to = p.first;
+    if (j + 1 < pieces.size()) {
+      while (next_from > p.first && s[next_from - 1].t > p.hi - h[j]) --next_from;
+    }
+    if (j > 0) {
+      while (prev_to < next_from && s[prev_to].t < p.lo + h[j - 1]) ++prev_to;
+    }
+    own.resize(p.count);
+    next.resize(end - next_from);
+    prev.resize(prev_to - p.first);
+    p.at(s, p.first, p.count, own.data());
+    if (!next.empty()) pieces[j + 1].at(s, next_from, next.size(), next.data());
+    if (!prev.empty()) pieces[j - 1].at(s, p.first, prev.size(), prev.data());
+    for (std::size_t i = p.first; i < end; ++i) {
       const double t = s[i].t;
-      Eigen::Quaterniond q = p.at(s, i);
-      if (j + 1 < pieces.size() && t > p.hi - h[j]) {
-        q = blend(q, pieces[j + 1].at(s, i), smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])));
-      } else if (j > 0 && t < p.lo + h[j - 1]) {
+      Eigen::Quaterniond q = own[i - p.first];
+      if (i >= next_from) {
+        q = blend(q, next[i - next_from], smoothstep((t - (p.hi - h[j])) / (2.0 * h[j])));
+      } else if (i < prev_to) {
         const double w = smoothstep((t - (p.lo - h[j - 1])) / (2.0 * h[j - 1]));
-        q = blend(pieces[j - 1].at(s, i), q, w);
+        q = blend(prev[i - p.first], q, w);
       }
       s[i].q = q.normalized();
     }

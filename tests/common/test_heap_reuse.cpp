@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
-#include "common/heap_reuse.hpp"
-
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
 #include <cstring>
 #include <memory>
+
+#include "common/heap_reuse.hpp"
 
 namespace {
 
