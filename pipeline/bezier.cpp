@@ -114,6 +114,21 @@ void SegmentCurve::pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) con
   q = slerp(u);
 }
 
+void SegmentCurve::poses(std::span<const Sample> s, Eigen::Vector3d* p,
+                         Eigen::Quaterniond* q) const {
+  if (!(T_ > 0.0)) {
+    for (std::size_t k = 0; k < s.size(); ++k) pose(s[k].t, p[k], q[k]);
+    return;
+  }
+  // The parameter waits in q[k].w() for the orientations' pass.
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const double u = param(s[k].t);
+    p[k] = bezier(u);
+    q[k].w() = u;
+  }
+  for (std::size_t k = 0; k < s.size(); ++k) q[k] = slerp(q[k].w());
+}
+
 Eigen::Quaterniond SegmentCurve::orientation(double t) const {
   if (!(T_ > 0.0)) return Eigen::Quaterniond(q0_);
   return slerp(param(t));

@@ -34,6 +34,10 @@ class SegmentCurve {
   Eigen::Vector3d position(double t) const;
   // The position and orientation alone (as at(t).p and at(t).q).
   void pose(double t, Eigen::Vector3d& p, Eigen::Quaterniond& q) const;
+  // pose() at the times of the samples s, into p[k] and q[k]: positions
+  // and orientations in passes of their own, so that the samples' chains
+  // of dependent steps overlap.
+  void poses(std::span<const Sample> s, Eigen::Vector3d* p, Eigen::Quaterniond* q) const;
   // The orientation alone (as at(t).q).
   Eigen::Quaterniond orientation(double t) const;
 

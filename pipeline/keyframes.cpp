@@ -245,8 +245,9 @@ void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
   };
   std::vector<Span> stack;
   std::vector<std::size_t> added;
-  Eigen::Vector3d p;
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  std::vector<Eigen::Vector3d> p;  // the curve at the span's samples (with the angle bound)
+  std::vector<Eigen::Quaterniond> q;
+  const Eigen::Quaterniond none = Eigen::Quaterniond::Identity();
   for (std::size_t j = 0; j + 1 < k.size(); ++j) {
     stack.assign(1, {k[j].index, k[j + 1].index});
     added.clear();
@@ -259,13 +260,19 @@ void refine_keyframes(const Samples& s, Keyframes& k, const ErrorBound& bound) {
       const SegmentCurve curve(sa, sb, sb.v);
       double worst = 1.0;  // each error as a fraction of its bound; over when > 1
       std::size_t at = 0;
+      if (error.angular() && sp.b > sp.a + 1) {
+        const std::span<const Sample> inner(s.data() + sp.a + 1, sp.b - sp.a - 1);
+        p.resize(inner.size());
+        q.resize(inner.size());
+        curve.poses(inner, p.data(), q.data());
+      }
       for (std::size_t i = sp.a + 1; i < sp.b; ++i) {
         double e;
         if (error.angular()) {
-          curve.pose(s[i].t, p, q);
-          e = error.at(p, q, s[i], worst);
+          const std::size_t r = i - sp.a - 1;
+          e = error.at(p[r], q[r], s[i], worst);
         } else {
-          e = error.at(curve.position(s[i].t), q, s[i], worst);
+          e = error.at(curve.position(s[i].t), none, s[i], worst);
         }
         if (e > worst) {
           worst = e;
