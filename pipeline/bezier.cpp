@@ -86,14 +86,18 @@ inline Eigen::Vector3d SegmentCurve::bezier(double u) const {
   return a * a * a * p0_ + 3.0 * a * a * u * p1_ + 3.0 * a * u * u * p2_ + u * u * u * p3_;
 }
 
+// dB/du / T
+inline Eigen::Vector3d SegmentCurve::velocity(double u) const {
+  const double a = 1.0 - u;
+  return (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
+}
+
 CurvePoint SegmentCurve::at(double t) const {
   if (!(T_ > 0.0)) return {p0_, v0_, Eigen::Quaterniond(q0_)};
   const double u = param(t);
-  const double a = 1.0 - u;
   CurvePoint out;
   out.p = bezier(u);
-  // dB/du / T
-  out.v = (3.0 * a * a * (p1_ - p0_) + 6.0 * a * u * (p2_ - p1_) + 3.0 * u * u * (p3_ - p2_)) / T_;
+  out.v = velocity(u);
   out.q = slerp(u);
   return out;
 }
@@ -127,6 +131,23 @@ void SegmentCurve::poses(std::span<const Sample> s, Eigen::Vector3d* p,
     q[k].w() = u;
   }
   for (std::size_t k = 0; k < s.size(); ++k) q[k] = slerp(q[k].w());
+}
+
+void SegmentCurve::append_samples_at(std::span<const Sample> s, Samples& out) const {
+  if (!(T_ > 0.0)) {
+    for (const Sample& x : s) {
+      const CurvePoint c = at(x.t);
+      out.push_back({x.t, c.p, c.q, c.v});
+    }
+    return;
+  }
+  // The parameter waits in the orientation's w for the orientations' pass.
+  const std::size_t first = out.size();
+  for (const Sample& x : s) {
+    const double u = param(x.t);
+    out.push_back({x.t, bezier(u), Eigen::Quaterniond(u, 0.0, 0.0, 0.0), velocity(u)});
+  }
+  for (std::size_t k = first; k < out.size(); ++k) out[k].q = slerp(out[k].q.w());
 }
 
 Eigen::Quaterniond SegmentCurve::orientation(double t) const {

@@ -38,6 +38,9 @@ class SegmentCurve {
   // and orientations in passes of their own, so that the samples' chains
   // of dependent steps overlap.
   void poses(std::span<const Sample> s, Eigen::Vector3d* p, Eigen::Quaterniond* q) const;
+  // at() at the times of the samples s, appended to out as samples (time,
+  // position, orientation, velocity), in passes as poses().
+  void append_samples_at(std::span<const Sample> s, Samples& out) const;
   // The orientation alone (as at(t).q).
   Eigen::Quaterniond orientation(double t) const;
 
@@ -51,6 +54,7 @@ class SegmentCurve {
   // position at u.
   double param(double t) const;
   Eigen::Vector3d bezier(double u) const;
+  Eigen::Vector3d velocity(double u) const;  // dB/du / T
 
   double t0_, T_;
   Eigen::Vector3d p0_, p1_, p2_, p3_, v0_;

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
-#include <optional>
 #include <stdexcept>
 
 #include "common/number_format.hpp"
@@ -121,30 +120,36 @@ void warn_about_fits(const std::vector<SectionFit>& fits, double noise_mm,
 // against the kept input ones (in output coordinates, less `offset`).
 void reproduce(Result& r, const Eigen::Vector3d& offset) {
   const Keyframes& k = r.keyframes;
-  const std::vector<std::size_t>& skipped = r.outlier_indices;
-  r.reproduced.reserve(r.input.size());
-  ErrorSum vs_optimized, vs_optimized_deg, vs_input, vs_input_deg;
-  std::size_t seg = 0;  // segment k[seg] -> k[seg + 1]
-  std::optional<SegmentCurve> curve;
-  for (std::size_t i = 0, j = 0, o = 0; i < r.input.size(); ++i) {
-    const Sample& s = r.input[i];
-    CurvePoint c;
-    if (k.size() == 1 || s.t <= k.front().s.t || s.t >= k.back().s.t) {
-      c = evaluate(k, s.t);
-    } else {
-      while (k[seg + 1].s.t <= s.t) {
-        ++seg;
-        curve.reset();
-      }
-      if (!curve) curve.emplace(k[seg], k[seg + 1]);
-      c = curve->at(s.t);
+  const Samples& in = r.input;
+  const std::size_t n = in.size();
+  r.reproduced.reserve(n);
+  // The samples at a segment's times, evaluated together; at or outside the
+  // ends each alone.
+  for (std::size_t i = 0, seg = 0; i < n;) {
+    const double t = in[i].t;
+    if (k.size() == 1 || t <= k.front().s.t || t >= k.back().s.t) {
+      const CurvePoint c = evaluate(k, t);
+      r.reproduced.push_back({t, c.p, c.q, c.v});
+      ++i;
+      continue;
     }
-    r.reproduced.push_back({s.t, c.p, c.q, c.v});
+    while (k[seg + 1].s.t <= t) ++seg;  // segment k[seg] -> k[seg + 1]
+    std::size_t e = i + 1;
+    while (e < n && in[e].t < k[seg + 1].s.t) ++e;
+    SegmentCurve(k[seg], k[seg + 1])
+        .append_samples_at(std::span<const Sample>(in).subspan(i, e - i), r.reproduced);
+    i = e;
+  }
+  const std::vector<std::size_t>& skipped = r.outlier_indices;
+  ErrorSum vs_optimized, vs_optimized_deg, vs_input, vs_input_deg;
+  for (std::size_t i = 0, j = 0, o = 0; i < n; ++i) {
     if (o < skipped.size() && skipped[o] == i) {
       ++o;
       continue;
     }
     if (j == r.optimized.size()) continue;  // a stage that smooth_take did not make
+    const Sample& s = in[i];
+    const Sample& c = r.reproduced[i];
     const Sample& opt = r.optimized[j++];
     vs_optimized.add((c.p - opt.p).norm());
     vs_optimized_deg.add(angle_deg(c.q, opt.q));
