@@ -109,6 +109,14 @@ Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
 }
 
+void quaternion_log(std::span<const Eigen::Quaterniond> q, Eigen::Vector3d* out) {
+  for (std::size_t k = 0; k < q.size(); ++k) out[k] = quaternion_log(q[k]);
+}
+
+void quaternion_exp(std::span<const Eigen::Vector3d> w, Eigen::Quaterniond* out) {
+  for (std::size_t k = 0; k < w.size(); ++k) out[k] = quaternion_exp(w[k]);
+}
+
 double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   const Eigen::Quaterniond d = a.normalized().conjugate() * b.normalized();
   return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));

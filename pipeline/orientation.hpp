@@ -7,6 +7,7 @@
 // Stateless free functions; safe from any thread.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <span>
 
 namespace wandrec::pipeline {
 
@@ -17,6 +18,10 @@ Eigen::Vector3d euler_from_quaternion(const Eigen::Quaterniond& q);
 // Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion and back.
 Eigen::Vector3d quaternion_log(const Eigen::Quaterniond& q);
 Eigen::Quaterniond quaternion_exp(const Eigen::Vector3d& w);
+// The same for many, out[k] = quaternion_log(q[k]) and quaternion_exp(w[k]):
+// one loop with the function inlined, so that the elements' steps overlap.
+void quaternion_log(std::span<const Eigen::Quaterniond> q, Eigen::Vector3d* out);
+void quaternion_exp(std::span<const Eigen::Vector3d> w, Eigen::Quaterniond* out);
 
 // Angle between two orientations in radians, in [0, pi] (sign of q ignored).
 double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);

@@ -41,29 +41,31 @@ struct Piece {
   bool monomial = false;
 
   // The fitted orientations (as recorded for a raw piece), not normalised,
-  // at the n samples from `first` on, into out: the chart curve, its
-  // exponential and the turn by the centre each in a pass of its own, so
-  // that the samples' long chains of dependent steps overlap.
-  void at(const Samples& s, std::size_t first, std::size_t n, Eigen::Quaterniond* out) const {
+  // at the n samples from `first` on, into out: the chart curve (into w),
+  // its exponential and the turn by the centre each in a pass of its own,
+  // so that the samples' long chains of dependent steps overlap.
+  void at(const Samples& s, std::size_t first, std::size_t n, std::vector<Eigen::Vector3d>& w,
+          Eigen::Quaterniond* out) const {
     if (raw) {
       for (std::size_t k = 0; k < n; ++k) out[k] = s[first + k].q;
       return;
     }
+    w.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const double x = (s[first + k].t - mid) / half;
-      Eigen::Vector4d w;
+      Eigen::Vector4d value;  // padded to four, as coef
       if (monomial) {
-        w = coef.back();
-        for (std::size_t m = coef.size() - 1; m-- > 0;) w = w * x + coef[m];
+        value = coef.back();
+        for (std::size_t m = coef.size() - 1; m-- > 0;) value = value * x + coef[m];
       } else {
         std::array<double, kMaxDegree + 1> basis{};
         legendre_basis(x, static_cast<int>(coef.size()) - 1, 0, basis.data());
-        w = Eigen::Vector4d::Zero();
-        for (std::size_t m = 0; m < coef.size(); ++m) w += basis[m] * coef[m];
+        value = Eigen::Vector4d::Zero();
+        for (std::size_t m = 0; m < coef.size(); ++m) value += basis[m] * coef[m];
       }
-      out[k].coeffs() = w;
+      w[k] = value.head<3>();
     }
-    for (std::size_t k = 0; k < n; ++k) out[k] = quaternion_exp(out[k].coeffs().head<3>());
+    quaternion_exp(w, out);
     for (std::size_t k = 0; k < n; ++k) out[k] = c * out[k];
   }
 };
@@ -137,10 +139,12 @@ void fit(const Samples& s, Piece& p, std::size_t wfirst, std::size_t wlast,
     in_chart[r] = to_chart * v.q;
   }
   // The logarithms in a pass of their own: their chains overlap.
+  std::vector<Eigen::Vector3d> logs(in_chart.size());
+  quaternion_log(in_chart, logs.data());
   Eigen::MatrixX3d B(n, 3);
   double max_w2 = 0.0;
   for (Eigen::Index r = 0; r < n; ++r) {
-    const Eigen::Vector3d w = quaternion_log(in_chart[static_cast<std::size_t>(r)]);
+    const Eigen::Vector3d& w = logs[static_cast<std::size_t>(r)];
     max_w2 = std::max(max_w2, w.squaredNorm());
     B.row(r) = w.transpose();
   }
@@ -233,6 +237,7 @@ void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_
   // sample of the piece needs is evaluated before any of them is written
   // (a raw piece reads the samples as recorded).
   std::vector<Eigen::Quaterniond> own, next, prev;
+  std::vector<Eigen::Vector3d> curve;  // a piece's chart curve at the samples
   for (std::size_t j = 0; j < pieces.size(); ++j) {
     const Piece& p = pieces[j];
     const std::size_t end = p.first + p.count;
@@ -246,9 +251,9 @@ void smooth_chain(Samples& s, std::span<const OrientationSpan> chain, std::size_
     own.resize(p.count);
     next.resize(end - next_from);
     prev.resize(prev_to - p.first);
-    p.at(s, p.first, p.count, own.data());
-    if (!next.empty()) pieces[j + 1].at(s, next_from, next.size(), next.data());
-    if (!prev.empty()) pieces[j - 1].at(s, p.first, prev.size(), prev.data());
+    p.at(s, p.first, p.count, curve, own.data());
+    if (!next.empty()) pieces[j + 1].at(s, next_from, next.size(), curve, next.data());
+    if (!prev.empty()) pieces[j - 1].at(s, p.first, prev.size(), curve, prev.data());
     for (std::size_t i = p.first; i < end; ++i) {
       const double t = s[i].t;
       Eigen::Quaterniond q = own[i - p.first];
