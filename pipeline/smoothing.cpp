@@ -88,14 +88,23 @@ bool normal_fit(std::size_t m, int degree, const Row& row, Square<N>& R, Coefs<N
   const int n = degree + 1;
   Square<N> g = Square<N>::Zero(n, n);
   Coefs<N> atb = Coefs<N>::Zero(n, kChannels);
-  Basis<N> b(n);
-  double x = 0.0;
-  Eigen::Vector3d v;
-  for (std::size_t r = 0; r < m; ++r) {
-    row(r, x, v);
-    basis_at<N>(x, degree, b.data());
-    g.noalias() += b * b.transpose();
-    atb.noalias() += b * v.transpose();
+  // The rows' bases a block at a time, then summed in row order: the
+  // basis recurrences of a block's rows do not wait on each other.
+  constexpr std::size_t kBlockRows = 32;
+  std::array<Basis<N>, kBlockRows> b;
+  for (Basis<N>& x : b) x.resize(n);
+  std::array<Eigen::Vector3d, kBlockRows> v;
+  for (std::size_t r0 = 0; r0 < m; r0 += kBlockRows) {
+    const std::size_t rows = std::min(kBlockRows, m - r0);
+    for (std::size_t k = 0; k < rows; ++k) {
+      double x = 0.0;
+      row(r0 + k, x, v[k]);
+      basis_at<N>(x, degree, b[k].data());
+    }
+    for (std::size_t k = 0; k < rows; ++k) {
+      g.noalias() += b[k] * b[k].transpose();
+      atb.noalias() += b[k] * v[k].transpose();
+    }
   }
   const Eigen::LLT<Square<N>, Eigen::Lower> llt(g);
   // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
