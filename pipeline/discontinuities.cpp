@@ -234,6 +234,26 @@ void for_each_window(const Samples& s, F&& f) {
   }
 }
 
+// The square root of the last variance factor asked for: the evenly spaced
+// windows share theirs.
+class SquareRoot {
+ public:
+  double of(double x) {
+    if (x != x_) {
+      x_ = x;
+      root_ = std::sqrt(x);
+    }
+    return root_;
+  }
+
+ private:
+  double x_ = 0.0, root_ = 0.0;
+};
+
+// Margins of the quick tests in squares, far wider than the rounding of
+// the exact tests they stand in for (a few units in the last place).
+constexpr double kBelow = 1.0 - 1e-9, kAbove = 1.0 + 1e-9;
+
 struct Candidate {
   std::size_t index;
   double score;
@@ -249,13 +269,17 @@ class JumpFinder {
 
   void add(std::size_t i, const WindowCoefficients& w) {
     if (i < kMinSide || i + kMinSide >= s_.size()) return;
+    if (!run_.empty() && i > run_.back().index + kBreakWindow) close_run();
     const Eigen::Vector3d& c = w.jump;
-    const double se = sigma_ * std::sqrt(w.jump_var);
+    const double se = sigma_ * root_.of(w.jump_var);
+    // Far below break_sigma standard errors (most samples): no candidate,
+    // whatever the rounding of the exact test below.
+    const double least = p_.break_sigma * se;
+    if (c.squaredNorm() < kBelow * least * least) return;
     const double score = c.norm() / se;
     const Eigen::Vector3d jump = c / w.h;
-    const bool candidate = score > p_.break_sigma && jump.norm() > p_.break_jump_mm_s;
-    if (!run_.empty() && i > run_.back().index + kBreakWindow) close_run();
-    if (candidate) run_.push_back({i, score, jump});
+    if (score > p_.break_sigma && jump.norm() > p_.break_jump_mm_s)
+      run_.push_back({i, score, jump});
   }
 
   std::vector<Break> finish() {
@@ -281,6 +305,7 @@ class JumpFinder {
   const Samples& s_;
   const Params& p_;
   double sigma_;
+  SquareRoot root_;
   std::vector<Candidate> run_;
   std::vector<Break> out_;
 };
@@ -295,9 +320,17 @@ class StopFinder {
 
   void add(std::size_t i, const WindowCoefficients& w) {
     const double h = w.h;
-    const double speed = w.slope.norm() / h;
-    const double noise = 3.0 * std::sqrt(3.0) * sigma_ * std::sqrt(w.slope_var) / h;
-    slow_[i] = speed < std::max(p_.break_stop_mm_s, noise);
+    // Far faster than both limits (most samples of a motion): not slow,
+    // whatever the rounding of the exact test below.
+    const double noise_h = 3.0 * std::sqrt(3.0) * sigma_ * root_.of(w.slope_var);
+    const double most = std::max(p_.break_stop_mm_s * h, noise_h);
+    const double s2 = w.slope.squaredNorm();
+    if (s2 > kAbove * most * most) {
+      slow_[i] = false;
+      return;
+    }
+    const double speed = std::sqrt(s2) / h;
+    slow_[i] = speed < std::max(p_.break_stop_mm_s, noise_h / h);
   }
 
   std::vector<Break> finish() const {
@@ -325,6 +358,7 @@ class StopFinder {
   const Samples& s_;
   const Params& p_;
   double sigma_;
+  SquareRoot root_;
   std::vector<bool> slow_;
 };
 
