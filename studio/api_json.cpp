@@ -100,13 +100,6 @@ void append_column(std::string& out, const char* name, std::size_t n, int decima
 constexpr int kTime = 6, kPos = 4, kVel = 3, kDeg = 4, kExact = -1;
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
-std::vector<Eigen::Vector3d> euler_deg(const pipeline::Samples& s) {
-  std::vector<Eigen::Vector3d> e(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i)
-    e[i] = pipeline::euler_from_quaternion(s[i].q) * kDegPerRad;
-  return e;
-}
-
 // {"count": n, ["index": rows,] t, x, y, z, vx, vy, vz, rx, ry, rz (Euler
 // x-y-z, degrees)}: every sample, or the samples `rows` (with "index").
 void append_dense(std::string& out, const pipeline::Samples& s,
@@ -321,8 +314,16 @@ std::string samples_json(const pipeline::Samples& s) {
   return out;
 }
 
+std::vector<Eigen::Vector3d> euler_deg(const pipeline::Samples& s) {
+  std::vector<Eigen::Vector3d> e(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    e[i] = pipeline::euler_from_quaternion(s[i].q) * kDegPerRad;
+  return e;
+}
+
 std::string result_json(const pipeline::Result& r, const pipeline::Params& params,
-                        double pipeline_ms, std::size_t buckets) {
+                        double pipeline_ms, std::size_t buckets,
+                        const std::vector<Eigen::Vector3d>* optimized_euler) {
   json head;
   head["metrics"] = pipeline::metrics_json(r.metrics);
   head["sections"] = pipeline::sections_json(r);
@@ -333,7 +334,12 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
   head["warnings"] = r.warnings;
   head["parameters"] = pipeline::params_to_json(params);
   head["pipeline_ms"] = pipeline_ms;
-  const std::vector<Eigen::Vector3d> opt_euler = euler_deg(r.optimized);
+  std::vector<Eigen::Vector3d> own_euler;
+  if (!optimized_euler || optimized_euler->size() != r.optimized.size()) {
+    own_euler = euler_deg(r.optimized);
+    optimized_euler = &own_euler;
+  }
+  const std::vector<Eigen::Vector3d>& opt_euler = *optimized_euler;
   const std::vector<Eigen::Vector3d> rep_euler = euler_deg(r.reproduced);
   const std::optional<DisplayRows> rows = display_rows(r, rep_euler, opt_euler, buckets);
   const pipeline::Keyframes& k = r.keyframes;
@@ -341,10 +347,11 @@ std::string result_json(const pipeline::Result& r, const pipeline::Params& param
 
   std::string out = head.dump();
   out.pop_back();  // the closing brace; the dense parts follow
-  // About 10 characters a dense number, 20 an exact one: one allocation.
+  // About 10 characters a dense number (11 a row), 24 an exact one (16 a
+  // keyframe): one allocation.
   const std::size_t dense_rows =
       rows ? rows->input.size() + rows->kept.size() : r.optimized.size() + r.reproduced.size();
-  out.reserve(out.size() + 11 * 10 * dense_rows + 16 * 24 * n + 256);
+  out.reserve(out.size() + std::size_t{110} * dense_rows + std::size_t{384} * n + 256);
   out += ",\"keyframes\":{";
   append_column(out, "t", n, kExact, [&](std::size_t i) { return k[i].s.t; });
   // v leaves the keyframe, vi arrives at it (they differ at a velocity break).

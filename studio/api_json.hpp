@@ -58,7 +58,16 @@ std::vector<std::size_t> display_indices(const std::vector<std::vector<double>>&
 // layer's "index" column gives the index of each row in the full layer
 // (into the optimised samples for "optimized", into the input for
 // "reproduced"). Keyframes, metrics and sections are never decimated.
+//
+// `optimized_euler`, when given, holds euler_deg(r.optimized), kept by a
+// caller that finishes one smoothed take again and again (the optimised
+// samples do not change then); otherwise they are worked out here.
 std::string result_json(const pipeline::Result& r, const pipeline::Params& params,
-                        double pipeline_ms, std::size_t buckets = 0);
+                        double pipeline_ms, std::size_t buckets = 0,
+                        const std::vector<Eigen::Vector3d>* optimized_euler = nullptr);
+
+// The Euler angles (x-y-z, degrees) of the samples' orientations, as the
+// dense layers give them.
+std::vector<Eigen::Vector3d> euler_deg(const pipeline::Samples& s);
 
 }  // namespace wandrec::studio

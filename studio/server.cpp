@@ -132,17 +132,23 @@ struct Server::Impl {
     }
   }
 
+  // The Euler angles of a stage's optimised samples, for the answer.
+  using Angles = std::vector<Eigen::Vector3d>;
   struct Run {
     pipeline::Result result;
     double ms = 0.0;
+    std::shared_ptr<const pipeline::SmoothedTake> stage;  // the one it finished
+    std::shared_ptr<const Angles> optimized_euler;        // the stage's, once worked out
   };
   // The smoothing stage of the last run: a run of the same take whose
   // parameters differ only in what keyframe selection reads (R_K, the
-  // inflection test, the bounds: the sliders moved most) starts from it.
+  // inflection test, the bounds: the sliders moved most) starts from it,
+  // and its answer from the stage's Euler angles.
   struct Smoothed {
     std::string take;
     pipeline::Params params;
     std::shared_ptr<const pipeline::SmoothedTake> stage;
+    std::shared_ptr<const Angles> optimized_euler;
   };
   std::mutex smoothed_mutex;
   Smoothed smoothed;
@@ -155,21 +161,35 @@ struct Server::Impl {
       std::shared_ptr<const pipeline::SmoothedTake> stage;
       {
         std::lock_guard lock(smoothed_mutex);
-        if (smoothed.stage && smoothed.take == t.id && pipeline::same_smoothing(smoothed.params, p))
+        if (smoothed.stage && smoothed.take == t.id &&
+            pipeline::same_smoothing(smoothed.params, p)) {
           stage = smoothed.stage;
+          run.optimized_euler = smoothed.optimized_euler;
+        }
       }
       if (!stage) {
         stage = std::make_shared<const pipeline::SmoothedTake>(pipeline::smooth_take(*input, p));
         std::lock_guard lock(smoothed_mutex);
-        smoothed = {t.id, p, stage};
+        smoothed = {t.id, p, stage, nullptr};
       }
       run.result = pipeline::finish_take(*stage, p);
+      run.stage = stage;
     } catch (const std::invalid_argument& e) {
       throw HttpError(422, t.id + ": " + e.what());
     }
     run.ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return run;
+  }
+
+  // The Euler angles of the run's optimised samples, worked out once per
+  // stage and kept with it.
+  std::shared_ptr<const Angles> optimized_euler(const Run& run) {
+    if (run.optimized_euler) return run.optimized_euler;
+    auto angles = std::make_shared<const Angles>(euler_deg(run.result.optimized));
+    std::lock_guard lock(smoothed_mutex);
+    if (smoothed.stage == run.stage) smoothed.optimized_euler = angles;
+    return angles;
   }
 
   std::string rel(const fs::path& p) const {
@@ -218,7 +238,7 @@ struct Server::Impl {
     }
     const Run run = process(t, p);
     const auto t0 = std::chrono::steady_clock::now();
-    std::string out = result_json(run.result, p, run.ms, buckets);
+    std::string out = result_json(run.result, p, run.ms, buckets, optimized_euler(run).get());
     timing.pipeline_ms = run.ms;
     timing.encode_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -476,6 +476,10 @@ TEST(StudioApi, ChangingOneParameterChangesTheResultLikeThePipeline) {
     const double rms = r["metrics"]["error_vs_input_mm"]["rms"].get<double>();
     EXPECT_EQ(k, direct.keyframes.size()) << rk << " " << length;
     EXPECT_NEAR(rms, direct.metrics.vs_input.position_mm.rms, 1e-6) << rk << " " << length;
+    // The optimised layer, its angles too, as a fresh answer gives it: the
+    // server keeps the angles with the smoothing it starts from.
+    EXPECT_EQ(r["optimized"], json::parse(studio::result_json(direct, q, 0.0))["optimized"])
+        << rk << " " << length;
     seen.insert({k, std::round(rms * 1e4)});
   }
   EXPECT_EQ(seen.size(), 6u);  // every run differs
