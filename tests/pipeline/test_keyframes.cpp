@@ -438,6 +438,47 @@ TEST(SegmentCurve, IsHermiteAndShorterArcSlerp) {
   }
 }
 
+// Evaluated over many samples at once, the curve gives what it gives at each
+// time alone, to the bit: inside, at and outside the ends (clamped), and on
+// a segment of no duration.
+TEST(SegmentCurve, ManyTimesAtOnceAreEachTimeAlone) {
+  Sample a, b;
+  a.t = 2.0;
+  b.t = 2.75;
+  a.p = {10, 0, -4};
+  b.p = {-20, 35, 8};
+  a.v = {80, -30, 0};
+  b.v = {-10, 60, 25};
+  a.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0, 1, 1).normalized()));
+  b.q = Eigen::Quaterniond(Eigen::AngleAxisd(-1.1, Eigen::Vector3d(1, 0, 2).normalized()));
+  Samples at(40);
+  for (std::size_t i = 0; i < at.size(); ++i) at[i].t = 1.9 + 0.025 * static_cast<double>(i);
+  for (const double end : {b.t, a.t}) {  // the second: no duration
+    Sample e = b;
+    e.t = end;
+    const SegmentCurve curve(a, e, e.v);
+    std::vector<Eigen::Vector3d> p(at.size());
+    std::vector<Eigen::Quaterniond> q(at.size());
+    curve.poses(at, p.data(), q.data());
+    Samples out{Sample{}};  // appended after what is there
+    curve.append_samples_at(at, out);
+    ASSERT_EQ(out.size(), at.size() + 1);
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      const CurvePoint c = curve.at(at[i].t);
+      Eigen::Vector3d pi;
+      Eigen::Quaterniond qi;
+      curve.pose(at[i].t, pi, qi);
+      EXPECT_EQ(p[i], pi) << end << " " << at[i].t;
+      EXPECT_EQ(q[i].coeffs(), qi.coeffs()) << end << " " << at[i].t;
+      const Sample& o = out[i + 1];
+      EXPECT_EQ(o.t, at[i].t);
+      EXPECT_EQ(o.p, c.p) << end << " " << at[i].t;
+      EXPECT_EQ(o.v, c.v) << end << " " << at[i].t;
+      EXPECT_EQ(o.q.coeffs(), c.q.coeffs()) << end << " " << at[i].t;
+    }
+  }
+}
+
 // The bound's shortcut never hides an error over the floor: for angles all
 // over [0, 180] degrees it reports either the exact error or at most the floor.
 TEST(BoundError, ReportsEveryErrorThatCanExceedTheFloor) {

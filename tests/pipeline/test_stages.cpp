@@ -79,6 +79,26 @@ TEST(Orientation, LogTakesTheShorterArc) {
   }
 }
 
+// Over many at once, the logarithm and the exponential give each what it
+// gives alone, to the bit, across their series' ranges and beyond them.
+TEST(Orientation, ManyLogsAndExpsAreEachAlone) {
+  std::vector<Eigen::Vector3d> w;
+  std::vector<Eigen::Quaterniond> q;
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, -2, 2) / 3.0;
+  for (double angle : {0.0, 1e-5, 0.01, 0.2, 0.9, 1.6, 2.5, 3.1}) {
+    w.emplace_back(angle * axis);
+    q.emplace_back(Eigen::AngleAxisd(angle, axis));
+    q.emplace_back(-q.back().coeffs() * 1.5);  // any sign and length
+  }
+  std::vector<Eigen::Quaterniond> exps(w.size());
+  std::vector<Eigen::Vector3d> logs(q.size());
+  quaternion_exp(w, exps.data());
+  quaternion_log(q, logs.data());
+  for (std::size_t i = 0; i < w.size(); ++i)
+    EXPECT_EQ(exps[i].coeffs(), quaternion_exp(w[i]).coeffs()) << i;
+  for (std::size_t i = 0; i < q.size(); ++i) EXPECT_EQ(logs[i], quaternion_log(q[i])) << i;
+}
+
 // The dot-product test agrees with angle_between on either side of the
 // limit, for any sign and scale of the quaternions.
 TEST(Orientation, RotationLimitIsTheAngleTest) {
