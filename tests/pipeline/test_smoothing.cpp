@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <numbers>
+#include <random>
 
 #include "pipeline/keyframes.hpp"
 #include "pipeline/orientation.hpp"
@@ -225,6 +227,37 @@ TEST(Smoothing, OrientationIsFittedOnTheTangentSpace) {
   EXPECT_LT(after, 0.3 * before);
 }
 
+// Joined sections' charts are blended across each joint: on a noisy steady
+// turn the smoothed turn from one sample to the next changes about as
+// little at the joints as anywhere else (without the blend, the two fits'
+// difference would be a step at each joint).
+TEST(Smoothing, OrientationIsContinuousAcrossTheJoints) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.3, 1, -0.4).normalized();
+  Samples s = sample_curve([](double t) { return Eigen::Vector3d(t, 0, 0); }, 601, 0.01);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0.0, 0.01);
+  for (Sample& x : s)
+    x.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.8 * x.t, axis)) *
+          quaternion_exp({g(rng), g(rng), g(rng)});
+  std::vector<Section> sections(12);
+  for (int k = 0; k < 12; ++k) sections[static_cast<std::size_t>(k)] = {0.5 * k, 0.5 * (k + 1), 3};
+  smooth(s, sections);
+  // The change of the turn between neighbouring steps (rad), in the
+  // middle of the sections and at their joints.
+  std::vector<double> inside, joints;
+  for (std::size_t i = 1; i + 1 < s.size(); ++i) {
+    const Eigen::Vector3d before = quaternion_log(s[i - 1].q.conjugate() * s[i].q);
+    const Eigen::Vector3d after = quaternion_log(s[i].q.conjugate() * s[i + 1].q);
+    const double change = (after - before).norm();
+    const double to_joint = std::remainder(s[i].t, 0.5);
+    (std::abs(to_joint) < 0.03 ? joints : inside).push_back(change);
+  }
+  std::sort(inside.begin(), inside.end());
+  const double typical = inside[inside.size() * 9 / 10];  // 90th percentile
+  const double worst = *std::max_element(joints.begin(), joints.end());
+  EXPECT_LT(worst, 4.0 * typical) << "worst at a joint " << worst << " rad, typical " << typical;
+}
+
 TEST(Smoothing, AutoSectionsCoverTheRecordingAndMergeSparseParts) {
   Samples s = sample_curve([](double t) { return Eigen::Vector3d(t, 0, 0); }, 301, 0.01);
   const auto secs = auto_sections(s, 1.0, 5);
@@ -276,8 +309,9 @@ TEST(Smoothing, AutoSectionsDoNotSpanAGap) {
 // whole basis matrix, on uneven samples; samples on too few distinct times
 // for the degree are reported as not full rank.
 TEST(Smoothing, ReducedLegendreFitIsTheLeastSquaresSolution) {
-  std::vector<double> x;
-  for (int k = 0; k < 50; ++k) x.push_back(-1.0 + 2.0 * std::pow(k / 49.0, 1.7));
+  std::vector<double> x(50);
+  for (int k = 0; k < 50; ++k)
+    x[static_cast<std::size_t>(k)] = -1.0 + 2.0 * std::pow(k / 49.0, 1.7);
   Eigen::MatrixX3d B(50, 3);
   for (int k = 0; k < 50; ++k) {
     B.row(k) << std::sin(3 * x[k]), std::exp(x[k]), 1.0 / (2.0 + x[k]);
@@ -316,7 +350,7 @@ TEST(Smoothing, ReducedLegendreFitIsTheLeastSquaresSolution) {
       for (int c = 0; c <= degree; ++c) A(k, c) = row[static_cast<std::size_t>(c)];
     }
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A);
-    const auto sv = svd.singularValues();
+    const auto& sv = svd.singularValues();
     ASSERT_GT(sv(0) / sv(sv.size() - 1), 1e6) << sv(0) / sv(sv.size() - 1);
     const Eigen::MatrixXd want = A.householderQr().solve(Eigen::MatrixXd(Bn));
     const Eigen::MatrixXd got = f.R.triangularView<Eigen::Upper>().solve(f.y);
