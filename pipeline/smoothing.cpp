@@ -83,6 +83,25 @@ decltype(auto) with_size(int degree, F&& f) {
 // The Legendre basis keeps A^T A well conditioned on samples spread over
 // [-1, 1], and building it costs one pass; false when the factor's
 // condition estimate says they would lose digits (then QR, qr_fit).
+// Whether the reciprocal condition of the symmetric matrix g in the 1-norm
+// is surely over 1e-6, so that LLT::rcond() (which estimates it from
+// below: its estimate of the inverse's norm never exceeds the norm) would
+// say so too: by Gershgorin's discs the smallest eigenvalue is at least
+// lo, so |g^-1|_1 <= sqrt(n) |g^-1|_2 <= sqrt(n) / lo, with a margin of 2
+// for rounding. The Legendre basis on samples spread over [-1, 1] gives a
+// nearly diagonal g, where this holds without the estimate's solves.
+template <class Mat>
+bool surely_conditioned(const Mat& g) {
+  const Eigen::Index n = g.rows();
+  double lo = INFINITY, norm1 = 0.0;
+  for (Eigen::Index c = 0; c < n; ++c) {
+    const double column = g.col(c).cwiseAbs().sum();
+    norm1 = std::max(norm1, column);
+    lo = std::min(lo, 2.0 * g(c, c) - column);  // g_cc - the rest of its column (g symmetric)
+  }
+  return lo > 2e-6 * norm1 * std::sqrt(static_cast<double>(n));
+}
+
 template <int N, class Row>
 bool normal_fit(std::size_t m, int degree, const Row& row, Square<N>& R, Coefs<N>& y) {
   const int n = degree + 1;
@@ -109,7 +128,7 @@ bool normal_fit(std::size_t m, int degree, const Row& row, Square<N>& R, Coefs<N
   const Eigen::LLT<Square<N>, Eigen::Lower> llt(g);
   // Trusted while the condition of A stays under about 1e3 (of A^T A, 1e6):
   // the coefficients then agree with the QR solution to about 1e-10.
-  if (llt.info() == Eigen::Success && llt.rcond() > 1e-6) {
+  if (llt.info() == Eigen::Success && (surely_conditioned(g) || llt.rcond() > 1e-6)) {
     R = llt.matrixU();
     y = llt.matrixL().solve(atb);
     return true;
