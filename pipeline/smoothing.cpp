@@ -78,11 +78,6 @@ decltype(auto) with_size(int degree, F&& f) {
   }
 }
 
-// The normal equations G = A^T A, AtB = A^T B of A(r, k) = P_k(x_r) over
-// the rows that `row(r, x_r, b_r)` gives, reduced to R c = y by Cholesky.
-// The Legendre basis keeps A^T A well conditioned on samples spread over
-// [-1, 1], and building it costs one pass; false when the factor's
-// condition estimate says they would lose digits (then QR, qr_fit).
 // Whether the reciprocal condition of the symmetric matrix g in the 1-norm
 // is surely over 1e-6, so that LLT::rcond() (which estimates it from
 // below: its estimate of the inverse's norm never exceeds the norm) would
@@ -102,6 +97,11 @@ bool surely_conditioned(const Mat& g) {
   return lo > 2e-6 * norm1 * std::sqrt(static_cast<double>(n));
 }
 
+// The normal equations G = A^T A, AtB = A^T B of A(r, k) = P_k(x_r) over
+// the rows that `row(r, x_r, b_r)` gives, reduced to R c = y by Cholesky.
+// The Legendre basis keeps A^T A well conditioned on samples spread over
+// [-1, 1], and building it costs one pass; false when the factor's
+// condition estimate says they would lose digits (then QR, qr_fit).
 template <int N, class Row>
 bool normal_fit(std::size_t m, int degree, const Row& row, Square<N>& R, Coefs<N>& y) {
   const int n = degree + 1;
