@@ -82,7 +82,7 @@ Inspected inspect(const fs::path& file, const std::vector<double>& at,
     }
     const std::string key = line.substr(0, colon), value = line.substr(colon + 2);
     if (key == "at_s") {
-      o.poses.push_back({std::stod(value), {}, {}});
+      o.poses.push_back(Pose{.t = std::stod(value)});
     } else if (key == "position_mm") {
       o.poses.back().p = vec3_of(value);
     } else if (key == "orientation_wxyz") {
