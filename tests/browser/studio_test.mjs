@@ -92,24 +92,32 @@ async function waitRedraw(page, before) {
 }
 
 // From a Chrome trace: per redraw `seq`, the time from the page's mark
-// "studio redraw seq start" (the control released) to the end of the GPU
-// process's swap of the first compositor frame committed after the mark
-// "studio redraw seq frame" (the animation frame after the result was
-// drawn), in ms.
+// "studio redraw seq start" (the control released) to the end of the
+// display compositor's swap of the first frame drawn from the layer tree
+// that the page committed after its mark "studio redraw seq frame" (the
+// animation frame after the result was drawn), in ms; and which compositor
+// swapped. The swap is the software compositor's (chromium's choice on a
+// machine without a GPU) or, where the page is composited on a GPU, the
+// GPU process's.
+const SWAPS = { 'SoftwareRenderer::SwapBuffers': 'software', 'SkiaOutputSurfaceImplOnGpu::SwapBuffers': 'GPU' };
 function presentedMs(trace, seqs) {
   const events = trace.traceEvents ?? trace;
   const mark = (name) => events.find((e) => e.name === name && e.cat.includes('blink.user_timing'));
-  const commits = events.filter((e) => e.name === 'ProxyMain::BeginMainFrame::commit').map((e) => e.ts).sort((a, b) => a - b);
-  const swaps = events.filter((e) => e.name === 'SkiaOutputSurfaceImplOnGpu::SwapBuffers' && e.ph === 'X')
-    .sort((a, b) => a.ts - b.ts);
-  return seqs.map((seq) => {
+  const times = (name) => events.filter((e) => e.name === name && e.ph === 'X').map((e) => e.ts).sort((a, b) => a - b);
+  const commits = times('ProxyMain::BeginMainFrame::commit');
+  const activations = times('LayerTreeHostImpl::ActivateSyncTree');
+  const draws = times('ProxyImpl::ScheduledActionDraw');
+  const swaps = events.filter((e) => e.name in SWAPS && e.ph === 'X').sort((a, b) => a.ts - b.ts);
+  const after = (list, ts) => (ts === undefined ? undefined : list.find((t) => t > ts));
+  const ms = seqs.map((seq) => {
     const start = mark(`studio redraw ${seq} start`);
     const frame = mark(`studio redraw ${seq} frame`);
     if (!start || !frame) return NaN;
-    const commit = commits.find((ts) => ts > frame.ts);
-    const swap = commit === undefined ? undefined : swaps.find((e) => e.ts >= commit);
+    const draw = after(draws, after(activations, after(commits, frame.ts)));
+    const swap = draw === undefined ? undefined : swaps.find((e) => e.ts >= draw);
     return swap ? (swap.ts + swap.dur - start.ts) / 1000 : NaN;
   });
+  return { ms, compositor: [...new Set(swaps.map((e) => SWAPS[e.name]))].join(' and ') || 'none' };
 }
 
 async function main() {
@@ -126,7 +134,9 @@ async function main() {
   const browser = await puppeteer.launch({
     executablePath: process.env.CHROMIUM,
     headless: 'new',
-    args: ['--no-sandbox', '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+    // WebGL through SwiftShader (the machine has no GPU); the page is
+    // composited as chromium chooses for such a machine, on the CPU.
+    args: ['--no-sandbox', '--enable-unsafe-swiftshader'],
   });
   try {
     const page = await browser.newPage();
@@ -211,7 +221,8 @@ async function main() {
       timings.push(r.redraw);
     }
     await new Promise((resolve) => setTimeout(resolve, 1000));  // the last swap
-    const presented = presentedMs(JSON.parse(Buffer.from(await page.tracing.stop()).toString()), timings.map((t) => t.seq));
+    const { ms: presented, compositor } = presentedMs(JSON.parse(Buffer.from(await page.tracing.stop()).toString()),
+      timings.map((t) => t.seq));
     check(presented.every(Number.isFinite) && presented.every((p, i) => p >= timings[i].answer_ms + timings[i].draw_ms),
       `the frames of the three results found in the trace (${presented.map((p) => p.toFixed(0)).join(', ')} ms)`);
     timings.forEach((t, i) => { t.presented_ms = presented[i]; });
@@ -266,7 +277,7 @@ async function main() {
     console.log(`slider-to-redraw: ${list('ms')} ms (median ${median(timings.map((t) => t.ms)).toFixed(0)} ms); ` +
       `pipeline ${list('pipeline_ms')} ms; answer (pipeline, encoding, transfer, parse) ${list('answer_ms')} ms, ` +
       `of which encoding ${list('encode_ms')} ms, parse ${list('parse_ms')} ms; drawing ${list('draw_ms')} ms; two frames ${list('frames_ms')} ms; ` +
-      `presented (trace) ${list('presented_ms')} ms (median ${median(timings.map((t) => t.presented_ms)).toFixed(0)} ms); ` +
+      `presented (trace, ${compositor} compositor) ${list('presented_ms')} ms (median ${median(timings.map((t) => t.presented_ms)).toFixed(0)} ms); ` +
       `${base.input_points} samples; load average ${os.loadavg().map((l) => l.toFixed(2)).join(' ')}`);
     console.log(`screenshot: ${path.join(ARTIFACTS, 'studio.png')}`);
   } finally {
